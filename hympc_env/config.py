@@ -1,0 +1,288 @@
+"""Every number of the environment in one typed dataclass (SPEC sections 2-6).
+
+:class:`EnvConfig` holds the SPEC's defaults; every field is also a keyword argument of
+``gym.make("SwingingGate-v0", **kwargs)``. Unknown keywords and values of the wrong type
+or range raise :class:`ConfigError` naming the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass
+from typing import Any, Literal
+
+PredictorKind = Literal["mlp", "oracle", "constant_velocity"]
+CostMode = Literal["hybrid", "standard"]
+SolverKind = Literal["fatrop", "ipopt"]
+
+
+class ConfigError(ValueError):
+    """A configuration key or value is not valid; the message names it."""
+
+
+def _diag(*values: float) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Configuration of the swinging-gate environments. Units are in the field names.
+
+    World frame: x forward (towards the gates), y left, z up. Times in seconds.
+    """
+
+    # --- time and physics -----------------------------------------------------------------
+    dt_s: float = 0.02
+    """Control and simulation step d (s)."""
+    gravity_mps2: float = 9.81
+    """Gravitational acceleration g (m/s^2)."""
+    sim_substeps: int = 4
+    """RK4 stages per step in the simulator (drone and gates)."""
+    thrust_min_mps2: float = 2.0
+    """Lower bound of the mass-normalised collective thrust c (m/s^2)."""
+    thrust_max_mps2: float = 20.0
+    """Upper bound of c that the MPC plans with (m/s^2)."""
+    body_rate_max_radps: float = 6.0
+    """Bound on each body rate |w_i| (rad/s)."""
+    thrust_factor: float = 1.0
+    """k: the simulated drone's maximum thrust is k * thrust_max_mps2 (robustness test)."""
+    arm_length_m: float = 0.3
+    """Drone arm length, for drawing (m)."""
+
+    # --- gates ------------------------------------------------------------------------------
+    n_gates: int = 1
+    """Number of gates in a row (SwingingGates-v0 uses 3)."""
+    gate_pivot_m: tuple[float, float, float] = (2.0, 0.0, 3.0)
+    """Pivot of the first gate (m)."""
+    gate_spacing_m: float = 4.0
+    """Distance between consecutive pivots along x (m)."""
+    gate_arm_length_m: float = 2.0
+    """Pendulum arm L from pivot to gate centre (m)."""
+    gate_damping_per_s: float = 0.05
+    """Pendulum damping b (1/s)."""
+    gate_width_m: float = 1.0
+    """Opening width along the gate's own y axis (m)."""
+    gate_height_m: float = 0.8
+    """Opening height along the gate's own z axis (m)."""
+    gate_theta_max_rad: float = math.pi / 4
+    """Initial angle theta ~ U[-max, max] (rad)."""
+    gate_theta_dot_max_radps: float = math.pi / 20
+    """Initial rate theta' ~ U[-max, max] (rad/s)."""
+
+    # --- scene and episode --------------------------------------------------------------------
+    drone_start_m: tuple[float, float, float] = (-5.0, 0.0, 1.5)
+    """Drone start position, at rest and level (m)."""
+    target_behind_gate_m: float = 2.0
+    """x_target lies this far behind the (next) gate along its normal, at rest height (m)."""
+    success_radius_m: float = 0.4
+    """A crossing with traversal error below this is a success (m)."""
+    box_z_min_m: float = 0.0
+    """Flight box: lowest allowed z (m)."""
+    box_z_max_m: float = 8.0
+    """Flight box: highest allowed z (m)."""
+    box_y_abs_max_m: float = 5.0
+    """Flight box: largest allowed |y| (m)."""
+    box_behind_start_m: float = 10.0
+    """Flight box: how far behind its start (along -x) the drone may go (m)."""
+    box_past_last_gate_m: float = 6.0
+    """Flight box: how far past the last gate plane (along +x) the drone may go (m)."""
+    terminate_on_miss: bool = False
+    """With several gates, end the episode at the first missed gate."""
+
+    # --- MPC (SPEC section 4) ----------------------------------------------------------------
+    horizon_steps: int = 50
+    """MPC horizon H (steps of dt_s)."""
+    q_input: tuple[float, ...] = _diag(0.1, 0.1, 0.1, 0.1)
+    """Q_u: input regularisation around hover [c, wx, wy, wz]."""
+    q_follow: tuple[float, ...] = _diag(0, 100, 100, 0, 10, 10, 10, 10, 10, 10)
+    """Q_f: gate-following weights on [p, v, q]."""
+    q_pass: tuple[float, ...] = _diag(0, 100, 100, 0, 10, 10, 10, 10, 10, 10)
+    """Q_p: gate-passing weights on [p, v, q]."""
+    q_target: tuple[float, ...] = _diag(100, 100, 100, 10, 10, 10, 10, 10, 10, 10)
+    """Q_g: terminal weights towards x_target on [p, v, q]."""
+    temporal_spread_per_s2: float = 10.0
+    """eta in xi(t) = exp(-eta (t - t_ref)^2) (1/s^2)."""
+    follow_time_s: float | None = None
+    """t_f of the following term; None means t_f = t_p."""
+    cost_mode: CostMode = "hybrid"
+    """'hybrid' (hyMPC, the action sets lambda and t_p) or 'standard' (baseline that tracks
+    the predicted gate at every horizon step with uniform weight; the action is ignored)."""
+    mpc_solver: SolverKind = "fatrop"
+    """Nonlinear solver of the CasADi MPC: 'fatrop' (structure-exploiting interior point,
+    fast) or 'ipopt' (reference)."""
+    mpc_objective_scale: float = 1e-3
+    """The MPC objective is multiplied by this before solving (conditioning)."""
+    mpc_max_iter: int = 100
+    """Iteration limit of the MPC solver."""
+
+    # --- gate prediction (SPEC section 5) --------------------------------------------------------
+    predictor: PredictorKind = "mlp"
+    """Gate predictor: 'mlp' (online-learned, hyMPC), 'oracle' (true pendulum), or
+    'constant_velocity'."""
+    prediction_horizon_s: float = 1.0
+    """T_p: predictions and the t_p range cover [0, T_p] (s)."""
+    predictor_hidden: int = 256
+    """Width of the two hidden ELU layers of the mlp predictor."""
+    predictor_lr: float = 1e-3
+    """Adam learning rate of the mlp predictor."""
+    predictor_updates_per_step: int = 1
+    """Gradient steps on the newest transition per observed gate state."""
+    predictor_replay: int = 32
+    """Past transitions replayed with the newest one in each gradient step (0 = newest only)."""
+    predictor_warmup_s: float = 0.0
+    """At reset, the mlp predictor watches the gate swing this long before the drone starts
+    (the gate's initial condition is the one at the end of the warm-up)."""
+    predictor_seed: int = 0
+    """Seed of the mlp predictor's initial weights and replay sampling (gate k uses seed + k)."""
+    predictor_path: str | None = None
+    """Load mlp predictor weights from this file at construction."""
+
+    # --- R(Gamma) (SPEC section 6) --------------------------------------------------------------
+    reward_spread_per_s2: float = 10.0
+    """varrho of psi_t in R(Gamma) (1/s^2)."""
+    reward_success_radius_m: float = 0.3
+    """epsilon: predicted traversal error below this is a predicted success (m)."""
+    reward_failure_penalty: float = 99999.0
+    """Omega, the penalty of a predicted failed crossing."""
+
+    # --- task reward of the env ------------------------------------------------------------------
+    pass_bonus: float = 10.0
+    """Reward for a successful gate, scaled by (1 - error / success_radius_m)."""
+    miss_penalty: float = 5.0
+    """Subtracted when a gate plane is crossed outside the success radius."""
+    crash_penalty: float = 10.0
+    """Subtracted when the drone leaves the flight box or its state is not finite."""
+    time_cost_per_step: float = 0.01
+    """Subtracted at every step."""
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @property
+    def prediction_steps(self) -> int:
+        """Number of dt_s steps in T_p."""
+        return int(round(self.prediction_horizon_s / self.dt_s))
+
+    def gate_pivots(self) -> list[tuple[float, float, float]]:
+        """Pivot of every gate (m)."""
+        px, py, pz = self.gate_pivot_m
+        return [(px + i * self.gate_spacing_m, py, pz) for i in range(self.n_gates)]
+
+    def replace(self, **changes: Any) -> EnvConfig:
+        """A copy with ``changes``; unknown names raise :class:`ConfigError`."""
+        return make_config(self, **changes)
+
+
+_FIELDS = {f.name: f for f in dataclasses.fields(EnvConfig)}
+_HINTS = typing.get_type_hints(EnvConfig)
+
+
+def make_config(base: EnvConfig | None = None, **kwargs: Any) -> EnvConfig:
+    """Build an :class:`EnvConfig` from ``base`` (or the defaults) and keyword overrides."""
+    unknown = sorted(set(kwargs) - set(_FIELDS))
+    if unknown:
+        raise ConfigError(
+            f"unknown environment argument(s) {unknown}; valid names are the fields of "
+            "hympc_env.EnvConfig (e.g. thrust_factor, predictor, gate_arm_length_m)"
+        )
+    values = dataclasses.asdict(base) if base is not None else {}
+    values.update({k: _coerce(k, v) for k, v in kwargs.items()})
+    return EnvConfig(**values)
+
+
+def _coerce(name: str, value: Any) -> Any:
+    """Convert YAML/CLI-friendly values (lists, ints for floats) to the field's type."""
+    hint = _HINTS[name]
+    origin = typing.get_origin(hint)
+    if origin is tuple and isinstance(value, list | tuple):
+        return tuple(value)
+    if hint is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _validate(cfg: EnvConfig) -> None:
+    for name, hint in _HINTS.items():
+        value = getattr(cfg, name)
+        if not _type_ok(value, hint):
+            raise ConfigError(f"environment argument {name!r} must be {hint}, got {value!r}")
+    positive = [
+        "dt_s",
+        "gravity_mps2",
+        "sim_substeps",
+        "thrust_max_mps2",
+        "body_rate_max_radps",
+        "thrust_factor",
+        "n_gates",
+        "gate_arm_length_m",
+        "gate_width_m",
+        "gate_height_m",
+        "success_radius_m",
+        "horizon_steps",
+        "temporal_spread_per_s2",
+        "mpc_objective_scale",
+        "mpc_max_iter",
+        "prediction_horizon_s",
+        "predictor_hidden",
+        "predictor_lr",
+        "reward_spread_per_s2",
+        "reward_success_radius_m",
+    ]
+    for name in positive:
+        if not getattr(cfg, name) > 0:
+            raise ConfigError(
+                f"environment argument {name!r} must be > 0, got {getattr(cfg, name)!r}"
+            )
+    if not 0 < cfg.thrust_min_mps2 < cfg.thrust_max_mps2:
+        raise ConfigError("need 0 < thrust_min_mps2 < thrust_max_mps2")
+    if cfg.thrust_factor * cfg.thrust_max_mps2 <= cfg.thrust_min_mps2:
+        raise ConfigError("thrust_factor * thrust_max_mps2 must exceed thrust_min_mps2")
+    for name, size in (("q_input", 4), ("q_follow", 10), ("q_pass", 10), ("q_target", 10)):
+        weights = getattr(cfg, name)
+        if len(weights) != size or any(w < 0 for w in weights):
+            raise ConfigError(f"environment argument {name!r} needs {size} weights >= 0")
+    if cfg.prediction_steps > cfg.horizon_steps:
+        raise ConfigError("prediction_horizon_s must not exceed horizon_steps * dt_s")
+    if abs(cfg.prediction_steps * cfg.dt_s - cfg.prediction_horizon_s) > 1e-9:
+        raise ConfigError("prediction_horizon_s must be a whole number of dt_s steps")
+    for name in ("predictor_updates_per_step", "predictor_replay", "predictor_warmup_s"):
+        if getattr(cfg, name) < 0:
+            raise ConfigError(f"environment argument {name!r} must be >= 0")
+
+
+def _type_ok(value: Any, hint: Any) -> bool:
+    origin = typing.get_origin(hint)
+    if origin is Literal:
+        return value in typing.get_args(hint)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        return any(_type_ok(value, arg) for arg in typing.get_args(hint))
+    if hint is type(None):
+        return value is None
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if not isinstance(value, tuple):
+            return False
+        if len(args) == 2 and args[1] is Ellipsis:
+            return all(_type_ok(v, args[0]) for v in value)
+        return len(value) == len(args) and all(
+            _type_ok(v, a) for v, a in zip(value, args, strict=True)
+        )
+    if hint is float:
+        return isinstance(value, float | int) and not isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if hint is bool:
+        return isinstance(value, bool)
+    if hint is str:
+        return isinstance(value, str)
+    return isinstance(value, hint)
+
+
+def config_fields() -> dict[str, dataclasses.Field]:
+    """The fields of :class:`EnvConfig` by name (for docs and the trainer's config loader)."""
+    return dict(_FIELDS)
+
+
+__all__ = ["ConfigError", "EnvConfig", "make_config", "config_fields"]

@@ -1,0 +1,582 @@
+"""The swinging-gate environments: ``SwingingGate-v0`` (one gate) and ``SwingingGates-v0``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hympc_env.config import EnvConfig, make_config
+from hympc_env.gate import GATE_NORMAL, Pendulum, gate_state, point_in_opening, rest_state
+from hympc_env.mpc import MPCSolution, MPCSolver
+from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
+from hympc_env.predictors import (
+    ConstantVelocityPredictor,
+    GatePredictor,
+    MLPPredictor,
+    OraclePredictor,
+)
+from hympc_env.quadrotor import QuadrotorSimulator, hover_input, hover_state
+from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
+from hympc_env.traversal import find_crossings
+
+OBS_DIM = 20
+
+
+def action_to_decision(action: np.ndarray, prediction_horizon_s: float) -> tuple[float, float]:
+    """Map an action in [-1, 1]^2 to ``(lambda in [0, 1], t_p in [0, T_p] seconds)``."""
+    a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+    return float(0.5 * (a[0] + 1.0)), float(0.5 * (a[1] + 1.0) * prediction_horizon_s)
+
+
+def decision_to_action(
+    lam: float, passing_time_s: float, prediction_horizon_s: float
+) -> np.ndarray:
+    """Inverse of :func:`action_to_decision` (float32 action, clipped to [-1, 1])."""
+    a = np.array([2.0 * lam - 1.0, 2.0 * passing_time_s / prediction_horizon_s - 1.0])
+    return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Output of :meth:`SwingingGateEnv.plan` for B candidate decisions (original order).
+
+    lambdas, passing_times_s: (B,) the decisions (natural units).
+    states: (B, H+1, 10) predicted drone trajectories; inputs: (B, H, 4) planned inputs.
+    reward: (B,) R(Gamma); crossed: (B,) whether the prediction crosses the gate plane;
+    predicted_error_m: (B,) predicted traversal error (NaN if not crossed).
+    ok: (B,) solver success; solve_time_s: (B,) wall time per solve.
+    gate_prediction: (H+1, 10) the predicted gate trajectory the candidates were scored on.
+    """
+
+    lambdas: np.ndarray
+    passing_times_s: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    reward: np.ndarray
+    crossed: np.ndarray
+    predicted_error_m: np.ndarray
+    ok: np.ndarray
+    solve_time_s: np.ndarray
+    gate_prediction: np.ndarray
+
+    def best(self) -> int:
+        """Index of the candidate with the highest reward (first one on ties)."""
+        return int(np.argmax(self.reward))
+
+
+class SwingingGateEnv(gym.Env):
+    r"""## Description
+
+    A quadrotor starts at rest in front of a gate that swings like a pendulum in the y-z plane
+    (SPEC sections 3-6; paper "Learning Hybrid Policies for MPC ..."). The drone is flown by a
+    CasADi MPC that runs inside :meth:`step` at 50 Hz; the agent does not command motors but
+    chooses the MPC's high-level decision: the weight ``lambda`` between *following* the gate's
+    current state (``lambda = 1``) and *passing* its predicted state at time ``t_p`` from now
+    (``lambda = 0``). The gate's dynamics are unknown to the controller: a gate predictor
+    (``predictor="mlp"`` learns them online; ``"oracle"`` knows them; ``"constant_velocity"``)
+    supplies the predicted gate states. ``SwingingGates-v0`` has three gates 4 m apart; the
+    MPC always targets the next gate not yet crossed.
+
+    World frame: x forward (towards the gates), y left, z up, metres and seconds.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``, mapped affinely (:func:`action_to_decision`):
+
+    | index | meaning | min | max | unit |
+    | --- | --- | --- | --- | --- |
+    | 0 | ``lambda = (a0 + 1) / 2``, hybrid-cost weight (1 follow, 0 pass) | 0 | 1 | - |
+    | 1 | ``t_p = (a1 + 1) / 2 * T_p``, passing time from now | 0 | ``T_p`` = 1 | s |
+
+    Out-of-range actions are clipped (``info["action_clipped"] = True``); a NaN or infinite
+    action raises ``ValueError``. With ``cost_mode="standard"`` the action is ignored.
+
+    ## Observation Space
+
+    ``Box(-inf, inf, (20,), float32)``:
+
+    | index | meaning | unit |
+    | --- | --- | --- |
+    | 0-2 | next gate centre minus drone position, ``p^g - p^q`` | m |
+    | 3-5 | gate velocity minus drone velocity | m/s |
+    | 6-9 | gate quaternion minus drone quaternion (w, x, y, z) | - |
+    | 10-12 | drone position ``p^q`` | m |
+    | 13-15 | drone velocity ``v^q`` | m/s |
+    | 16-19 | drone attitude quaternion (w, x, y, z), body to world | - |
+
+    Indices 0-9 are the paper's ``o_t = x^g_t - x^q_t``.
+
+    ## Rewards
+
+    Per step: ``-time_cost_per_step`` (0.01); when a gate plane is crossed with traversal
+    error ``e < success_radius_m`` (0.4 m): ``+pass_bonus * (1 - e / success_radius_m)``
+    (up to 10); a crossing with a larger error (a miss): ``-miss_penalty`` (5); leaving the
+    flight box or a non-finite state (a crash): ``-crash_penalty`` (10). The terms are in
+    ``info["reward_terms"]``.
+
+    ## Starting State
+
+    Drone at ``drone_start_m`` = [-5, 0, 1.5] m, at rest and level. Each gate's angle
+    ``theta ~ U[-pi/4, pi/4]`` rad and rate ``theta' ~ U[-pi/20, pi/20]`` rad/s from the
+    env's ``np_random``. ``reset(options=...)`` accepts ``start_position_m`` ([x, y, z]),
+    ``axial_distance_m`` (start this far in front of the first gate plane, at the default y, z),
+    ``gate_theta_rad`` and ``gate_theta_dot_radps`` (a number, or one per gate). With
+    ``predictor_warmup_s > 0`` the gates swing that long from the drawn initial condition
+    while the predictor watches, then the drone starts.
+
+    ## Episode End
+
+    Terminated when the drone crosses the last gate's plane, when it leaves the flight box
+    (``z < 0``, ``z > 8``, ``|y| > 5``, more than 10 m behind its start or 6 m past the last
+    gate), when its state is not finite, or (``terminate_on_miss=True``) at the first miss.
+    Truncated after ``max_episode_steps = 250`` steps (5 s) by the registered time limit.
+
+    ## Info
+
+    ``traversal_error_m``, ``success`` and ``traversal_time_s`` of the gate crossed during
+    this step (NaN / False otherwise) and ``crossed_gate`` (its index, -1 if none);
+    ``gate_index`` (next gate), ``gate_errors_m`` and ``gate_times_s`` (per gate, NaN until
+    crossed), ``gates_passed``; ``mpc_ok``, ``mpc_status``, ``mpc_solve_time_s``,
+    ``mpc_failures`` (this episode); ``lambda`` and ``t_p_s`` applied, ``action_clipped``;
+    ``crash``; ``reward_terms``; ``time_s``.
+
+    ## Arguments
+
+    Every field of :class:`hympc_env.EnvConfig` is a keyword argument; unknown names raise::
+
+        gym.make("SwingingGate-v0", predictor="oracle", thrust_factor=0.8, render_mode="rgb_array")
+
+    ## Planning API
+
+    ``env.unwrapped.plan(lambdas, passing_times_s)`` solves the MPC from the current state for
+    a batch of decisions and returns their predicted trajectories and ``R(Gamma)``
+    (:class:`PlanResult`) without advancing time.
+
+    ## Version History
+
+    Any change to the dynamics, observation, reward or episode end bumps the id (``-v1``).
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self, render_mode: str | None = None, config: EnvConfig | None = None, **kwargs: Any
+    ) -> None:
+        super().__init__()
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        self.render_mode = render_mode
+        self.cfg = make_config(config, **kwargs)
+        cfg = self.cfg
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
+        self.sim = QuadrotorSimulator(
+            cfg.gravity_mps2,
+            cfg.dt_s,
+            cfg.sim_substeps,
+            cfg.thrust_min_mps2,
+            cfg.thrust_max_mps2,
+            cfg.body_rate_max_radps,
+            cfg.thrust_factor,
+        )
+        self.pendulums = [
+            Pendulum(pivot, cfg.gate_arm_length_m, cfg.gate_damping_per_s, cfg.gravity_mps2)
+            for pivot in cfg.gate_pivots()
+        ]
+        self.mpc = MPCSolver(cfg)
+        self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
+        self.reward_params = TrajectoryRewardParams(
+            cfg.reward_spread_per_s2, cfg.reward_success_radius_m, cfg.reward_failure_penalty
+        )
+        self.n_predict = max(cfg.horizon_steps, cfg.prediction_steps)
+        self._u_hover = hover_input(cfg.gravity_mps2)
+        self._drone: np.ndarray | None = None
+        self._prediction_cache: tuple[int, np.ndarray] | None = None
+        self.total_mpc_failures = 0
+
+    # --- construction helpers --------------------------------------------------------------------
+    def _make_predictor(self, index: int) -> GatePredictor:
+        cfg = self.cfg
+        if cfg.predictor == "oracle":
+            return OraclePredictor(self.pendulums[index], cfg.dt_s, cfg.sim_substeps)
+        if cfg.predictor == "constant_velocity":
+            return ConstantVelocityPredictor(cfg.dt_s)
+        predictor = MLPPredictor(
+            cfg.dt_s,
+            hidden=cfg.predictor_hidden,
+            lr=cfg.predictor_lr,
+            updates_per_step=cfg.predictor_updates_per_step,
+            replay=cfg.predictor_replay,
+            seed=cfg.predictor_seed + index,
+        )
+        if cfg.predictor_path is not None:
+            predictor.load(_indexed_path(cfg.predictor_path, index, cfg.n_gates))
+        return predictor
+
+    def save_predictor(self, path: str) -> list[str]:
+        """Save the mlp predictor(s) (one file per gate, ``name.gK.pt`` for several gates)."""
+        if self.cfg.predictor != "mlp":
+            raise ValueError(f"predictor {self.cfg.predictor!r} has nothing to save; use 'mlp'")
+        paths = []
+        for i, predictor in enumerate(self.predictors):
+            target = _indexed_path(path, i, self.cfg.n_gates)
+            predictor.save(target)
+            paths.append(target)
+        return paths
+
+    # --- decisions -----------------------------------------------------------------------------------
+    def action_to_decision(self, action: np.ndarray) -> tuple[float, float]:
+        """``(lambda, t_p)`` of an action in [-1, 1]^2."""
+        return action_to_decision(action, self.cfg.prediction_horizon_s)
+
+    def decision_to_action(self, lam: float, passing_time_s: float) -> np.ndarray:
+        """Action in [-1, 1]^2 of ``(lambda, t_p)``."""
+        return decision_to_action(lam, passing_time_s, self.cfg.prediction_horizon_s)
+
+    def passing_time_grid(self, step_s: float | None = None) -> np.ndarray:
+        """The t_p candidates ``0, step, ..., T_p`` (default step ``dt_s``: 51 values)."""
+        step = self.cfg.dt_s if step_s is None else step_s
+        n = int(round(self.cfg.prediction_horizon_s / step))
+        return step * np.arange(n + 1)
+
+    # --- Gymnasium API -------------------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        cfg = self.cfg
+        options = dict(options or {})
+        known = {"start_position_m", "axial_distance_m", "gate_theta_rad", "gate_theta_dot_radps"}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; known: {sorted(known)}")
+        n = cfg.n_gates
+        theta = self.np_random.uniform(-cfg.gate_theta_max_rad, cfg.gate_theta_max_rad, size=n)
+        rate = self.np_random.uniform(
+            -cfg.gate_theta_dot_max_radps, cfg.gate_theta_dot_max_radps, size=n
+        )
+        if "gate_theta_rad" in options:
+            theta = _per_gate(options["gate_theta_rad"], n, "gate_theta_rad")
+        if "gate_theta_dot_radps" in options:
+            rate = _per_gate(options["gate_theta_dot_radps"], n, "gate_theta_dot_radps")
+        self._theta, self._theta_dot = theta, rate
+        gates = self.gate_states()
+        for predictor, g in zip(self.predictors, gates, strict=True):
+            predictor.reset(g)
+        for _ in range(int(round(cfg.predictor_warmup_s / cfg.dt_s))):
+            self._advance_gates()
+
+        start = np.asarray(cfg.drone_start_m, dtype=np.float64)
+        if "start_position_m" in options:
+            start = np.asarray(options["start_position_m"], dtype=np.float64).reshape(3)
+        if "axial_distance_m" in options:
+            start = start.copy()
+            start[0] = cfg.gate_pivots()[0][0] - float(options["axial_distance_m"])
+        if not np.all(np.isfinite(start)):
+            raise ValueError(f"start position must be finite, got {start}")
+        self._start = start
+        self._drone = hover_state(start)
+        self._plan: tuple[np.ndarray, np.ndarray] | None = None
+        self._last_solution: MPCSolution | None = None
+        self._prediction_cache = None
+        self.gate_index = 0
+        self.steps = 0
+        self.time_s = 0.0
+        self.mpc_failures = 0
+        self.gate_errors_m = np.full(n, np.nan)
+        self.gate_times_s = np.full(n, np.nan)
+        self.gate_success = np.zeros(n, dtype=bool)
+        self.history: dict[str, list] = {"drone": [self._drone.copy()], "gates": [gates.copy()]}
+        self._last_decision = (np.nan, np.nan)
+        self._done = False
+        return self._observation(), self._info_base()
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._drone is None:
+            raise RuntimeError("call reset() before step()")
+        if self._terminated:
+            raise RuntimeError("the episode has ended; call reset()")
+        raw = np.asarray(action, dtype=np.float64)
+        if raw.shape not in ((2,), (1, 2)):
+            raise ValueError(f"action must have shape (2,), got {raw.shape}: {action!r}")
+        raw = raw.reshape(2)
+        if not np.all(np.isfinite(raw)):
+            raise ValueError(f"action must be finite, got {raw.tolist()} (NaN or infinite entry)")
+        clipped = bool(np.any(np.abs(raw) > 1.0))
+        lam, t_p = self.action_to_decision(raw)
+        return self._step_decision(lam, t_p, clipped)
+
+    def step_decision(
+        self, lam: float, passing_time_s: float
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """:meth:`step` with ``(lambda, t_p)`` in natural units (validated like an action)."""
+        return self.step(self.decision_to_action(lam, passing_time_s))
+
+    # --- internals -------------------------------------------------------------------------------------
+    @property
+    def _terminated(self) -> bool:
+        return getattr(self, "_done", False)
+
+    def gate_states(self) -> np.ndarray:
+        """Current states (n_gates, 10) of all gates."""
+        return np.stack(
+            [
+                gate_state(p, t, w)
+                for p, t, w in zip(self.pendulums, self._theta, self._theta_dot, strict=True)
+            ]
+        )
+
+    def _advance_gates(self) -> np.ndarray:
+        cfg = self.cfg
+        for i, pendulum in enumerate(self.pendulums):
+            self._theta[i], self._theta_dot[i] = pendulum.step(
+                self._theta[i], self._theta_dot[i], cfg.dt_s, cfg.sim_substeps
+            )
+        gates = self.gate_states()
+        for predictor, g in zip(self.predictors, gates, strict=True):
+            predictor.observe(g)
+        self._prediction_cache = None
+        return gates
+
+    def target_state(self, index: int | None = None) -> np.ndarray:
+        """x_target: ``target_behind_gate_m`` behind gate ``index`` at its rest height, at rest, level."""
+        i = min(self.gate_index if index is None else index, self.cfg.n_gates - 1)
+        rest = rest_state(self.pendulums[i])
+        return hover_state(rest[:3] + self.cfg.target_behind_gate_m * GATE_NORMAL)
+
+    def gate_prediction(self) -> np.ndarray:
+        """Predicted states (max(H, P)+1, 10) of the next gate from now (cached per step)."""
+        i = min(self.gate_index, self.cfg.n_gates - 1)
+        key = (i, self.steps)
+        if self._prediction_cache is None or self._prediction_cache[0] != key:
+            self._prediction_cache = (key, self.predictors[i].predict(self.n_predict))
+        return self._prediction_cache[1]
+
+    def cost_terms(self, lambdas: np.ndarray, passing_times_s: np.ndarray) -> CostTerms:
+        """MPC cost numbers for B decisions from the current state (hybrid or standard)."""
+        lambdas = np.asarray(lambdas, dtype=np.float64).reshape(-1)
+        prediction = self.gate_prediction()
+        if self.cfg.cost_mode == "standard":
+            return standard_cost_terms(self.cfg, prediction, batch=lambdas.size)
+        gate_now = self.gate_states()[min(self.gate_index, self.cfg.n_gates - 1)]
+        return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, gate_now, prediction)
+
+    def _solve(self, terms: CostTerms, index: int, guess) -> MPCSolution:
+        return self.mpc.solve(
+            self._drone,
+            terms.reference[index],
+            terms.weight[index],
+            self.target_state(),
+            terms.terminal_weight[index],
+            guess=guess,
+        )
+
+    def _shifted_plan(self):
+        return None if self._plan is None else MPCSolver.shift(*self._plan)
+
+    def plan(self, lambdas: Any, passing_times_s: Any) -> PlanResult:
+        """Solve the MPC for B decisions from the current state without advancing time.
+
+        ``lambdas`` and ``passing_times_s`` broadcast to (B,) (natural units, clipped to their
+        ranges). Candidates are solved in order of (lambda, t_p), each warm-started from its
+        neighbour's solution (the first from the shifted current plan); results come back
+        in the order given. Scored with ``R(Gamma)`` against the predicted gate trajectory.
+        """
+        if self._drone is None:
+            raise RuntimeError("call reset() before plan()")
+        lam, t_p = np.broadcast_arrays(
+            np.asarray(lambdas, dtype=np.float64), np.asarray(passing_times_s, dtype=np.float64)
+        )
+        lam = np.clip(lam.reshape(-1), 0.0, 1.0)
+        t_p = np.clip(t_p.reshape(-1), 0.0, self.cfg.prediction_horizon_s)
+        if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(t_p))):
+            raise ValueError("plan() needs finite lambdas and passing times")
+        batch = lam.size
+        terms = self.cost_terms(lam, t_p)
+        horizon = self.cfg.horizon_steps
+        states = np.empty((batch, horizon + 1, 10))
+        inputs = np.empty((batch, horizon, 4))
+        ok = np.zeros(batch, dtype=bool)
+        times = np.zeros(batch)
+        guess = self._shifted_plan()
+        for index in np.lexsort((t_p, lam)):
+            solution = self._solve(terms, index, guess)
+            states[index], inputs[index] = solution.states, solution.inputs
+            ok[index], times[index] = solution.ok, solution.solve_time_s
+            if solution.ok:
+                guess = (solution.states, solution.inputs)
+        prediction = self.gate_prediction()[: horizon + 1]
+        reward, crossed, error = trajectory_reward(
+            states, prediction, t_p, self.cfg.dt_s, self.reward_params
+        )
+        return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
+
+    def _step_decision(
+        self, lam: float, t_p: float, clipped: bool
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        cfg = self.cfg
+        terms = self.cost_terms(np.array([lam]), np.array([t_p]))
+        solution = self._solve(terms, 0, self._shifted_plan())
+        if solution.ok:
+            self._plan = (solution.states, solution.inputs)
+            u = solution.inputs[0]
+        else:
+            self.mpc_failures += 1
+            self.total_mpc_failures += 1
+            shifted = self._shifted_plan()
+            self._plan = shifted
+            u = self._u_hover if shifted is None else shifted[1][0]
+        self._last_solution = solution
+        self._last_decision = (lam, t_p)
+
+        drone_before = self._drone
+        gates_before = self.gate_states()
+        drone_after = self.sim.step(drone_before, u)
+        gates_after = self._advance_gates()
+        self.steps += 1
+        self.time_s = self.steps * cfg.dt_s
+        self.history["drone"].append(drone_after.copy())
+        self.history["gates"].append(gates_after.copy())
+
+        terms_r = {"time": -cfg.time_cost_per_step, "pass": 0.0, "miss": 0.0, "crash": 0.0}
+        crossed_gate, error, success, crossing_time = -1, np.nan, False, np.nan
+        finite = bool(np.all(np.isfinite(drone_after)))
+        terminated = False
+        if finite and self.gate_index < cfg.n_gates:
+            i = self.gate_index
+            crossing = find_crossings(
+                np.stack([drone_before[:3], drone_after[:3]]),
+                np.stack([gates_before[i, :3], gates_after[i, :3]]),
+                cfg.dt_s,
+            )
+            if bool(crossing.crossed):
+                crossed_gate, error = i, float(crossing.error_m)
+                crossing_time = (self.steps - 1) * cfg.dt_s + float(crossing.time_s)
+                success = error < cfg.success_radius_m
+                self.gate_errors_m[i], self.gate_times_s[i] = error, crossing_time
+                self.gate_success[i] = success
+                if success:
+                    terms_r["pass"] = cfg.pass_bonus * (1.0 - error / cfg.success_radius_m)
+                else:
+                    terms_r["miss"] = -cfg.miss_penalty
+                self.gate_index += 1
+                if self.gate_index >= cfg.n_gates or (cfg.terminate_on_miss and not success):
+                    terminated = True
+        self._drone = drone_after if finite else drone_before
+        crash = not finite or self._out_of_box(drone_after)
+        if crash:
+            terms_r["crash"] = -cfg.crash_penalty
+            terminated = True
+        self._done = terminated
+        reward = float(sum(terms_r.values()))
+        info = self._info_base()
+        info.update(
+            crossed_gate=crossed_gate,
+            traversal_error_m=error,
+            success=bool(success),
+            traversal_time_s=crossing_time,
+            crossed_inside_opening=bool(
+                crossed_gate >= 0
+                and point_in_opening(
+                    crossing.point_m, gates_after[crossed_gate], cfg.gate_width_m, cfg.gate_height_m
+                )
+            ),
+            mpc_ok=solution.ok,
+            mpc_status=solution.status,
+            mpc_solve_time_s=solution.solve_time_s,
+            mpc_iterations=solution.iterations,
+            action_clipped=clipped,
+            crash=bool(crash),
+            reward_terms=terms_r,
+        )
+        return self._observation(), reward, terminated, False, info
+
+    def _out_of_box(self, x: np.ndarray) -> bool:
+        cfg = self.cfg
+        last_gate_x = cfg.gate_pivots()[-1][0]
+        return bool(
+            x[2] < cfg.box_z_min_m
+            or x[2] > cfg.box_z_max_m
+            or abs(x[1]) > cfg.box_y_abs_max_m
+            or x[0] < self._start[0] - cfg.box_behind_start_m
+            or x[0] > last_gate_x + cfg.box_past_last_gate_m
+        )
+
+    def _observation(self) -> np.ndarray:
+        gate = self.gate_states()[min(self.gate_index, self.cfg.n_gates - 1)]
+        return np.concatenate([gate - self._drone, self._drone]).astype(np.float32)
+
+    def _info_base(self) -> dict[str, Any]:
+        lam, t_p = self._last_decision
+        return {
+            "time_s": self.time_s,
+            "gate_index": self.gate_index,
+            "gates_passed": int(self.gate_success.sum()),
+            "gate_errors_m": self.gate_errors_m.copy(),
+            "gate_times_s": self.gate_times_s.copy(),
+            "mpc_failures": self.mpc_failures,
+            "lambda": lam,
+            "t_p_s": t_p,
+        }
+
+    # --- rendering ---------------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        if self._drone is None:
+            raise RuntimeError("call reset() before render()")
+        from hympc_env.rendering import render_frame
+
+        return render_frame(self)
+
+    def close(self) -> None:
+        from hympc_env import rendering
+
+        rendering.close(self)
+        super().close()
+
+
+def _per_gate(value: Any, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.size == 1:
+        arr = np.full(n, arr[0])
+    if arr.size != n or not np.all(np.isfinite(arr)):
+        raise ValueError(f"reset option {name!r} needs one finite number or {n}, got {value!r}")
+    return arr
+
+
+def _indexed_path(path: str, index: int, n_gates: int) -> str:
+    if n_gates == 1:
+        return str(path)
+    stem, dot, ext = str(path).rpartition(".")
+    return f"{stem}.g{index}.{ext}" if dot else f"{path}.g{index}"
+
+
+class SwingingGatesEnv(SwingingGateEnv):
+    """Three swinging gates 4 m apart (``SwingingGates-v0``); see :class:`SwingingGateEnv`.
+
+    Same contract as the single-gate env with ``n_gates=3``: the observation's relative part
+    refers to the next gate not yet crossed, and every gate is scored (a miss does not end
+    the flight unless ``terminate_on_miss=True``).
+    """
+
+    def __init__(
+        self, render_mode: str | None = None, config: EnvConfig | None = None, **kwargs: Any
+    ):
+        kwargs.setdefault("n_gates", 3)
+        super().__init__(render_mode=render_mode, config=config, **kwargs)
+
+
+__all__ = [
+    "PlanResult",
+    "SwingingGateEnv",
+    "SwingingGatesEnv",
+    "action_to_decision",
+    "decision_to_action",
+]

@@ -1,0 +1,216 @@
+"""The CasADi MPC of SPEC section 4: one compiled NLP whose parameters carry every decision.
+
+Multiple shooting over ``H`` steps of ``d`` with the RK4 model of :mod:`hympc_env.quadrotor`,
+decision variables ordered by stage ``[x_0, u_0, x_1, u_1, ..., x_H]`` (what fatrop's
+structure detection needs), the initial state as an equality constraint, and box bounds on
+the inputs. The objective is the diagonal quadratic of :mod:`hympc_env.mpc_cost`:
+
+    J = s * ( sum_{k<H} (u_k - u_hover)^T Q_u (u_k - u_hover)
+            + sum_{k=1..H} (x_k - r_k)^T diag(W_k) (x_k - r_k)
+            + (x_H - x_target)^T diag(w_H) (x_H - x_target) )
+
+with the scale ``s = mpc_objective_scale``. Parameters: ``x0`` (10), ``r`` (H x 10),
+``W`` (H x 10), ``x_target`` (10), ``w_H`` (10). One solver is built per env and reused for
+every policy, every candidate and every step.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from hympc_env.config import EnvConfig
+from hympc_env.quadrotor import INPUT_DIM, STATE_DIM, casadi_dynamics, hover_input
+
+
+@dataclass(frozen=True)
+class MPCSolution:
+    """One MPC solve.
+
+    states: (H+1, 10) predicted drone states at ``0, d, ..., H d``.
+    inputs: (H, 4) planned inputs; ``inputs[0]`` is applied.
+    ok: whether the solver reported success.
+    status: the solver's return status text.
+    solve_time_s: wall time of the solve (s).
+    iterations: solver iterations (-1 if unknown).
+    """
+
+    states: np.ndarray
+    inputs: np.ndarray
+    ok: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+
+
+class MPCSolver:
+    """The SPEC's MPC with a choice of CasADi back-end (``'fatrop'`` or ``'ipopt'``)."""
+
+    def __init__(self, cfg: EnvConfig, solver: str | None = None, **solver_options: float) -> None:
+        self.cfg = cfg
+        self.kind = solver or cfg.mpc_solver
+        self.horizon = cfg.horizon_steps
+        nx, nu, horizon = STATE_DIM, INPUT_DIM, self.horizon
+        _, step = casadi_dynamics(cfg.gravity_mps2, cfg.dt_s, substeps=1)
+        self.u_hover = hover_input(cfg.gravity_mps2)
+        self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
+        self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
+
+        xs = [ca.MX.sym(f"x{k}", nx) for k in range(horizon + 1)]
+        us = [ca.MX.sym(f"u{k}", nu) for k in range(horizon)]
+        p_x0 = ca.MX.sym("x0", nx)
+        p_ref = ca.MX.sym("ref", nx, horizon)
+        p_w = ca.MX.sym("w", nx, horizon)
+        p_target = ca.MX.sym("target", nx)
+        p_wt = ca.MX.sym("w_target", nx)
+        q_u = ca.DM(np.asarray(cfg.q_input))
+
+        objective = 0
+        constraints = [xs[0] - p_x0]
+        for k in range(horizon):
+            du = us[k] - ca.DM(self.u_hover)
+            objective += ca.dot(q_u * du, du)
+            constraints.append(xs[k + 1] - step(xs[k], us[k]))
+            dx = xs[k + 1] - p_ref[:, k]
+            objective += ca.dot(p_w[:, k] * dx, dx)
+        dx_t = xs[horizon] - p_target
+        objective += ca.dot(p_wt * dx_t, dx_t)
+        objective *= cfg.mpc_objective_scale
+
+        variables = []
+        for k in range(horizon):
+            variables += [xs[k], us[k]]
+        variables.append(xs[horizon])
+        nlp = {
+            "x": ca.vertcat(*variables),
+            "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_w), p_target, p_wt),
+            "f": objective,
+            "g": ca.vertcat(*constraints),
+        }
+        self.n_var = nlp["x"].numel()
+        self.n_eq = nlp["g"].numel()
+        self._solver = ca.nlpsol("hympc_mpc", self.kind, nlp, self._options(solver_options))
+
+        # Variable bounds: inputs boxed, states free.
+        lbx = np.full(self.n_var, -np.inf)
+        ubx = np.full(self.n_var, np.inf)
+        stride = nx + nu
+        for k in range(horizon):
+            lbx[k * stride + nx : (k + 1) * stride] = self.u_low
+            ubx[k * stride + nx : (k + 1) * stride] = self.u_high
+        self._lbx, self._ubx = lbx, ubx
+        self._zeros_g = np.zeros(self.n_eq)
+        self._stride = stride
+
+    def _options(self, overrides: dict) -> dict:
+        cfg = self.cfg
+        if self.kind == "fatrop":
+            fatrop = {
+                "print_level": 0,
+                "tol": 1e-6,
+                "mu_init": 1e-4,
+                "bound_push": 1e-6,
+                "bound_frac": 1e-6,
+                "max_iter": cfg.mpc_max_iter,
+            }
+            fatrop.update(overrides)
+            return {
+                "print_time": False,
+                "expand": True,
+                "structure_detection": "auto",
+                "equality": [True] * self.n_eq_estimate(),
+                "fatrop": fatrop,
+                "debug": False,
+            }
+        if self.kind == "ipopt":
+            ipopt = {
+                "print_level": 0,
+                "sb": "yes",
+                "tol": 1e-6,
+                "max_iter": cfg.mpc_max_iter,
+            }
+            ipopt.update(overrides)
+            return {"print_time": False, "expand": True, "ipopt": ipopt}
+        raise ValueError(f"unknown MPC solver {self.kind!r}; choose 'fatrop' or 'ipopt'")
+
+    def n_eq_estimate(self) -> int:
+        return STATE_DIM * (self.horizon + 1)
+
+    # ------------------------------------------------------------------------------------------
+    def pack(self, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """Stage-ordered decision vector from (H+1, 10) states and (H, 4) inputs."""
+        z = np.empty(self.n_var)
+        nx = STATE_DIM
+        for k in range(self.horizon):
+            z[k * self._stride : k * self._stride + nx] = states[k]
+            z[k * self._stride + nx : (k + 1) * self._stride] = inputs[k]
+        z[self.horizon * self._stride :] = states[self.horizon]
+        return z
+
+    def unpack(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inverse of :meth:`pack`."""
+        nx = STATE_DIM
+        body = z[: self.horizon * self._stride].reshape(self.horizon, self._stride)
+        states = np.vstack([body[:, :nx], z[self.horizon * self._stride :][None]])
+        return states, body[:, nx:].copy()
+
+    def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hover in place: every state ``x0``, every input hover."""
+        states = np.tile(np.asarray(x0, dtype=np.float64), (self.horizon + 1, 1))
+        inputs = np.tile(self.u_hover, (self.horizon, 1))
+        return states, inputs
+
+    @staticmethod
+    def shift(states: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The plan one step later: drop the first stage, repeat the last."""
+        return (
+            np.vstack([states[1:], states[-1:]]),
+            np.vstack([inputs[1:], inputs[-1:]]),
+        )
+
+    def solve(
+        self,
+        x0: np.ndarray,
+        reference: np.ndarray,
+        weight: np.ndarray,
+        target: np.ndarray,
+        terminal_weight: np.ndarray,
+        guess: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> MPCSolution:
+        """Solve from state ``x0`` with per-step ``reference``/``weight`` (H, 10), terminal
+        ``target`` and ``terminal_weight`` (10,). ``guess`` warm-starts the primal variables
+        (states (H+1, 10), inputs (H, 4)); by default hover in place."""
+        x0 = np.asarray(x0, dtype=np.float64)
+        if guess is None:
+            guess = self.initial_guess(x0)
+        states0, inputs0 = guess
+        states0 = np.array(states0, dtype=np.float64, copy=True)
+        states0[0] = x0
+        z0 = self.pack(states0, np.clip(inputs0, self.u_low, self.u_high))
+        params = np.concatenate(
+            [
+                x0,
+                np.asarray(reference, dtype=np.float64).reshape(-1),
+                np.asarray(weight, dtype=np.float64).reshape(-1),
+                np.asarray(target, dtype=np.float64),
+                np.asarray(terminal_weight, dtype=np.float64),
+            ]
+        )
+        start = time.perf_counter()
+        try:
+            out = self._solver(
+                x0=z0, p=params, lbx=self._lbx, ubx=self._ubx, lbg=self._zeros_g, ubg=self._zeros_g
+            )
+            stats = self._solver.stats()
+            z = np.asarray(out["x"]).reshape(-1)
+            ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(z)))
+            status = str(stats.get("return_status", "unknown"))
+            iterations = int(stats.get("iter_count", -1))
+        except RuntimeError as exc:  # CasADi raises on hard numerical failures
+            z, ok, status, iterations = z0, False, f"error: {exc}", -1
+        elapsed = time.perf_counter() - start
+        states, inputs = self.unpack(z)
+        return MPCSolution(states, inputs, ok, status, elapsed, iterations)

@@ -1,0 +1,277 @@
+"""Gate predictors (SPEC section 5): observe gate states as they happen, predict the future.
+
+Every predictor has the same interface: :meth:`GatePredictor.reset` at the start of an
+episode with the first observed gate state, :meth:`GatePredictor.observe` for each new state
+(one ``dt`` after the previous), and :meth:`GatePredictor.predict` returning the predicted
+gate states at ``0, dt, ..., n dt`` (row 0 is the current observation).
+
+- :class:`MLPPredictor` (hyMPC): ``f_w(x_{t-d}, x_t) -> x_{t+d}``, two hidden layers of ELU
+  units trained online (Adam) on the one-step error each time a state arrives, rolled out
+  recursively. It predicts the normalised increment ``x_{t+d} - x_t``; input and output
+  normalisers are running statistics. Its weights, normalisers and replay memory persist
+  across episodes (the gate's physics stay the same) and can be saved and loaded.
+- :class:`OraclePredictor` (high-MPC, known dynamics): integrates the true pendulum.
+- :class:`ConstantVelocityPredictor`: position moves with the current velocity, orientation fixed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from hympc_env.gate import Pendulum
+
+
+class GatePredictor(Protocol):
+    """What the env needs from a gate predictor."""
+
+    def reset(self, gate_state: np.ndarray) -> None:
+        """Start a new episode at the observed ``gate_state`` (10,)."""
+
+    def observe(self, gate_state: np.ndarray) -> None:
+        """A new gate state arrived, ``dt`` after the previous one."""
+
+    def predict(self, n_steps: int) -> np.ndarray:
+        """Predicted states (n_steps + 1, 10) at ``0, dt, ..., n_steps dt`` from now."""
+
+
+def _normalize_quat(states: np.ndarray) -> np.ndarray:
+    q = states[..., 6:10]
+    states[..., 6:10] = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
+    return states
+
+
+class ConstantVelocityPredictor:
+    """Naive extrapolation: ``p(t) = p_0 + v_0 t``, velocity and orientation held."""
+
+    def __init__(self, dt: float) -> None:
+        self.dt = dt
+        self._current: np.ndarray | None = None
+
+    def reset(self, gate_state: np.ndarray) -> None:
+        self._current = np.array(gate_state, dtype=np.float64)
+
+    def observe(self, gate_state: np.ndarray) -> None:
+        self._current = np.array(gate_state, dtype=np.float64)
+
+    def predict(self, n_steps: int) -> np.ndarray:
+        assert self._current is not None, "call reset() first"
+        times = self.dt * np.arange(n_steps + 1)
+        out = np.tile(self._current, (n_steps + 1, 1))
+        out[:, 0:3] += times[:, None] * self._current[3:6]
+        return out
+
+
+class OraclePredictor:
+    """Known dynamics: recovers (theta, theta') from the observed state and integrates the
+    true pendulum with the simulator's integrator."""
+
+    def __init__(self, pendulum: Pendulum, dt: float, substeps: int) -> None:
+        self.pendulum = pendulum
+        self.dt = dt
+        self.substeps = substeps
+        self._current: np.ndarray | None = None
+
+    def reset(self, gate_state: np.ndarray) -> None:
+        self._current = np.array(gate_state, dtype=np.float64)
+
+    def observe(self, gate_state: np.ndarray) -> None:
+        self._current = np.array(gate_state, dtype=np.float64)
+
+    def predict(self, n_steps: int) -> np.ndarray:
+        assert self._current is not None, "call reset() first"
+        theta, theta_dot = self.pendulum.angle_from_state(self._current)
+        out = self.pendulum.rollout(theta, theta_dot, self.dt, n_steps, self.substeps)
+        out[0] = self._current
+        return out
+
+
+class _RunningNormalizer:
+    """Running mean and standard deviation (Welford), with a floor on the std."""
+
+    def __init__(self, size: int, std_floor: float) -> None:
+        self.count = 0
+        self.mean = np.zeros(size)
+        self.m2 = np.zeros(size)
+        self.std_floor = std_floor
+
+    def update(self, value: np.ndarray) -> None:
+        self.count += 1
+        delta = value - self.mean
+        self.mean += delta / self.count
+        self.m2 += delta * (value - self.mean)
+
+    @property
+    def std(self) -> np.ndarray:
+        var = self.m2 / max(self.count - 1, 1)
+        return np.maximum(np.sqrt(var), self.std_floor)
+
+    def state(self) -> dict:
+        return {"count": self.count, "mean": self.mean.copy(), "m2": self.m2.copy()}
+
+    def load(self, state: dict) -> None:
+        self.count = int(state["count"])
+        self.mean = np.asarray(state["mean"], dtype=np.float64).copy()
+        self.m2 = np.asarray(state["m2"], dtype=np.float64).copy()
+
+
+class MLPPredictor:
+    """Online-learned gate model ``f_w(x_{t-d}, x_t) -> x_{t+d}`` (SPEC section 5).
+
+    Args:
+        dt: time between observations (s).
+        hidden: width of the two hidden ELU layers.
+        lr: Adam learning rate.
+        updates_per_step: gradient steps per observed state.
+        replay: past transitions mixed into each gradient step with the newest one.
+        seed: seeds the network initialisation and replay sampling (deterministic).
+        memory: size of the replay memory (transitions).
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        hidden: int = 256,
+        lr: float = 1e-3,
+        updates_per_step: int = 1,
+        replay: int = 32,
+        seed: int = 0,
+        memory: int = 20000,
+    ) -> None:
+        import torch
+
+        self._torch = torch
+        self.dt = dt
+        self.updates_per_step = updates_per_step
+        self.replay = replay
+        self.memory = memory
+        generator = torch.Generator().manual_seed(seed)
+        self.net = torch.nn.Sequential(
+            torch.nn.Linear(20, hidden),
+            torch.nn.ELU(),
+            torch.nn.Linear(hidden, hidden),
+            torch.nn.ELU(),
+            torch.nn.Linear(hidden, 10),
+        ).double()
+        with torch.no_grad():
+            for layer in self.net:
+                if isinstance(layer, torch.nn.Linear):
+                    bound = 1.0 / np.sqrt(layer.in_features)
+                    layer.weight.uniform_(-bound, bound, generator=generator)
+                    layer.bias.uniform_(-bound, bound, generator=generator)
+                    if layer.out_features == 10:
+                        layer.weight.mul_(0.1)
+                        layer.bias.zero_()
+        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=lr)
+        self.rng = np.random.default_rng(seed)
+        self.in_norm = _RunningNormalizer(20, std_floor=1e-3)
+        self.out_norm = _RunningNormalizer(10, std_floor=1e-4)
+        self._inputs: list[np.ndarray] = []
+        self._targets: list[np.ndarray] = []
+        self._previous: np.ndarray | None = None
+        self._current: np.ndarray | None = None
+        self.updates = 0
+        self._sync_numpy()
+
+    # --- episode interface ----------------------------------------------------------------------
+    def reset(self, gate_state: np.ndarray) -> None:
+        self._previous = None
+        self._current = np.array(gate_state, dtype=np.float64)
+
+    def observe(self, gate_state: np.ndarray) -> None:
+        new = np.array(gate_state, dtype=np.float64)
+        if self._previous is not None and self._current is not None:
+            self._learn(np.concatenate([self._previous, self._current]), new - self._current)
+        self._previous, self._current = self._current, new
+
+    def predict(self, n_steps: int) -> np.ndarray:
+        assert self._current is not None, "call reset() first"
+        out = np.empty((n_steps + 1, 10))
+        out[0] = self._current
+        previous = self._previous if self._previous is not None else self._current
+        current = self._current
+        for k in range(n_steps):
+            nxt = current + self._increment(np.concatenate([previous, current]))
+            _normalize_quat(nxt)
+            out[k + 1] = nxt
+            previous, current = current, nxt
+        return out
+
+    # --- learning ---------------------------------------------------------------------------------
+    def _learn(self, inputs: np.ndarray, target: np.ndarray) -> None:
+        torch = self._torch
+        self.in_norm.update(inputs)
+        self.out_norm.update(target)
+        self._inputs.append(inputs)
+        self._targets.append(target)
+        if len(self._inputs) > self.memory:
+            del self._inputs[0], self._targets[0]
+        n = len(self._inputs)
+        for _ in range(self.updates_per_step):
+            extra = self.rng.integers(0, n, size=min(self.replay, n - 1)) if n > 1 else []
+            idx = np.concatenate([[n - 1], np.asarray(extra, dtype=int)]).astype(int)
+            x = (np.stack([self._inputs[i] for i in idx]) - self.in_norm.mean) / self.in_norm.std
+            y = (np.stack([self._targets[i] for i in idx]) - self.out_norm.mean) / self.out_norm.std
+            loss = torch.mean((self.net(torch.from_numpy(x)) - torch.from_numpy(y)) ** 2)
+            self.optimizer.zero_grad()
+            loss.backward()
+            self.optimizer.step()
+            self.updates += 1
+        self._sync_numpy()
+
+    def _sync_numpy(self) -> None:
+        """Copy the weights and normalisers for the fast numpy roll-out."""
+        layers = [m for m in self.net if isinstance(m, self._torch.nn.Linear)]
+        self._weights = [
+            (m.weight.detach().numpy().copy(), m.bias.detach().numpy().copy()) for m in layers
+        ]
+        self._in_mean, self._in_std = self.in_norm.mean.copy(), self.in_norm.std
+        self._out_mean, self._out_std = self.out_norm.mean.copy(), self.out_norm.std
+
+    def _increment(self, inputs: np.ndarray) -> np.ndarray:
+        h = (inputs - self._in_mean) / self._in_std
+        for i, (w, b) in enumerate(self._weights):
+            h = w @ h + b
+            if i < len(self._weights) - 1:
+                h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))
+        return h * self._out_std + self._out_mean
+
+    # --- persistence --------------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        return {
+            "net": self.net.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "in_norm": self.in_norm.state(),
+            "out_norm": self.out_norm.state(),
+            "inputs": np.asarray(self._inputs),
+            "targets": np.asarray(self._targets),
+            "rng": self.rng.bit_generator.state,
+            "updates": self.updates,
+            "dt": self.dt,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        if abs(float(state["dt"]) - self.dt) > 1e-12:
+            raise ValueError(f"predictor was trained with dt={state['dt']}, env uses dt={self.dt}")
+        self.net.load_state_dict(state["net"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.in_norm.load(state["in_norm"])
+        self.out_norm.load(state["out_norm"])
+        self._inputs = list(np.asarray(state["inputs"]).reshape(-1, 20))
+        self._targets = list(np.asarray(state["targets"]).reshape(-1, 10))
+        self.rng.bit_generator.state = state["rng"]
+        self.updates = int(state["updates"])
+        self._sync_numpy()
+
+    def save(self, path: str | Path) -> None:
+        """Write weights, normalisers, optimiser and replay memory to ``path``."""
+        self._torch.save(self.state_dict(), str(path))
+
+    def load(self, path: str | Path) -> None:
+        """Load what :meth:`save` wrote; a missing file raises ``FileNotFoundError``."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"gate predictor checkpoint not found: {path}")
+        self.load_state_dict(self._torch.load(str(path), weights_only=False))
