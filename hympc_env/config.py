@@ -11,6 +11,7 @@ import dataclasses
 import math
 import typing
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 PredictorKind = Literal["mlp", "oracle", "constant_velocity"]
@@ -232,9 +233,7 @@ def _validate(cfg: EnvConfig) -> None:
     ]
     for name in positive:
         if not getattr(cfg, name) > 0:
-            raise ConfigError(
-                f"environment argument {name!r} must be > 0, got {getattr(cfg, name)!r}"
-            )
+            raise ConfigError(f"environment argument {name!r} must be > 0, got {getattr(cfg, name)!r}")
     if not 0 < cfg.thrust_min_mps2 < cfg.thrust_max_mps2:
         raise ConfigError("need 0 < thrust_min_mps2 < thrust_max_mps2")
     if cfg.thrust_factor * cfg.thrust_max_mps2 <= cfg.thrust_min_mps2:
@@ -266,9 +265,7 @@ def _type_ok(value: Any, hint: Any) -> bool:
             return False
         if len(args) == 2 and args[1] is Ellipsis:
             return all(_type_ok(v, args[0]) for v in value)
-        return len(value) == len(args) and all(
-            _type_ok(v, a) for v, a in zip(value, args, strict=True)
-        )
+        return len(value) == len(args) and all(_type_ok(v, a) for v, a in zip(value, args, strict=True))
     if hint is float:
         return isinstance(value, float | int) and not isinstance(value, bool)
     if hint is int:
@@ -280,9 +277,34 @@ def _type_ok(value: Any, hint: Any) -> bool:
     return isinstance(value, hint)
 
 
+def load_env_config(path: str | Path, section: str = "env") -> EnvConfig:
+    """Read the ``section`` mapping of a YAML file into an :class:`EnvConfig`.
+
+    Errors name the file and the key: ``configs/x.yaml: env.thrust_factr: unknown key``.
+    """
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping")
+    values = data.get(section, {}) or {}
+    if not isinstance(values, dict):
+        raise ConfigError(f"{path}: {section!r} must be a mapping")
+    for key in values:
+        if key not in _FIELDS:
+            raise ConfigError(f"{path}: {section}.{key}: unknown key (see hympc_env.EnvConfig)")
+    try:
+        return make_config(**values)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {section}: {exc}") from None
+
+
 def config_fields() -> dict[str, dataclasses.Field]:
     """The fields of :class:`EnvConfig` by name (for docs and the trainer's config loader)."""
     return dict(_FIELDS)
 
 
-__all__ = ["ConfigError", "EnvConfig", "make_config", "config_fields"]
+__all__ = ["ConfigError", "EnvConfig", "make_config", "config_fields", "load_env_config"]

@@ -37,10 +37,7 @@ class Pendulum:
 
     def acceleration(self, theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:
         """theta'' (rad/s^2)."""
-        return (
-            -(self.gravity_mps2 / self.arm_length_m) * np.sin(theta)
-            - self.damping_per_s * theta_dot
-        )
+        return -(self.gravity_mps2 / self.arm_length_m) * np.sin(theta) - self.damping_per_s * theta_dot
 
     def step(
         self, theta: np.ndarray, theta_dot: np.ndarray, dt: float, substeps: int
@@ -58,9 +55,7 @@ class Pendulum:
             om = om + (h / 6.0) * (k1o + 2 * k2o + 2 * k3o + k4o)
         return th, om
 
-    def rollout(
-        self, theta: float, theta_dot: float, dt: float, n_steps: int, substeps: int
-    ) -> np.ndarray:
+    def rollout(self, theta: float, theta_dot: float, dt: float, n_steps: int, substeps: int) -> np.ndarray:
         """Gate states at ``0, dt, ..., n_steps * dt`` from (theta, theta_dot): (n_steps+1, 10)."""
         thetas = np.empty(n_steps + 1)
         rates = np.empty(n_steps + 1)

@@ -224,9 +224,7 @@ class MLPPredictor:
     def _sync_numpy(self) -> None:
         """Copy the weights and normalisers for the fast numpy roll-out."""
         layers = [m for m in self.net if isinstance(m, self._torch.nn.Linear)]
-        self._weights = [
-            (m.weight.detach().numpy().copy(), m.bias.detach().numpy().copy()) for m in layers
-        ]
+        self._weights = [(m.weight.detach().numpy().copy(), m.bias.detach().numpy().copy()) for m in layers]
         self._in_mean, self._in_std = self.in_norm.mean.copy(), self.in_norm.std
         self._out_mean, self._out_std = self.out_norm.mean.copy(), self.out_norm.std
 

@@ -129,9 +129,7 @@ class QuadrotorSimulator:
         self.dt = dt
         self.substeps = substeps
         self.u_low = np.array([thrust_min, -body_rate_max, -body_rate_max, -body_rate_max])
-        self.u_high = np.array(
-            [thrust_factor * thrust_max, body_rate_max, body_rate_max, body_rate_max]
-        )
+        self.u_high = np.array([thrust_factor * thrust_max, body_rate_max, body_rate_max, body_rate_max])
 
     def clip_input(self, u: np.ndarray) -> np.ndarray:
         """Input actually applied by the simulated motors."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,9 +21,13 @@ from hympc_env.predictors import (
 )
 from hympc_env.quadrotor import QuadrotorSimulator, hover_input, hover_state
 from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
+from hympc_env.timing import WallTime
 from hympc_env.traversal import find_crossings
 
 OBS_DIM = 20
+OBS_BOUND = np.array([1e3] * 6 + [2.0] * 4 + [1e3] * 6 + [1.0] * 4, dtype=np.float32)
+"""Observation bounds: positions (m) and velocities (m/s) +-1000 (the flight box ends the
+episode long before), quaternion differences +-2, the drone's quaternion +-1."""
 
 
 def action_to_decision(action: np.ndarray, prediction_horizon_s: float) -> tuple[float, float]:
@@ -31,9 +36,7 @@ def action_to_decision(action: np.ndarray, prediction_horizon_s: float) -> tuple
     return float(0.5 * (a[0] + 1.0)), float(0.5 * (a[1] + 1.0) * prediction_horizon_s)
 
 
-def decision_to_action(
-    lam: float, passing_time_s: float, prediction_horizon_s: float
-) -> np.ndarray:
+def decision_to_action(lam: float, passing_time_s: float, prediction_horizon_s: float) -> np.ndarray:
     """Inverse of :func:`action_to_decision` (float32 action, clipped to [-1, 1])."""
     a = np.array([2.0 * lam - 1.0, 2.0 * passing_time_s / prediction_horizon_s - 1.0])
     return np.clip(a, -1.0, 1.0).astype(np.float32)
@@ -96,16 +99,16 @@ class SwingingGateEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(-inf, inf, (20,), float32)``:
+    ``Box(-OBS_BOUND, OBS_BOUND, (20,), float32)``:
 
-    | index | meaning | unit |
-    | --- | --- | --- |
-    | 0-2 | next gate centre minus drone position, ``p^g - p^q`` | m |
-    | 3-5 | gate velocity minus drone velocity | m/s |
-    | 6-9 | gate quaternion minus drone quaternion (w, x, y, z) | - |
-    | 10-12 | drone position ``p^q`` | m |
-    | 13-15 | drone velocity ``v^q`` | m/s |
-    | 16-19 | drone attitude quaternion (w, x, y, z), body to world | - |
+    | index | meaning | min | max | unit |
+    | --- | --- | --- | --- | --- |
+    | 0-2 | next gate centre minus drone position, ``p^g - p^q`` | -1000 | 1000 | m |
+    | 3-5 | gate velocity minus drone velocity | -1000 | 1000 | m/s |
+    | 6-9 | gate quaternion minus drone quaternion (w, x, y, z) | -2 | 2 | - |
+    | 10-12 | drone position ``p^q`` | -1000 | 1000 | m |
+    | 13-15 | drone velocity ``v^q`` | -1000 | 1000 | m/s |
+    | 16-19 | drone attitude quaternion (w, x, y, z), body to world | -1 | 1 | - |
 
     Indices 0-9 are the paper's ``o_t = x^g_t - x^q_t``.
 
@@ -127,6 +130,12 @@ class SwingingGateEnv(gym.Env):
     ``predictor_warmup_s > 0`` the gates swing that long from the drawn initial condition
     while the predictor watches, then the drone starts.
 
+    The mlp predictor learns online and keeps what it learned across episodes when
+    ``reset()`` is called without a seed (or with ``options={"keep_predictor": True}``);
+    ``reset(seed=...)`` returns it to its state at construction, so that the same seed gives
+    the same episode (Gymnasium's contract). Seed once, then reset without a seed, to let
+    it learn over many episodes.
+
     ## Episode End
 
     Terminated when the drone crosses the last gate's plane, when it leaves the flight box
@@ -136,12 +145,16 @@ class SwingingGateEnv(gym.Env):
 
     ## Info
 
-    ``traversal_error_m``, ``success`` and ``traversal_time_s`` of the gate crossed during
-    this step (NaN / False otherwise) and ``crossed_gate`` (its index, -1 if none);
-    ``gate_index`` (next gate), ``gate_errors_m`` and ``gate_times_s`` (per gate, NaN until
-    crossed), ``gates_passed``; ``mpc_ok``, ``mpc_status``, ``mpc_solve_time_s``,
-    ``mpc_failures`` (this episode); ``lambda`` and ``t_p_s`` applied, ``action_clipped``;
-    ``crash``; ``reward_terms``; ``time_s``.
+    Every step: ``crossed_gate`` (index of the gate crossed during this step, -1 if none),
+    ``gate_index`` (next gate), ``gates_passed``, ``gate_errors_m`` and ``gate_times_s``
+    (per gate; ``inf`` until crossed, so ``error < success_radius_m`` is the success test),
+    ``mpc_ok``, ``mpc_status``, ``mpc_solve_time_s`` (a :class:`~hympc_env.timing.WallTime`:
+    wall times compare equal to each other so that determinism checks ignore them),
+    ``mpc_iterations``, ``mpc_failures`` (this episode), ``lambda`` and ``t_p_s`` applied
+    (natural units), ``action_clipped``, ``crash``, ``reward_terms`` (``time``, ``pass``,
+    ``miss``, ``crash``) and ``time_s``. On the step a gate is crossed, also
+    ``traversal_error_m``, ``success``, ``traversal_time_s`` (from the episode start) and
+    ``crossed_inside_opening``.
 
     ## Arguments
 
@@ -174,7 +187,7 @@ class SwingingGateEnv(gym.Env):
         self.cfg = make_config(config, **kwargs)
         cfg = self.cfg
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
         self.sim = QuadrotorSimulator(
             cfg.gravity_mps2,
             cfg.dt_s,
@@ -190,6 +203,9 @@ class SwingingGateEnv(gym.Env):
         ]
         self.mpc = MPCSolver(cfg)
         self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
+        self._predictor_initial = [
+            copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
+        ]
         self.reward_params = TrajectoryRewardParams(
             cfg.reward_spread_per_s2, cfg.reward_success_radius_m, cfg.reward_failure_penalty
         )
@@ -217,6 +233,12 @@ class SwingingGateEnv(gym.Env):
         if cfg.predictor_path is not None:
             predictor.load(_indexed_path(cfg.predictor_path, index, cfg.n_gates))
         return predictor
+
+    def reset_predictors(self) -> None:
+        """Return learned predictors to their state at construction (initial or loaded)."""
+        for predictor, initial in zip(self.predictors, self._predictor_initial, strict=True):
+            if initial is not None:
+                predictor.load_state_dict(copy.deepcopy(initial))
 
     def save_predictor(self, path: str) -> list[str]:
         """Save the mlp predictor(s) (one file per gate, ``name.gK.pt`` for several gates)."""
@@ -251,15 +273,21 @@ class SwingingGateEnv(gym.Env):
         super().reset(seed=seed)
         cfg = self.cfg
         options = dict(options or {})
-        known = {"start_position_m", "axial_distance_m", "gate_theta_rad", "gate_theta_dot_radps"}
+        known = {
+            "start_position_m",
+            "axial_distance_m",
+            "gate_theta_rad",
+            "gate_theta_dot_radps",
+            "keep_predictor",
+        }
         unknown = sorted(set(options) - known)
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}; known: {sorted(known)}")
+        if seed is not None and not options.get("keep_predictor", False):
+            self.reset_predictors()
         n = cfg.n_gates
         theta = self.np_random.uniform(-cfg.gate_theta_max_rad, cfg.gate_theta_max_rad, size=n)
-        rate = self.np_random.uniform(
-            -cfg.gate_theta_dot_max_radps, cfg.gate_theta_dot_max_radps, size=n
-        )
+        rate = self.np_random.uniform(-cfg.gate_theta_dot_max_radps, cfg.gate_theta_dot_max_radps, size=n)
         if "gate_theta_rad" in options:
             theta = _per_gate(options["gate_theta_rad"], n, "gate_theta_rad")
         if "gate_theta_dot_radps" in options:
@@ -288,11 +316,11 @@ class SwingingGateEnv(gym.Env):
         self.steps = 0
         self.time_s = 0.0
         self.mpc_failures = 0
-        self.gate_errors_m = np.full(n, np.nan)
-        self.gate_times_s = np.full(n, np.nan)
+        self.gate_errors_m = np.full(n, np.inf)
+        self.gate_times_s = np.full(n, np.inf)
         self.gate_success = np.zeros(n, dtype=bool)
         self.history: dict[str, list] = {"drone": [self._drone.copy()], "gates": [gates.copy()]}
-        self._last_decision = (np.nan, np.nan)
+        self._last_decision = (np.nan, np.nan)  # for rendering only
         self._done = False
         return self._observation(), self._info_base()
 
@@ -411,9 +439,7 @@ class SwingingGateEnv(gym.Env):
             if solution.ok:
                 guess = (solution.states, solution.inputs)
         prediction = self.gate_prediction()[: horizon + 1]
-        reward, crossed, error = trajectory_reward(
-            states, prediction, t_p, self.cfg.dt_s, self.reward_params
-        )
+        reward, crossed, error = trajectory_reward(states, prediction, t_p, self.cfg.dt_s, self.reward_params)
         return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
 
     def _step_decision(
@@ -444,7 +470,7 @@ class SwingingGateEnv(gym.Env):
         self.history["gates"].append(gates_after.copy())
 
         terms_r = {"time": -cfg.time_cost_per_step, "pass": 0.0, "miss": 0.0, "crash": 0.0}
-        crossed_gate, error, success, crossing_time = -1, np.nan, False, np.nan
+        crossed_gate, error, success, crossing_time = -1, np.inf, False, np.inf
         finite = bool(np.all(np.isfinite(drone_after)))
         terminated = False
         if finite and self.gate_index < cfg.n_gates:
@@ -477,23 +503,24 @@ class SwingingGateEnv(gym.Env):
         info = self._info_base()
         info.update(
             crossed_gate=crossed_gate,
-            traversal_error_m=error,
-            success=bool(success),
-            traversal_time_s=crossing_time,
-            crossed_inside_opening=bool(
-                crossed_gate >= 0
-                and point_in_opening(
-                    crossing.point_m, gates_after[crossed_gate], cfg.gate_width_m, cfg.gate_height_m
-                )
-            ),
             mpc_ok=solution.ok,
             mpc_status=solution.status,
-            mpc_solve_time_s=solution.solve_time_s,
+            mpc_solve_time_s=WallTime(solution.solve_time_s),
             mpc_iterations=solution.iterations,
             action_clipped=clipped,
             crash=bool(crash),
             reward_terms=terms_r,
+            **{"lambda": lam, "t_p_s": t_p},
         )
+        if crossed_gate >= 0:
+            info.update(
+                traversal_error_m=error,
+                success=bool(success),
+                traversal_time_s=crossing_time,
+                crossed_inside_opening=point_in_opening(
+                    crossing.point_m, gates_after[crossed_gate], cfg.gate_width_m, cfg.gate_height_m
+                ),
+            )
         return self._observation(), reward, terminated, False, info
 
     def _out_of_box(self, x: np.ndarray) -> bool:
@@ -512,7 +539,6 @@ class SwingingGateEnv(gym.Env):
         return np.concatenate([gate - self._drone, self._drone]).astype(np.float32)
 
     def _info_base(self) -> dict[str, Any]:
-        lam, t_p = self._last_decision
         return {
             "time_s": self.time_s,
             "gate_index": self.gate_index,
@@ -520,8 +546,6 @@ class SwingingGateEnv(gym.Env):
             "gate_errors_m": self.gate_errors_m.copy(),
             "gate_times_s": self.gate_times_s.copy(),
             "mpc_failures": self.mpc_failures,
-            "lambda": lam,
-            "t_p_s": t_p,
         }
 
     # --- rendering ---------------------------------------------------------------------------------
@@ -566,9 +590,7 @@ class SwingingGatesEnv(SwingingGateEnv):
     the flight unless ``terminate_on_miss=True``).
     """
 
-    def __init__(
-        self, render_mode: str | None = None, config: EnvConfig | None = None, **kwargs: Any
-    ):
+    def __init__(self, render_mode: str | None = None, config: EnvConfig | None = None, **kwargs: Any):
         kwargs.setdefault("n_gates", 3)
         super().__init__(render_mode=render_mode, config=config, **kwargs)
 

@@ -1,0 +1,105 @@
+"""Flight sanity check: ``lambda = 0`` and the best ``t_p`` from the planning API at every step.
+
+This is the high-MPC behaviour (pure passing, passing time searched on the grid) and checks
+that the env, the MPC, the predictor and ``R(Gamma)`` fit together: with the oracle predictor
+the drone should pass the gate (traversal error < 0.4 m) in at least 9 of 10 seeded episodes.
+
+    python -m hympc_env --episodes 10 --predictor oracle
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """Outcome of one flight; errors and times per gate (inf if a gate was not crossed)."""
+
+    seed: int
+    gate_errors_m: np.ndarray
+    gate_times_s: np.ndarray
+    success: bool
+    crash: bool
+    steps: int
+    mpc_failures: int
+    wall_s: float
+
+
+def fly_best_passing_time(
+    env: gym.Env, seed: int, lam: float = 0.0, grid_step_s: float | None = None
+) -> FlightResult:
+    """Fly one episode choosing, at every step, the ``t_p`` with the highest ``R(Gamma)``."""
+    core = env.unwrapped
+    grid = core.passing_time_grid(grid_step_s)
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    steps, info = 0, {}
+    while True:
+        result = core.plan(lam, grid)
+        best = result.best()
+        _, _, terminated, truncated, info = env.step(
+            core.decision_to_action(lam, result.passing_times_s[best])
+        )
+        steps += 1
+        if terminated or truncated:
+            break
+    errors = np.asarray(info["gate_errors_m"], dtype=float)
+    radius = core.cfg.success_radius_m
+    return FlightResult(
+        seed=seed,
+        gate_errors_m=errors,
+        gate_times_s=np.asarray(info["gate_times_s"], dtype=float),
+        success=bool(np.all(errors < radius)),
+        crash=bool(info.get("crash", False)),
+        steps=steps,
+        mpc_failures=int(info["mpc_failures"]),
+        wall_s=time.perf_counter() - start,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m hympc_env", description=__doc__.split("\n")[0])
+    parser.add_argument("--episodes", type=int, default=1, help="number of seeded episodes")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--predictor", default="oracle", choices=["oracle", "mlp", "constant_velocity"])
+    parser.add_argument("--env-id", default="SwingingGate-v0")
+    parser.add_argument("--lam", type=float, default=0.0, help="lambda (0 = pure passing)")
+    parser.add_argument(
+        "--grid-step", type=float, default=None, help="t_p grid step in s (default: dt = 0.02)"
+    )
+    parser.add_argument("--min-success", type=int, default=None, help="exit 1 if fewer episodes succeed")
+    args = parser.parse_args(argv)
+
+    import hympc_env  # noqa: F401  (registers the envs)
+
+    env_kwargs: dict[str, Any] = {"predictor": args.predictor}
+    env = gym.make(args.env_id, **env_kwargs)
+    results = []
+    print(f"{'seed':>4} {'error_m':>8} {'time_s':>7} {'success':>7} {'steps':>5} {'wall_s':>6}")
+    for k in range(args.episodes):
+        res = fly_best_passing_time(env, args.seed + k, lam=args.lam, grid_step_s=args.grid_step)
+        results.append(res)
+        errors = " ".join(f"{e:.3f}" for e in res.gate_errors_m)
+        times = " ".join(f"{t:.2f}" for t in res.gate_times_s)
+        print(
+            f"{res.seed:>4} {errors:>8} {times:>7} {str(res.success):>7} {res.steps:>5} {res.wall_s:>6.1f}",
+            flush=True,
+        )
+    env.close()
+    n_ok = sum(r.success for r in results)
+    all_errors = np.concatenate([r.gate_errors_m for r in results])
+    print(
+        f"passed {n_ok}/{len(results)}; traversal errors (m): "
+        + ", ".join(f"{e:.3f}" for e in all_errors)
+        + f"; mean {np.mean(all_errors):.3f} m"
+    )
+    if args.min_success is not None and n_ok < args.min_success:
+        return 1
+    return 0
