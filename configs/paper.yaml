@@ -48,6 +48,7 @@ env:
   predictor_replay: 32
   predictor_warmup_s: 0.0
   predictor_seed: 0
+  torch_threads: 1
   predictor_path: null
   reward_spread_per_s2: 10.0
   reward_success_radius_m: 0.3

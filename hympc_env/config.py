@@ -137,6 +137,10 @@ class EnvConfig:
     (the gate's initial condition is the one at the end of the warm-up)."""
     predictor_seed: int = 0
     """Seed of the mlp predictor's initial weights and replay sampling (gate k uses seed + k)."""
+    torch_threads: int | None = 1
+    """Intra-op threads torch may use in this process (set at env construction). The
+    predictor's small network runs fastest on one; more threads only contend. None leaves
+    torch's setting alone."""
     predictor_path: str | None = None
     """Load mlp predictor weights from this file at construction."""
 

@@ -3,14 +3,14 @@
 :func:`render_frame` returns the current state of the (unwrapped) env as an RGB ``uint8``
 array of shape ``(480, 640, 3)`` (``FRAME_HEIGHT_PX`` x ``FRAME_WIDTH_PX``). Each frame shows:
 
-* the drone at ``env._drone[:3]`` as a cross of two arms (body x and body y axes, each reaching
+* the drone at ``env.drone_state[:3]`` as a cross of two arms (body x and body y axes, each reaching
   ``cfg.arm_length_m`` from the centre to a rotor on both sides), rotated by the drone's
-  quaternion ``env._drone[6:10]`` (w, x, y, z; body to world), plus a short thrust axis
+  quaternion ``env.drone_state[6:10]`` (w, x, y, z; body to world), plus a short thrust axis
   (body z);
 * the path the drone has flown so far (``env.history["drone"]``);
 * every gate opening as a closed rectangle (:func:`hympc_env.gate.opening_corners`), the gate
   still to be passed highlighted, and the pendulum arm from each pivot to its gate centre;
-* the MPC's planned drone trajectory of the last step (``env._plan[0][:, :3]``), if any;
+* the MPC's planned drone trajectory of the last step (``env.planned_states[:, :3]``), if any;
 * the predicted path of the next gate's centre (``env.gate_prediction()[:, :3]``) while a gate
   is still ahead;
 * the MPC's terminal target ``env.target_state()[:3]``;
@@ -224,7 +224,7 @@ def _set_line(artist: Any, points: np.ndarray | None) -> None:
 
 
 def _title(env: Any) -> str:
-    lam, t_p = env._last_decision
+    lam, t_p = env.last_decision
     n_gates = env.cfg.n_gates
     gate = f"gate {env.gate_index + 1}/{n_gates}" if env.gate_index < n_gates else "all gates crossed"
     return f"t = {env.time_s:4.2f} s    lambda = {lam:.2f}    t_p = {t_p:.2f} s    {gate}"
@@ -254,12 +254,12 @@ def render_frame(env: Any) -> np.ndarray:
     path = np.asarray(env.history["drone"])[:, :3]
     _set_line(cache.path, path)
     _set_line(cache.shadow, path * np.array([1.0, 1.0, 0.0]) + np.array([0.0, 0.0, cache.limits[2][0]]))
-    drone = np.asarray(env._drone[:3], dtype=np.float64)
+    drone = np.asarray(env.drone_state[:3], dtype=np.float64)
     _set_line(cache.drop, np.array([drone, [drone[0], drone[1], cache.limits[2][0]]]))
-    plan = getattr(env, "_plan", None)
-    _set_line(cache.plan, None if plan is None else np.asarray(plan[0])[:, :3])
+    plan = env.planned_states
+    _set_line(cache.plan, None if plan is None else plan[:, :3])
     _set_line(cache.target, np.asarray(env.target_state())[:3])
-    for artist, segment in zip(cache.drone, drone_segments(env._drone, cfg.arm_length_m), strict=True):
+    for artist, segment in zip(cache.drone, drone_segments(env.drone_state, cfg.arm_length_m), strict=True):
         _set_line(artist, segment)
     cache.title.set_text(_title(env))
 

@@ -222,6 +222,10 @@ class SwingingGateEnv(gym.Env):
             return OraclePredictor(self.pendulums[index], cfg.dt_s, cfg.sim_substeps)
         if cfg.predictor == "constant_velocity":
             return ConstantVelocityPredictor(cfg.dt_s)
+        if cfg.torch_threads is not None:
+            import torch
+
+            torch.set_num_threads(cfg.torch_threads)
         predictor = MLPPredictor(
             cfg.dt_s,
             hidden=cfg.predictor_hidden,
@@ -344,6 +348,24 @@ class SwingingGateEnv(gym.Env):
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """:meth:`step` with ``(lambda, t_p)`` in natural units (validated like an action)."""
         return self.step(self.decision_to_action(lam, passing_time_s))
+
+    # --- read-only views (for rendering, logging and tests) ---
+    @property
+    def drone_state(self) -> np.ndarray:
+        """Current drone state [p, v, q] (10,), a copy."""
+        if self._drone is None:
+            raise RuntimeError("call reset() first")
+        return self._drone.copy()
+
+    @property
+    def planned_states(self) -> np.ndarray | None:
+        """Predicted drone states (H+1, 10) of the plan applied last, or None."""
+        return None if getattr(self, "_plan", None) is None else self._plan[0].copy()
+
+    @property
+    def last_decision(self) -> tuple[float, float]:
+        """``(lambda, t_p)`` applied at the last step (NaN before the first step)."""
+        return getattr(self, "_last_decision", (np.nan, np.nan))
 
     # --- internals -------------------------------------------------------------------------------------
     @property
