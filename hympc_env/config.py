@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
+import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
+
+import numpy as np
 
 PredictorKind = Literal["mlp", "oracle", "constant_velocity"]
 CostMode = Literal["hybrid", "standard"]
@@ -181,6 +185,7 @@ class EnvConfig:
 
 
 _FIELDS = {f.name: f for f in dataclasses.fields(EnvConfig)}
+_UNION_TYPES = (typing.Union, types.UnionType)
 _HINTS = typing.get_type_hints(EnvConfig)
 
 
@@ -198,13 +203,27 @@ def make_config(base: EnvConfig | None = None, **kwargs: Any) -> EnvConfig:
 
 
 def _coerce(name: str, value: Any) -> Any:
-    """Convert YAML/CLI-friendly values (lists, ints for floats) to the field's type."""
+    """Convert YAML/CLI-friendly values (lists, ints or numpy scalars for floats) to the
+    field's type; anything else is left for validation to reject."""
     hint = _HINTS[name]
     origin = typing.get_origin(hint)
-    if origin is tuple and isinstance(value, list | tuple):
-        return tuple(value)
-    if hint is float and isinstance(value, int) and not isinstance(value, bool):
+    if origin is tuple and isinstance(value, list | tuple | np.ndarray):
+        args = typing.get_args(hint)
+        return tuple(_to_number(v, float in args) for v in value)
+    wants_float = hint is float or (origin in _UNION_TYPES and float in typing.get_args(hint))
+    wants_int = hint is int or (origin in _UNION_TYPES and int in typing.get_args(hint))
+    if wants_float or wants_int:
+        return _to_number(value, wants_float)
+    return value
+
+
+def _to_number(value: Any, as_float: bool) -> Any:
+    if isinstance(value, bool | np.bool_):
+        return value
+    if as_float and isinstance(value, numbers.Real):
         return float(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
     return value
 
 
@@ -213,6 +232,9 @@ def _validate(cfg: EnvConfig) -> None:
         value = getattr(cfg, name)
         if not _type_ok(value, hint):
             raise ConfigError(f"environment argument {name!r} must be {hint}, got {value!r}")
+        numbers_in = value if isinstance(value, tuple) else (value,)
+        if any(isinstance(v, float) and not math.isfinite(v) for v in numbers_in):
+            raise ConfigError(f"environment argument {name!r} must be finite, got {value!r}")
     positive = [
         "dt_s",
         "gravity_mps2",
@@ -253,13 +275,15 @@ def _validate(cfg: EnvConfig) -> None:
     for name in ("predictor_updates_per_step", "predictor_replay", "predictor_warmup_s"):
         if getattr(cfg, name) < 0:
             raise ConfigError(f"environment argument {name!r} must be >= 0")
+    if cfg.torch_threads is not None and cfg.torch_threads < 1:
+        raise ConfigError("environment argument 'torch_threads' must be >= 1 or None")
 
 
 def _type_ok(value: Any, hint: Any) -> bool:
     origin = typing.get_origin(hint)
     if origin is Literal:
         return value in typing.get_args(hint)
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+    if origin in _UNION_TYPES:
         return any(_type_ok(value, arg) for arg in typing.get_args(hint))
     if hint is type(None):
         return value is None

@@ -200,6 +200,10 @@ class MPCSolver:
             ]
         )
         start = time.perf_counter()
+        if not (np.all(np.isfinite(params)) and np.all(np.isfinite(z0))):
+            # fatrop does not return on NaN parameters: never call it with them.
+            states, inputs = self.unpack(z0)
+            return MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
         try:
             out = self._solver(
                 x0=z0, p=params, lbx=self._lbx, ubx=self._ubx, lbg=self._zeros_g, ubg=self._zeros_g

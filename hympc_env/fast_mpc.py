@@ -1,0 +1,588 @@
+"""A fast solver for the MPC of SPEC section 4: box-constrained iLQR compiled with numba.
+
+It solves exactly the problem of :mod:`hympc_env.mpc` (same RK4 model with one stage per
+step, same objective from :mod:`hympc_env.mpc_cost`, same input bounds) by single shooting:
+
+    min_u  sum_{k<H} (u_k - u_hover)^T Q_u (u_k - u_hover)
+         + sum_{k=1..H} (x_k - r_k)^T diag(W_k) (x_k - r_k) + (x_H - x_T)^T diag(w_H) (x_H - x_T)
+    s.t.   x_{k+1} = F(x_k, u_k),  u_low <= u_k <= u_high
+
+Each iteration linearises the RK4 step exactly (analytic Jacobians, checked against CasADi in
+the tests), runs a Riccati backward pass whose per-stage input step is a 4-dimensional box QP
+solved by projected Newton (Tassa, Mansard and Todorov, "Control-limited differential dynamic
+programming", ICRA 2014), and a forward roll-out with a backtracking line search on the true
+nonlinear cost. The cost is quadratic in x and u, so the only approximation is the dynamics'
+curvature (Gauss-Newton); the iterate converges to a stationary point of the same NLP that the
+CasADi solver finds (the problem is non-convex: both can land in different local minima).
+
+:func:`solve_batch` solves many problems (Algorithm 1's candidates) in parallel threads, each
+thread a chain of candidates warm-started from its predecessor.
+
+The numeric model here is a second implementation of :func:`hympc_env.quadrotor.state_derivative`
+for speed; ``tests/test_fast_mpc.py`` checks it and its Jacobians against the CasADi model.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+NX, NU = 10, 4
+
+
+@nb.njit(cache=True)
+def _deriv(x, u, g, out):
+    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+    c, wx, wy, wz = u[0], u[1], u[2], u[3]
+    out[0] = x[3]
+    out[1] = x[4]
+    out[2] = x[5]
+    out[3] = 2.0 * (qw * qy + qx * qz) * c
+    out[4] = 2.0 * (qy * qz - qw * qx) * c
+    out[5] = (qw * qw - qx * qx - qy * qy + qz * qz) * c - g
+    out[6] = 0.5 * (-wx * qx - wy * qy - wz * qz)
+    out[7] = 0.5 * (wx * qw + wz * qy - wy * qz)
+    out[8] = 0.5 * (wy * qw - wz * qx + wx * qz)
+    out[9] = 0.5 * (wz * qw + wy * qx - wx * qy)
+
+
+@nb.njit(cache=True)
+def _deriv_jac(x, u, fx, fu):
+    """Jacobians of the derivative: fx (10, 10), fu (10, 4), overwritten."""
+    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+    c, wx, wy, wz = u[0], u[1], u[2], u[3]
+    fx[:, :] = 0.0
+    fu[:, :] = 0.0
+    fx[0, 3] = 1.0
+    fx[1, 4] = 1.0
+    fx[2, 5] = 1.0
+    c2 = 2.0 * c
+    fx[3, 6], fx[3, 7], fx[3, 8], fx[3, 9] = c2 * qy, c2 * qz, c2 * qw, c2 * qx
+    fx[4, 6], fx[4, 7], fx[4, 8], fx[4, 9] = -c2 * qx, -c2 * qw, c2 * qz, c2 * qy
+    fx[5, 6], fx[5, 7], fx[5, 8], fx[5, 9] = c2 * qw, -c2 * qx, -c2 * qy, c2 * qz
+    fu[3, 0] = 2.0 * (qw * qy + qx * qz)
+    fu[4, 0] = 2.0 * (qy * qz - qw * qx)
+    fu[5, 0] = qw * qw - qx * qx - qy * qy + qz * qz
+    h = 0.5
+    fx[6, 7], fx[6, 8], fx[6, 9] = -h * wx, -h * wy, -h * wz
+    fx[7, 6], fx[7, 8], fx[7, 9] = h * wx, h * wz, -h * wy
+    fx[8, 6], fx[8, 7], fx[8, 9] = h * wy, -h * wz, h * wx
+    fx[9, 6], fx[9, 7], fx[9, 8] = h * wz, h * wy, -h * wx
+    fu[6, 1], fu[6, 2], fu[6, 3] = -h * qx, -h * qy, -h * qz
+    fu[7, 1], fu[7, 2], fu[7, 3] = h * qw, -h * qz, h * qy
+    fu[8, 1], fu[8, 2], fu[8, 3] = h * qz, h * qw, -h * qx
+    fu[9, 1], fu[9, 2], fu[9, 3] = -h * qy, h * qx, h * qw
+
+
+@nb.njit(cache=True)
+def _rk4(x, u, g, dt, out, k1, k2, k3, k4, tmp):
+    _deriv(x, u, g, k1)
+    for i in range(NX):
+        tmp[i] = x[i] + 0.5 * dt * k1[i]
+    _deriv(tmp, u, g, k2)
+    for i in range(NX):
+        tmp[i] = x[i] + 0.5 * dt * k2[i]
+    _deriv(tmp, u, g, k3)
+    for i in range(NX):
+        tmp[i] = x[i] + dt * k3[i]
+    _deriv(tmp, u, g, k4)
+    for i in range(NX):
+        out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@nb.njit(cache=True)
+def _rk4_jac(x, u, g, dt, A, B):
+    """Exact Jacobians A (10, 10), B (10, 4) of one RK4 step at (x, u)."""
+    fx = np.empty((NX, NX))
+    fu = np.empty((NX, NU))
+    kk = np.empty(NX)
+    z = x.copy()
+    dzx = np.eye(NX)  # d z_stage / d x
+    dzu = np.zeros((NX, NU))  # d z_stage / d u
+    kx = np.empty((NX, NX))
+    ku = np.empty((NX, NU))
+    weights = (1.0, 2.0, 2.0, 1.0)
+    steps = (0.5, 0.5, 1.0, 0.0)
+    for i in range(NX):
+        for j in range(NX):
+            A[i, j] = 1.0 if i == j else 0.0
+        for j in range(NU):
+            B[i, j] = 0.0
+    for s in range(4):
+        _deriv(z, u, g, kk)
+        _deriv_jac(z, u, fx, fu)
+        # K = fx @ [dzx | dzu] + [0 | fu]
+        for i in range(NX):
+            for j in range(NX):
+                acc = 0.0
+                for m in range(NX):
+                    acc += fx[i, m] * dzx[m, j]
+                kx[i, j] = acc
+            for j in range(NU):
+                acc = fu[i, j]
+                for m in range(NX):
+                    acc += fx[i, m] * dzu[m, j]
+                ku[i, j] = acc
+        w = weights[s] * dt / 6.0
+        for i in range(NX):
+            for j in range(NX):
+                A[i, j] += w * kx[i, j]
+            for j in range(NU):
+                B[i, j] += w * ku[i, j]
+        a = steps[s] * dt
+        for i in range(NX):
+            z[i] = x[i] + a * kk[i]
+            for j in range(NX):
+                dzx[i, j] = (1.0 if i == j else 0.0) + a * kx[i, j]
+            for j in range(NU):
+                dzu[i, j] = a * ku[i, j]
+
+
+@nb.njit(cache=True)
+def _rollout(x0, U, g, dt, X):
+    k1 = np.empty(NX)
+    k2 = np.empty(NX)
+    k3 = np.empty(NX)
+    k4 = np.empty(NX)
+    tmp = np.empty(NX)
+    X[0, :] = x0
+    for k in range(U.shape[0]):
+        _rk4(X[k], U[k], g, dt, X[k + 1], k1, k2, k3, k4, tmp)
+
+
+@nb.njit(cache=True)
+def _cost(X, U, ref, W, xt, wt, qu, uh):
+    total = 0.0
+    horizon = U.shape[0]
+    for k in range(horizon):
+        for i in range(NU):
+            d = U[k, i] - uh[i]
+            total += qu[i] * d * d
+        for i in range(NX):
+            d = X[k + 1, i] - ref[k, i]
+            total += W[k, i] * d * d
+    for i in range(NX):
+        d = X[horizon, i] - xt[i]
+        total += wt[i] * d * d
+    return total
+
+
+@nb.njit(cache=True)
+def _chol_solve(H, free, rhs, out):
+    """Solve H_ff y = rhs_f on the free set (clamped rows give y = 0); rhs (4, m).
+
+    Returns False if H_ff is not positive definite.
+    """
+    L = np.zeros((NU, NU))
+    for i in range(NU):
+        for j in range(i + 1):
+            if free[i] and free[j]:
+                s = H[i, j]
+            else:
+                s = 1.0 if i == j else 0.0
+            for m in range(j):
+                s -= L[i, m] * L[j, m]
+            if i == j:
+                if s <= 1e-12:
+                    return False
+                L[i, i] = np.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    m_cols = rhs.shape[1]
+    for col in range(m_cols):
+        y = np.empty(NU)
+        for i in range(NU):
+            s = rhs[i, col] if free[i] else 0.0
+            for m in range(i):
+                s -= L[i, m] * y[m]
+            y[i] = s / L[i, i]
+        for i in range(NU - 1, -1, -1):
+            s = y[i]
+            for m in range(i + 1, NU):
+                s -= L[m, i] * out[m, col]
+            out[i, col] = s / L[i, i]
+    return True
+
+
+@nb.njit(cache=True)
+def _box_qp(H, q, lower, upper, x0, x, free):
+    """min 0.5 x'Hx + q'x s.t. lower <= x <= upper (4-dim), projected Newton.
+
+    Writes the solution to ``x`` and the final free set to ``free``; returns success.
+    """
+    for i in range(NU):
+        x[i] = min(max(x0[i], lower[i]), upper[i])
+    grad = np.empty(NU)
+    step = np.empty((NU, 1))
+    rhs = np.empty((NU, 1))
+    trial = np.empty(NU)
+    ok = True
+    for _ in range(30):
+        for i in range(NU):
+            acc = q[i]
+            for j in range(NU):
+                acc += H[i, j] * x[j]
+            grad[i] = acc
+        n_free = 0
+        for i in range(NU):
+            clamped = (x[i] <= lower[i] + 1e-12 and grad[i] > 0.0) or (
+                x[i] >= upper[i] - 1e-12 and grad[i] < 0.0
+            )
+            free[i] = not clamped
+            if free[i]:
+                n_free += 1
+        if n_free == 0:
+            break
+        gnorm = 0.0
+        for i in range(NU):
+            if free[i]:
+                gnorm = max(gnorm, abs(grad[i]))
+        if gnorm < 1e-10:
+            break
+        for i in range(NU):
+            rhs[i, 0] = -grad[i]
+        ok = _chol_solve(H, free, rhs, step)
+        if not ok:
+            return False
+        value = 0.0
+        for i in range(NU):
+            value += q[i] * x[i]
+            for j in range(NU):
+                value += 0.5 * x[i] * H[i, j] * x[j]
+        alpha = 1.0
+        improved = False
+        for _ls in range(20):
+            for i in range(NU):
+                trial[i] = min(max(x[i] + alpha * step[i, 0], lower[i]), upper[i])
+            tv = 0.0
+            for i in range(NU):
+                tv += q[i] * trial[i]
+                for j in range(NU):
+                    tv += 0.5 * trial[i] * H[i, j] * trial[j]
+            expected = 0.0
+            for i in range(NU):
+                expected += grad[i] * (trial[i] - x[i])
+            if tv - value <= 0.1 * expected:
+                improved = True
+                break
+            alpha *= 0.5
+        if not improved:
+            break
+        moved = 0.0
+        for i in range(NU):
+            moved = max(moved, abs(trial[i] - x[i]))
+            x[i] = trial[i]
+        if moved < 1e-12:
+            break
+    # Final free set at the solution.
+    for i in range(NU):
+        acc = q[i]
+        for j in range(NU):
+            acc += H[i, j] * x[j]
+        free[i] = not ((x[i] <= lower[i] + 1e-12 and acc > 0.0) or (x[i] >= upper[i] - 1e-12 and acc < 0.0))
+    return ok
+
+
+@nb.njit(cache=True)
+def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol):
+    """iLQR from the initial inputs ``U`` (H, 4), modified in place with ``X`` (H+1, 10).
+
+    Returns (cost, iterations, converged).
+    """
+    horizon = U.shape[0]
+    for k in range(horizon):
+        for i in range(NU):
+            U[k, i] = min(max(U[k, i], ulo[i]), uhi[i])
+    _rollout(x0, U, g, dt, X)
+    J = _cost(X, U, ref, W, xt, wt, qu, uh)
+    A = np.empty((horizon, NX, NX))
+    B = np.empty((horizon, NX, NU))
+    kff = np.zeros((horizon, NU))
+    Kfb = np.zeros((horizon, NU, NX))
+    Xn = np.empty_like(X)
+    Un = np.empty_like(U)
+    Vx = np.empty(NX)
+    Vxx = np.empty((NX, NX))
+    VA = np.empty((NX, NX))
+    VB = np.empty((NX, NU))
+    Qx = np.empty(NX)
+    Qu = np.empty(NU)
+    Qxx = np.empty((NX, NX))
+    Quu = np.empty((NU, NU))
+    Qux = np.empty((NU, NX))
+    lower = np.empty(NU)
+    upper = np.empty(NU)
+    du = np.empty(NU)
+    free = np.empty(NU, dtype=np.bool_)
+    rhs = np.empty((NU, NX))
+    kfb_k = np.empty((NU, NX))
+    k1 = np.empty(NX)
+    k2 = np.empty(NX)
+    k3 = np.empty(NX)
+    k4 = np.empty(NX)
+    tmp = np.empty(NX)
+    mu = 1e-6
+    converged = False
+    iterations = 0
+    if not np.isfinite(J):
+        return J, 0, False
+    for it in range(max_iter):
+        iterations = it + 1
+        for k in range(horizon):
+            _rk4_jac(X[k], U[k], g, dt, A[k], B[k])
+        backward_ok = False
+        dv1 = 0.0
+        dv2 = 0.0
+        for _attempt in range(12):
+            # terminal value: state cost on x_H plus the terminal target
+            for i in range(NX):
+                Vx[i] = 2.0 * W[horizon - 1, i] * (X[horizon, i] - ref[horizon - 1, i]) + 2.0 * wt[i] * (
+                    X[horizon, i] - xt[i]
+                )
+                for j in range(NX):
+                    Vxx[i, j] = 0.0
+                Vxx[i, i] = 2.0 * (W[horizon - 1, i] + wt[i])
+            dv1 = 0.0
+            dv2 = 0.0
+            backward_ok = True
+            for k in range(horizon - 1, -1, -1):
+                Ak = A[k]
+                Bk = B[k]
+                for i in range(NX):
+                    for j in range(NX):
+                        acc = 0.0
+                        for m in range(NX):
+                            acc += Vxx[i, m] * Ak[m, j]
+                        VA[i, j] = acc
+                    for j in range(NU):
+                        acc = 0.0
+                        for m in range(NX):
+                            acc += Vxx[i, m] * Bk[m, j]
+                        VB[i, j] = acc
+                for i in range(NX):
+                    acc = 0.0
+                    for m in range(NX):
+                        acc += Ak[m, i] * Vx[m]
+                    Qx[i] = acc
+                    for j in range(NX):
+                        acc = 0.0
+                        for m in range(NX):
+                            acc += Ak[m, i] * VA[m, j]
+                        Qxx[i, j] = acc
+                for i in range(NU):
+                    acc = 2.0 * qu[i] * (U[k, i] - uh[i])
+                    for m in range(NX):
+                        acc += Bk[m, i] * Vx[m]
+                    Qu[i] = acc
+                    for j in range(NU):
+                        acc = 0.0
+                        for m in range(NX):
+                            acc += Bk[m, i] * VB[m, j]
+                        Quu[i, j] = acc
+                    Quu[i, i] += 2.0 * qu[i] + mu
+                    for j in range(NX):
+                        acc = 0.0
+                        for m in range(NX):
+                            acc += Bk[m, i] * VA[m, j]
+                        Qux[i, j] = acc
+                for i in range(NU):
+                    lower[i] = ulo[i] - U[k, i]
+                    upper[i] = uhi[i] - U[k, i]
+                if not _box_qp(Quu, Qu, lower, upper, kff[k], du, free):
+                    backward_ok = False
+                    break
+                for i in range(NU):
+                    for j in range(NX):
+                        rhs[i, j] = -Qux[i, j]
+                if not _chol_solve(Quu, free, rhs, kfb_k):
+                    backward_ok = False
+                    break
+                for i in range(NU):
+                    kff[k, i] = du[i]
+                    for j in range(NX):
+                        Kfb[k, i, j] = kfb_k[i, j] if free[i] else 0.0
+                # expected change
+                for i in range(NU):
+                    dv1 += du[i] * Qu[i]
+                    for j in range(NU):
+                        dv2 += 0.5 * du[i] * Quu[i, j] * du[j]
+                # value update: Vx = Qx + K'Quu k + K'Qu + Qux'k ; Vxx = Qxx + K'Quu K + K'Qux + Qux'K
+                Kk = Kfb[k]
+                for i in range(NX):
+                    acc = Qx[i]
+                    for a in range(NU):
+                        quu_k = 0.0
+                        for b in range(NU):
+                            quu_k += Quu[a, b] * du[b]
+                        acc += Kk[a, i] * (quu_k + Qu[a]) + Qux[a, i] * du[a]
+                    Vx[i] = acc
+                for i in range(NX):
+                    for j in range(i, NX):
+                        acc = Qxx[i, j]
+                        for a in range(NU):
+                            quuk_j = 0.0
+                            for b in range(NU):
+                                quuk_j += Quu[a, b] * Kk[b, j]
+                            acc += Kk[a, i] * quuk_j + Kk[a, i] * Qux[a, j] + Qux[a, i] * Kk[a, j]
+                        Vxx[i, j] = acc
+                        Vxx[j, i] = acc
+                if k >= 1:
+                    for i in range(NX):
+                        Vx[i] += 2.0 * W[k - 1, i] * (X[k, i] - ref[k - 1, i])
+                        Vxx[i, i] += 2.0 * W[k - 1, i]
+            if backward_ok:
+                break
+            mu = max(mu * 10.0, 1e-4)
+        if not backward_ok:
+            break
+        # forward pass with backtracking line search
+        alpha = 1.0
+        accepted = False
+        Jn = J
+        for _ls in range(10):
+            Xn[0, :] = x0
+            for k in range(horizon):
+                for i in range(NU):
+                    acc = U[k, i] + alpha * kff[k, i]
+                    for j in range(NX):
+                        acc += Kfb[k, i, j] * (Xn[k, j] - X[k, j])
+                    Un[k, i] = min(max(acc, ulo[i]), uhi[i])
+                _rk4(Xn[k], Un[k], g, dt, Xn[k + 1], k1, k2, k3, k4, tmp)
+            Jn = _cost(Xn, Un, ref, W, xt, wt, qu, uh)
+            expected = -(alpha * dv1 + alpha * alpha * dv2)
+            if np.isfinite(Jn) and (J - Jn) > 1e-4 * max(expected, 0.0) and Jn < J:
+                accepted = True
+                break
+            alpha *= 0.5
+        if accepted:
+            improvement = J - Jn
+            X[:, :] = Xn
+            U[:, :] = Un
+            J = Jn
+            mu = max(mu / 10.0, 1e-9)
+            if improvement <= tol * max(J, 1e-9):
+                converged = True
+                break
+        else:
+            # No descent along the Newton direction: at a (numerical) stationary point if the
+            # predicted decrease is tiny, else regularise more and retry.
+            if -dv1 <= tol * max(J, 1e-9):
+                converged = True
+                break
+            mu = max(mu * 10.0, 1e-4)
+            if mu > 1e8:
+                break
+    return J, iterations, converged
+
+
+@nb.njit(cache=True, parallel=True)
+def _solve_chains(
+    x0, refs, Ws, xt, wts, qu, uh, ulo, uhi, g, dt, U, X, order, n_chains, max_iter, tol, costs, iters, conv
+):
+    n = order.shape[0]
+    per_chain = (n + n_chains - 1) // n_chains
+    for c in nb.prange(n_chains):
+        start = c * per_chain
+        stop = min(n, start + per_chain)
+        for pos in range(start, stop):
+            b = order[pos]
+            if pos > start:
+                prev = order[pos - 1]
+                if conv[prev]:
+                    U[b, :, :] = U[prev]
+            J, it, ok = _solve_one(
+                x0, refs[b], Ws[b], xt, wts[b], qu, uh, ulo, uhi, g, dt, U[b], X[b], max_iter, tol
+            )
+            costs[b] = J
+            iters[b] = it
+            conv[b] = ok
+
+
+def solve_batch(
+    x0: np.ndarray,
+    reference: np.ndarray,
+    weight: np.ndarray,
+    target: np.ndarray,
+    terminal_weight: np.ndarray,
+    inputs_guess: np.ndarray,
+    q_input: np.ndarray,
+    u_hover: np.ndarray,
+    u_low: np.ndarray,
+    u_high: np.ndarray,
+    gravity: float,
+    dt: float,
+    order: np.ndarray | None = None,
+    n_chains: int = 1,
+    max_iter: int = 50,
+    tol: float = 1e-7,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Solve B problems from one initial state ``x0``.
+
+    reference, weight: (B, H, 10); terminal_weight: (B, 10); inputs_guess: (B, H, 4).
+    ``order`` lists the candidates in solving order; they are split into ``n_chains``
+    consecutive chains solved in parallel threads, each candidate warm-started from the
+    solution of its predecessor in the chain (when that one converged) instead of its own
+    guess. Returns ``(states (B, H+1, 10), inputs (B, H, 4), cost (B,), iterations (B,),
+    converged (B,))``; the cost is the unscaled MPC objective.
+    """
+    reference = np.ascontiguousarray(reference, dtype=np.float64)
+    weight = np.ascontiguousarray(weight, dtype=np.float64)
+    batch, horizon = reference.shape[:2]
+    inputs = np.array(np.broadcast_to(inputs_guess, (batch, horizon, NU)), dtype=np.float64)
+    states = np.empty((batch, horizon + 1, NX))
+    wts = np.ascontiguousarray(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64)
+    order = np.arange(batch) if order is None else np.asarray(order, dtype=np.int64)
+    costs = np.empty(batch)
+    iters = np.zeros(batch, dtype=np.int64)
+    conv = np.zeros(batch, dtype=np.bool_)
+    _solve_chains(
+        np.asarray(x0, dtype=np.float64),
+        reference,
+        weight,
+        np.asarray(target, dtype=np.float64),
+        wts,
+        np.asarray(q_input, dtype=np.float64),
+        np.asarray(u_hover, dtype=np.float64),
+        np.asarray(u_low, dtype=np.float64),
+        np.asarray(u_high, dtype=np.float64),
+        float(gravity),
+        float(dt),
+        inputs,
+        states,
+        order,
+        max(1, min(int(n_chains), batch)),
+        int(max_iter),
+        float(tol),
+        costs,
+        iters,
+        conv,
+    )
+    return states, inputs, costs, iters, conv
+
+
+def rk4_jacobians(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobians (A, B) of one RK4 step (exposed for tests)."""
+    A = np.empty((NX, NX))
+    B = np.empty((NX, NU))
+    _rk4_jac(
+        np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64), float(gravity), float(dt), A, B
+    )
+    return A, B
+
+
+def rk4_step(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> np.ndarray:
+    """One RK4 step of this module's model (exposed for tests)."""
+    out = np.empty(NX)
+    _rk4(
+        np.asarray(x, dtype=np.float64),
+        np.asarray(u, dtype=np.float64),
+        float(gravity),
+        float(dt),
+        out,
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+    )
+    return out
