@@ -44,6 +44,31 @@ def machine_info() -> str:
     )
 
 
+def cpu_ticks() -> tuple[int, int] | None:
+    """(steal, total) jiffies of all CPUs from /proc/stat, or None off Linux."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(v) for v in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (fields[7] if len(fields) > 7 else 0), sum(fields)
+
+
+class CpuTimed:
+    """Wrap ``solver.solve`` to also record the process CPU time of each call (ms)."""
+
+    def __init__(self, solver: MPCSolver) -> None:
+        self.inner = solver.solve
+        self.cpu_ms: list[float] = []
+        solver.solve = self  # instance attribute: only this object is affected
+
+    def __call__(self, *args, **kwargs):
+        start = time.process_time()
+        out = self.inner(*args, **kwargs)
+        self.cpu_ms.append(1e3 * (time.process_time() - start))
+        return out
+
+
 def closed_loop(episodes: int, max_steps: int, seed: int) -> dict[str, np.ndarray]:
     """Fly the env with a fixed decision; solve every state with both solvers."""
     env = gym.make("SwingingGate-v0", predictor="oracle")
@@ -51,6 +76,8 @@ def closed_loop(episodes: int, max_steps: int, seed: int) -> dict[str, np.ndarra
     start = time.perf_counter()
     ipopt = MPCSolver(base.cfg, "ipopt")
     ipopt_build_s = time.perf_counter() - start
+    cpu_ours, cpu_ipopt = CpuTimed(base.mpc), CpuTimed(ipopt)
+    ticks0 = cpu_ticks()
     action = base.decision_to_action(LAMBDA, PASSING_TIME_S)
     ours_ms, ipopt_ms, du, ok_ours, ok_ipopt, iters_ours, iters_ipopt = [], [], [], [], [], [], []
     for episode in range(episodes):
@@ -79,8 +106,15 @@ def closed_loop(episodes: int, max_steps: int, seed: int) -> dict[str, np.ndarra
             iters_ipopt.append(ref.iterations)
             if terminated or truncated:
                 break
+    ticks1 = cpu_ticks()
     env.close()
+    steal = np.nan
+    if ticks0 is not None and ticks1 is not None and ticks1[1] > ticks0[1]:
+        steal = (ticks1[0] - ticks0[0]) / (ticks1[1] - ticks0[1])
     return {
+        "steal": steal,
+        "ours_cpu_ms": np.array(cpu_ours.cpu_ms),
+        "ipopt_cpu_ms": np.array(cpu_ipopt.cpu_ms),
         "ours_ms": np.array(ours_ms),
         "ipopt_ms": np.array(ipopt_ms),
         "du": np.array(du),
@@ -132,32 +166,51 @@ def main() -> None:
     )
     res = closed_loop(args.episodes, args.steps, args.seed)
     n = res["ours_ms"].size
-    print(f"{n} closed-loop states (IPOPT solver built in {res['ipopt_build_s']:.2f} s)\n")
+    print(f"{n} closed-loop states (IPOPT solver built in {res['ipopt_build_s']:.2f} s)")
+    print(
+        f"CPU steal time during the run: {100 * res['steal']:.0f} % (wall-clock times are inflated by "
+        "it and by other processes; 'cpu ms' is this process's CPU time per solve)\n"
+    )
 
     rows = [("ours: MPCSolver(cfg, 'fatrop')", "ours"), ("plain IPOPT: MPCSolver(cfg, 'ipopt')", "ipopt")]
-    print(f"{'solver':40s} {'median ms':>10s} {'p90 ms':>8s} {'max ms':>8s} {'iters med':>9s} {'ok':>9s}")
+    print(
+        f"{'solver':38s} {'median ms':>9s} {'p90 ms':>7s} {'max ms':>7s} "
+        f"{'cpu med':>7s} {'cpu p90':>7s} {'iters':>5s} {'ok':>8s}"
+    )
     for label, key in rows:
-        t = res[f"{key}_ms"]
+        t, c = res[f"{key}_ms"], res[f"{key}_cpu_ms"]
         ok = res[f"ok_{key}"]
         print(
-            f"{label:40s} {np.median(t):10.2f} {np.percentile(t, 90):8.2f} {t.max():8.2f} "
-            f"{np.median(res[f'iters_{key}']):9.0f} {f'{ok.sum()}/{ok.size}':>9s}"
+            f"{label:38s} {np.median(t):9.2f} {np.percentile(t, 90):7.2f} {t.max():7.2f} "
+            f"{np.median(c):7.2f} {np.percentile(c, 90):7.2f} "
+            f"{np.median(res[f'iters_{key}']):5.0f} {f'{ok.sum()}/{ok.size}':>8s}"
         )
-    ratio_med = np.median(res["ipopt_ms"]) / np.median(res["ours_ms"])
-    ratio_p90 = np.percentile(res["ipopt_ms"], 90) / np.percentile(res["ours_ms"], 90)
-    print(f"{'ratio IPOPT / ours':40s} {ratio_med:10.2f} {ratio_p90:8.2f}")
+
+    def ratio(key: str, q: float) -> float:
+        return np.percentile(res[f"ipopt{key}"], q) / np.percentile(res[f"ours{key}"], q)
+
+    print(
+        f"{'ratio IPOPT / ours':38s} {ratio('_ms', 50):9.2f} {ratio('_ms', 90):7.2f} {'':7s} "
+        f"{ratio('_cpu_ms', 50):7.2f} {ratio('_cpu_ms', 90):7.2f}\n(iters = median iterations)"
+    )
 
     du = res["du"]
     rel = du / res["u_range"]
     print(
         "\nfirst control |u_ours - u_ipopt|: max per input [c, wx, wy, wz] = "
-        + np.array2string(du.max(axis=0), precision=2, floatmode="maxprec")
+        + "["
+        + ", ".join(f"{d:.1e}" for d in du.max(axis=0))
+        + "]"
         + f"; max overall {du.max():.2e} = {rel.max():.2e} of the input range"
     )
 
     median = float(np.median(res["ours_ms"]))
     verdict = "MET" if median <= TARGET_MEDIAN_MS else "NOT met"
-    print(f"target: <= {TARGET_MEDIAN_MS:.0f} ms median per solve -> ours {median:.2f} ms: {verdict}")
+    cpu_median = float(np.median(res["ours_cpu_ms"]))
+    print(
+        f"target: <= {TARGET_MEDIAN_MS:.0f} ms median per solve -> ours {median:.2f} ms wall "
+        f"({cpu_median:.2f} ms CPU): {verdict}"
+    )
 
     print(f"\nenv steps per second, action zeros, {args.steps} steps (reset when done):")
     print(f"{'predictor':12s} {'steps/s':>8s} {'ms/step':>8s} {'make s':>7s} {'episodes':>8s}")

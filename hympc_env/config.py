@@ -20,7 +20,7 @@ import numpy as np
 
 PredictorKind = Literal["mlp", "oracle", "constant_velocity"]
 CostMode = Literal["hybrid", "standard"]
-SolverKind = Literal["fatrop", "ipopt"]
+SolverKind = Literal["ilqr", "fatrop", "ipopt"]
 
 
 class ConfigError(ValueError):

@@ -92,50 +92,77 @@ def _rk4(x, u, g, dt, out, k1, k2, k3, k4, tmp):
 
 @nb.njit(cache=True)
 def _rk4_jac(x, u, g, dt, A, B):
-    """Exact Jacobians A (10, 10), B (10, 4) of one RK4 step at (x, u)."""
+    """Exact Jacobians A (10, 10), B (10, 4) of one RK4 step at (x, u).
+
+    Uses the model's structure: only rows 3-9 of the derivative depend on the quaternion
+    and the inputs, and rows 0-2 copy the velocity.
+    """
     fx = np.empty((NX, NX))
     fu = np.empty((NX, NU))
     kk = np.empty(NX)
     z = x.copy()
-    dzx = np.eye(NX)  # d z_stage / d x
-    dzu = np.zeros((NX, NU))  # d z_stage / d u
-    kx = np.empty((NX, NX))
-    ku = np.empty((NX, NU))
+    nz = NX + NU
+    dz = np.zeros((NX, nz))  # d z_stage / d [x, u]
+    kd = np.empty((NX, nz))  # d k_stage / d [x, u]
+    acc_j = np.zeros((NX, nz))
+    for i in range(NX):
+        dz[i, i] = 1.0
     weights = (1.0, 2.0, 2.0, 1.0)
     steps = (0.5, 0.5, 1.0, 0.0)
-    for i in range(NX):
-        for j in range(NX):
-            A[i, j] = 1.0 if i == j else 0.0
-        for j in range(NU):
-            B[i, j] = 0.0
     for s in range(4):
         _deriv(z, u, g, kk)
         _deriv_jac(z, u, fx, fu)
-        # K = fx @ [dzx | dzu] + [0 | fu]
-        for i in range(NX):
-            for j in range(NX):
-                acc = 0.0
-                for m in range(NX):
-                    acc += fx[i, m] * dzx[m, j]
-                kx[i, j] = acc
+        for j in range(nz):
+            for i in range(3):
+                kd[i, j] = dz[3 + i, j]
+            for i in range(3, NX):
+                kd[i, j] = (
+                    fx[i, 6] * dz[6, j] + fx[i, 7] * dz[7, j] + fx[i, 8] * dz[8, j] + fx[i, 9] * dz[9, j]
+                )
+        for i in range(3, NX):
             for j in range(NU):
-                acc = fu[i, j]
-                for m in range(NX):
-                    acc += fx[i, m] * dzu[m, j]
-                ku[i, j] = acc
+                kd[i, NX + j] += fu[i, j]
         w = weights[s] * dt / 6.0
-        for i in range(NX):
-            for j in range(NX):
-                A[i, j] += w * kx[i, j]
-            for j in range(NU):
-                B[i, j] += w * ku[i, j]
         a = steps[s] * dt
         for i in range(NX):
+            for j in range(nz):
+                acc_j[i, j] += w * kd[i, j]
+                dz[i, j] = (1.0 if i == j else 0.0) + a * kd[i, j]
             z[i] = x[i] + a * kk[i]
-            for j in range(NX):
-                dzx[i, j] = (1.0 if i == j else 0.0) + a * kx[i, j]
-            for j in range(NU):
-                dzu[i, j] = a * ku[i, j]
+    for i in range(NX):
+        for j in range(NX):
+            A[i, j] = (1.0 if i == j else 0.0) + acc_j[i, j]
+        for j in range(NU):
+            B[i, j] = acc_j[i, NX + j]
+
+
+@nb.njit(cache=True)
+def _mul_MA(M, A, dt, out):
+    """out = M @ A for a transition Jacobian A = [[I, dt I, *], [0, I, *], [0, 0, *]]."""
+    for i in range(NX):
+        for j in range(3):
+            out[i, j] = M[i, j]
+            out[i, 3 + j] = dt * M[i, j] + M[i, 3 + j]
+        for j in range(6, NX):
+            acc = 0.0
+            for m in range(NX):
+                acc += M[i, m] * A[m, j]
+            out[i, j] = acc
+
+
+@nb.njit(cache=True)
+def _mul_AtM(A, M, dt, out):
+    """out = A.T @ M for the same structure of A (M is 10 x n)."""
+    n = M.shape[1]
+    for j in range(n):
+        for i in range(3):
+            out[i, j] = M[i, j]
+            out[3 + i, j] = dt * M[i, j] + M[3 + i, j]
+        for i in range(6, NX):
+            acc = 0.0
+            for m in range(NX):
+                acc += A[m, i] * M[m, j]
+            out[i, j] = acc
 
 
 @nb.njit(cache=True)
@@ -348,27 +375,18 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
             for k in range(horizon - 1, -1, -1):
                 Ak = A[k]
                 Bk = B[k]
-                for i in range(NX):
-                    for j in range(NX):
-                        acc = 0.0
-                        for m in range(NX):
-                            acc += Vxx[i, m] * Ak[m, j]
-                        VA[i, j] = acc
-                    for j in range(NU):
-                        acc = 0.0
-                        for m in range(NX):
-                            acc += Vxx[i, m] * Bk[m, j]
-                        VB[i, j] = acc
+                _mul_MA(Vxx, Ak, dt, VA)
+                _mul_AtM(Ak, VA, dt, Qxx)
                 for i in range(NX):
                     acc = 0.0
                     for m in range(NX):
                         acc += Ak[m, i] * Vx[m]
                     Qx[i] = acc
-                    for j in range(NX):
+                    for j in range(NU):
                         acc = 0.0
                         for m in range(NX):
-                            acc += Ak[m, i] * VA[m, j]
-                        Qxx[i, j] = acc
+                            acc += Vxx[i, m] * Bk[m, j]
+                        VB[i, j] = acc
                 for i in range(NU):
                     acc = 2.0 * qu[i] * (U[k, i] - uh[i])
                     for m in range(NX):
@@ -558,6 +576,101 @@ def solve_batch(
         conv,
     )
     return states, inputs, costs, iters, conv
+
+
+class ILQRSolver:
+    """The SPEC's MPC solved by :func:`solve_batch`, with the interface of
+    :class:`hympc_env.mpc.MPCSolver` (``solve``, ``solve_many``, ``shift``, ``initial_guess``).
+
+    A solve is ``ok`` when its result is finite; ``status`` says whether the iteration
+    converged (``"converged"``) or stopped at the iteration limit (``"max_iter"``), in which
+    case the improved, feasible plan is still used.
+    """
+
+    kind = "ilqr"
+
+    def __init__(self, cfg, max_iter: int | None = None, tol: float = 1e-7, threads: int | None = None):
+        from hympc_env.quadrotor import hover_input
+
+        self.cfg = cfg
+        self.horizon = cfg.horizon_steps
+        self.max_iter = cfg.mpc_max_iter if max_iter is None else max_iter
+        self.tol = tol
+        self.threads = threads if threads is not None else nb.config.NUMBA_NUM_THREADS
+        self.u_hover = hover_input(cfg.gravity_mps2)
+        self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
+        self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
+        self.q_input = np.asarray(cfg.q_input, dtype=np.float64)
+
+    def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hover in place: every state ``x0``, every input hover."""
+        states = np.tile(np.asarray(x0, dtype=np.float64), (self.horizon + 1, 1))
+        return states, np.tile(self.u_hover, (self.horizon, 1))
+
+    @staticmethod
+    def shift(states: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The plan one step later: drop the first stage, repeat the last."""
+        return np.vstack([states[1:], states[-1:]]), np.vstack([inputs[1:], inputs[-1:]])
+
+    def solve_many(self, x0, reference, weight, target, terminal_weight, guess=None, order=None):
+        """Solve B problems (leading axis of ``reference``, ``weight``, ``terminal_weight``)
+        from ``x0``; candidates in ``order`` form chains, each warm-started from its
+        predecessor; the first of each chain from ``guess`` (states, inputs) or hover.
+        Returns a list of :class:`~hympc_env.mpc.MPCSolution` in the original order."""
+        import time
+
+        from hympc_env.mpc import MPCSolution
+
+        x0 = np.asarray(x0, dtype=np.float64)
+        batch = np.shape(reference)[0]
+        inputs_guess = (guess if guess is not None else self.initial_guess(x0))[1]
+        params_ok = bool(
+            np.all(np.isfinite(x0))
+            and np.all(np.isfinite(reference))
+            and np.all(np.isfinite(weight))
+            and np.all(np.isfinite(target))
+            and np.all(np.isfinite(terminal_weight))
+        )
+        if not params_ok:
+            states, inputs = self.initial_guess(x0) if guess is None else guess
+            return [MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)] * batch
+        start = time.perf_counter()
+        states, inputs, cost, iters, conv = solve_batch(
+            x0,
+            reference,
+            weight,
+            target,
+            terminal_weight,
+            np.broadcast_to(inputs_guess, (batch, self.horizon, NU)),
+            self.q_input,
+            self.u_hover,
+            self.u_low,
+            self.u_high,
+            self.cfg.gravity_mps2,
+            self.cfg.dt_s,
+            order=order,
+            n_chains=min(self.threads, batch),
+            max_iter=self.max_iter,
+            tol=self.tol,
+        )
+        per_solve = (time.perf_counter() - start) * min(self.threads, batch) / batch
+        out = []
+        for b in range(batch):
+            finite = bool(np.isfinite(cost[b]) and np.all(np.isfinite(states[b])))
+            status = "converged" if conv[b] else ("max_iter" if finite else "diverged")
+            out.append(MPCSolution(states[b], inputs[b], finite, status, per_solve, int(iters[b])))
+        return out
+
+    def solve(self, x0, reference, weight, target, terminal_weight, guess=None):
+        """One problem; see :meth:`solve_many`."""
+        return self.solve_many(
+            x0,
+            np.asarray(reference)[None],
+            np.asarray(weight)[None],
+            target,
+            np.asarray(terminal_weight)[None],
+            guess=guess,
+        )[0]
 
 
 def rk4_jacobians(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> tuple[np.ndarray, np.ndarray]:

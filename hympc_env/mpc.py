@@ -171,6 +171,19 @@ class MPCSolver:
             np.vstack([inputs[1:], inputs[-1:]]),
         )
 
+    def solve_many(self, x0, reference, weight, target, terminal_weight, guess=None, order=None):
+        """Solve B problems one after another in ``order``, each warm-started from the
+        previous successful solution (the first from ``guess``); results in input order."""
+        batch = np.shape(reference)[0]
+        order = range(batch) if order is None else order
+        out: list[MPCSolution | None] = [None] * batch
+        for b in order:
+            solution = self.solve(x0, reference[b], weight[b], target, terminal_weight[b], guess)
+            out[b] = solution
+            if solution.ok:
+                guess = (solution.states, solution.inputs)
+        return out
+
     def solve(
         self,
         x0: np.ndarray,

@@ -201,7 +201,7 @@ class SwingingGateEnv(gym.Env):
             Pendulum(pivot, cfg.gate_arm_length_m, cfg.gate_damping_per_s, cfg.gravity_mps2)
             for pivot in cfg.gate_pivots()
         ]
-        self.mpc = MPCSolver(cfg)
+        self.mpc = make_solver(cfg)
         self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
         self._predictor_initial = [
             copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
@@ -427,7 +427,7 @@ class SwingingGateEnv(gym.Env):
         )
 
     def _shifted_plan(self):
-        return None if self._plan is None else MPCSolver.shift(*self._plan)
+        return None if self._plan is None else self.mpc.shift(*self._plan)
 
     def plan(self, lambdas: Any, passing_times_s: Any) -> PlanResult:
         """Solve the MPC for B decisions from the current state without advancing time.
@@ -453,13 +453,18 @@ class SwingingGateEnv(gym.Env):
         inputs = np.empty((batch, horizon, 4))
         ok = np.zeros(batch, dtype=bool)
         times = np.zeros(batch)
-        guess = self._shifted_plan()
-        for index in np.lexsort((t_p, lam)):
-            solution = self._solve(terms, index, guess)
+        solutions = self.mpc.solve_many(
+            self._drone,
+            terms.reference,
+            terms.weight,
+            self.target_state(),
+            terms.terminal_weight,
+            guess=self._shifted_plan(),
+            order=np.lexsort((t_p, lam)),
+        )
+        for index, solution in enumerate(solutions):
             states[index], inputs[index] = solution.states, solution.inputs
             ok[index], times[index] = solution.ok, solution.solve_time_s
-            if solution.ok:
-                guess = (solution.states, solution.inputs)
         prediction = self.gate_prediction()[: horizon + 1]
         reward, crossed, error = trajectory_reward(states, prediction, t_p, self.cfg.dt_s, self.reward_params)
         return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
@@ -586,6 +591,15 @@ class SwingingGateEnv(gym.Env):
 
         rendering.close(self)
         super().close()
+
+
+def make_solver(cfg: EnvConfig):
+    """The MPC solver named by ``cfg.mpc_solver``: the numba iLQR or a CasADi NLP solver."""
+    if cfg.mpc_solver == "ilqr":
+        from hympc_env.fast_mpc import ILQRSolver
+
+        return ILQRSolver(cfg)
+    return MPCSolver(cfg)
 
 
 def _per_gate(value: Any, n: int, name: str) -> np.ndarray:
