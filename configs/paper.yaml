@@ -37,7 +37,8 @@ env:
   temporal_spread_per_s2: 10.0
   follow_time_s: null
   cost_mode: hybrid
-  mpc_solver: fatrop
+  mpc_solver: ilqr
+  mpc_tol: 1.0e-6
   mpc_objective_scale: 0.001
   mpc_max_iter: 100
   predictor: mlp

@@ -114,9 +114,12 @@ class EnvConfig:
     cost_mode: CostMode = "hybrid"
     """'hybrid' (hyMPC, the action sets lambda and t_p) or 'standard' (baseline that tracks
     the predicted gate at every horizon step with uniform weight; the action is ignored)."""
-    mpc_solver: SolverKind = "fatrop"
-    """Nonlinear solver of the CasADi MPC: 'fatrop' (structure-exploiting interior point,
-    fast) or 'ipopt' (reference)."""
+    mpc_solver: SolverKind = "ilqr"
+    """MPC solver: 'ilqr' (box-constrained iLQR compiled with numba, the fast default,
+    checked against the CasADi reference), or the CasADi NLP with 'fatrop'
+    (structure-exploiting interior point) or 'ipopt'."""
+    mpc_tol: float = 1e-6
+    """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
     mpc_objective_scale: float = 1e-3
     """The MPC objective is multiplied by this before solving (conditioning)."""
     mpc_max_iter: int = 100
@@ -251,6 +254,7 @@ def _validate(cfg: EnvConfig) -> None:
         "temporal_spread_per_s2",
         "mpc_objective_scale",
         "mpc_max_iter",
+        "mpc_tol",
         "prediction_horizon_s",
         "predictor_hidden",
         "predictor_lr",

@@ -343,6 +343,8 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
     free = np.empty(NU, dtype=np.bool_)
     rhs = np.empty((NU, NX))
     kfb_k = np.empty((NU, NX))
+    quu_du = np.empty(NU)
+    quu_K = np.empty((NU, NX))
     k1 = np.empty(NX)
     k2 = np.empty(NX)
     k3 = np.empty(NX)
@@ -426,22 +428,27 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
                         dv2 += 0.5 * du[i] * Quu[i, j] * du[j]
                 # value update: Vx = Qx + K'Quu k + K'Qu + Qux'k ; Vxx = Qxx + K'Quu K + K'Qux + Qux'K
                 Kk = Kfb[k]
+                # Vx = Qx + K'(Quu k + Qu) + Qux'k ;  Vxx = Qxx + K'(Quu K + Qux) + Qux'K
+                for a in range(NU):
+                    acc = Qu[a]
+                    for b in range(NU):
+                        acc += Quu[a, b] * du[b]
+                    quu_du[a] = acc
+                    for j in range(NX):
+                        acc = Qux[a, j]
+                        for b in range(NU):
+                            acc += Quu[a, b] * Kk[b, j]
+                        quu_K[a, j] = acc
                 for i in range(NX):
                     acc = Qx[i]
                     for a in range(NU):
-                        quu_k = 0.0
-                        for b in range(NU):
-                            quu_k += Quu[a, b] * du[b]
-                        acc += Kk[a, i] * (quu_k + Qu[a]) + Qux[a, i] * du[a]
+                        acc += Kk[a, i] * quu_du[a] + Qux[a, i] * du[a]
                     Vx[i] = acc
                 for i in range(NX):
                     for j in range(i, NX):
                         acc = Qxx[i, j]
                         for a in range(NU):
-                            quuk_j = 0.0
-                            for b in range(NU):
-                                quuk_j += Quu[a, b] * Kk[b, j]
-                            acc += Kk[a, i] * quuk_j + Kk[a, i] * Qux[a, j] + Qux[a, i] * Kk[a, j]
+                            acc += Kk[a, i] * quu_K[a, j] + Qux[a, i] * Kk[a, j]
                         Vxx[i, j] = acc
                         Vxx[j, i] = acc
                 if k >= 1:
@@ -589,13 +596,15 @@ class ILQRSolver:
 
     kind = "ilqr"
 
-    def __init__(self, cfg, max_iter: int | None = None, tol: float = 1e-7, threads: int | None = None):
+    def __init__(
+        self, cfg, max_iter: int | None = None, tol: float | None = None, threads: int | None = None
+    ):
         from hympc_env.quadrotor import hover_input
 
         self.cfg = cfg
         self.horizon = cfg.horizon_steps
         self.max_iter = cfg.mpc_max_iter if max_iter is None else max_iter
-        self.tol = tol
+        self.tol = cfg.mpc_tol if tol is None else tol
         self.threads = threads if threads is not None else nb.config.NUMBA_NUM_THREADS
         self.u_hover = hover_input(cfg.gravity_mps2)
         self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)

@@ -13,6 +13,7 @@ The controller never reads ``theta``; it sees :func:`gate_state` vectors only.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,7 +43,12 @@ class Pendulum:
     def step(
         self, theta: np.ndarray, theta_dot: np.ndarray, dt: float, substeps: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance (theta, theta_dot) by ``dt`` seconds with RK4 in ``substeps`` stages."""
+        """Advance (theta, theta_dot) by ``dt`` seconds with RK4 in ``substeps`` stages.
+
+        Scalars take a plain-float path (the same arithmetic, without numpy's per-call cost).
+        """
+        if np.ndim(theta) == 0 and np.ndim(theta_dot) == 0:
+            return self._step_scalar(float(theta), float(theta_dot), dt, substeps)
         h = dt / substeps
         th = np.asarray(theta, dtype=np.float64)
         om = np.asarray(theta_dot, dtype=np.float64)
@@ -51,6 +57,23 @@ class Pendulum:
             k2t, k2o = om + 0.5 * h * k1o, self.acceleration(th + 0.5 * h * k1t, om + 0.5 * h * k1o)
             k3t, k3o = om + 0.5 * h * k2o, self.acceleration(th + 0.5 * h * k2t, om + 0.5 * h * k2o)
             k4t, k4o = om + h * k3o, self.acceleration(th + h * k3t, om + h * k3o)
+            th = th + (h / 6.0) * (k1t + 2 * k2t + 2 * k3t + k4t)
+            om = om + (h / 6.0) * (k1o + 2 * k2o + 2 * k3o + k4o)
+        return th, om
+
+    def _step_scalar(self, th: float, om: float, dt: float, substeps: int) -> tuple[float, float]:
+        h = dt / substeps
+        w2 = self.gravity_mps2 / self.arm_length_m
+        b = self.damping_per_s
+        sin = math.sin
+        for _ in range(substeps):
+            k1t, k1o = om, -w2 * sin(th) - b * om
+            t2, o2 = th + 0.5 * h * k1t, om + 0.5 * h * k1o
+            k2t, k2o = o2, -w2 * sin(t2) - b * o2
+            t3, o3 = th + 0.5 * h * k2t, om + 0.5 * h * k2o
+            k3t, k3o = o3, -w2 * sin(t3) - b * o3
+            t4, o4 = th + h * k3t, om + h * k3o
+            k4t, k4o = o4, -w2 * sin(t4) - b * o4
             th = th + (h / 6.0) * (k1t + 2 * k2t + 2 * k3t + k4t)
             om = om + (h / 6.0) * (k1o + 2 * k2o + 2 * k3o + k4o)
         return th, om

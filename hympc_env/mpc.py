@@ -111,7 +111,7 @@ class MPCSolver:
             fatrop = {
                 "print_level": 0,
                 "tol": 1e-6,
-                "mu_init": 1e-4,
+                "mu_init": 1e-8,
                 "bound_push": 1e-6,
                 "bound_frac": 1e-6,
                 "max_iter": cfg.mpc_max_iter,

@@ -138,11 +138,16 @@ class QuadrotorSimulator:
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State after one ``dt`` from ``x`` under the clipped input ``u``."""
         u_applied = self.clip_input(u)
-        x_next = rk4_step(
-            lambda xx, uu: numpy_derivative(xx, uu, self.gravity),
-            np.asarray(x, dtype=np.float64),
-            u_applied,
-            self.dt,
-            self.substeps,
-        )
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim == 1:  # one state: plain floats are faster than numpy's per-call cost
+            u_list = u_applied.tolist()
+
+            def f(xx, _uu):
+                return np.array(state_derivative(xx.tolist(), u_list, self.gravity))
+        else:
+
+            def f(xx, uu):
+                return numpy_derivative(xx, uu, self.gravity)
+
+        x_next = rk4_step(f, x, u_applied, self.dt, self.substeps)
         return normalize_quaternion(x_next)
