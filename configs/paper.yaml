@@ -39,6 +39,7 @@ env:
   cost_mode: hybrid
   mpc_solver: ilqr
   mpc_tol: 1.0e-6
+  mpc_threads: null
   mpc_objective_scale: 0.001
   mpc_max_iter: 100
   predictor: mlp

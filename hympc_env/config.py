@@ -120,6 +120,9 @@ class EnvConfig:
     (structure-exploiting interior point) or 'ipopt'."""
     mpc_tol: float = 1e-6
     """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
+    mpc_threads: int | None = None
+    """Threads the iLQR uses for a batch of planning candidates (None: all cores). Parallel
+    worker processes should use 1 each."""
     mpc_objective_scale: float = 1e-3
     """The MPC objective is multiplied by this before solving (conditioning)."""
     mpc_max_iter: int = 100
@@ -279,6 +282,8 @@ def _validate(cfg: EnvConfig) -> None:
     for name in ("predictor_updates_per_step", "predictor_replay", "predictor_warmup_s"):
         if getattr(cfg, name) < 0:
             raise ConfigError(f"environment argument {name!r} must be >= 0")
+    if cfg.mpc_threads is not None and cfg.mpc_threads < 1:
+        raise ConfigError("environment argument 'mpc_threads' must be >= 1 or None")
     if cfg.torch_threads is not None and cfg.torch_threads < 1:
         raise ConfigError("environment argument 'torch_threads' must be >= 1 or None")
 

@@ -500,6 +500,45 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
     return J, iterations, converged
 
 
+@nb.njit(cache=True)
+def _solve_chain(
+    x0,
+    refs,
+    Ws,
+    xt,
+    wts,
+    qu,
+    uh,
+    ulo,
+    uhi,
+    g,
+    dt,
+    U,
+    X,
+    order,
+    start,
+    stop,
+    max_iter,
+    tol,
+    costs,
+    iters,
+    conv,
+):
+    """Solve ``order[start:stop]`` in turn, each warm-started from its converged predecessor."""
+    for pos in range(start, stop):
+        b = order[pos]
+        if pos > start:
+            prev = order[pos - 1]
+            if conv[prev]:
+                U[b, :, :] = U[prev]
+        J, it, ok = _solve_one(
+            x0, refs[b], Ws[b], xt, wts[b], qu, uh, ulo, uhi, g, dt, U[b], X[b], max_iter, tol
+        )
+        costs[b] = J
+        iters[b] = it
+        conv[b] = ok
+
+
 @nb.njit(cache=True, parallel=True)
 def _solve_chains(
     x0, refs, Ws, xt, wts, qu, uh, ulo, uhi, g, dt, U, X, order, n_chains, max_iter, tol, costs, iters, conv
@@ -509,18 +548,29 @@ def _solve_chains(
     for c in nb.prange(n_chains):
         start = c * per_chain
         stop = min(n, start + per_chain)
-        for pos in range(start, stop):
-            b = order[pos]
-            if pos > start:
-                prev = order[pos - 1]
-                if conv[prev]:
-                    U[b, :, :] = U[prev]
-            J, it, ok = _solve_one(
-                x0, refs[b], Ws[b], xt, wts[b], qu, uh, ulo, uhi, g, dt, U[b], X[b], max_iter, tol
-            )
-            costs[b] = J
-            iters[b] = it
-            conv[b] = ok
+        _solve_chain(
+            x0,
+            refs,
+            Ws,
+            xt,
+            wts,
+            qu,
+            uh,
+            ulo,
+            uhi,
+            g,
+            dt,
+            U,
+            X,
+            order,
+            start,
+            stop,
+            max_iter,
+            tol,
+            costs,
+            iters,
+            conv,
+        )
 
 
 def solve_batch(
@@ -560,7 +610,8 @@ def solve_batch(
     costs = np.empty(batch)
     iters = np.zeros(batch, dtype=np.int64)
     conv = np.zeros(batch, dtype=np.bool_)
-    _solve_chains(
+    n_chains = max(1, min(int(n_chains), batch))
+    common = (
         np.asarray(x0, dtype=np.float64),
         reference,
         weight,
@@ -575,13 +626,12 @@ def solve_batch(
         inputs,
         states,
         order,
-        max(1, min(int(n_chains), batch)),
-        int(max_iter),
-        float(tol),
-        costs,
-        iters,
-        conv,
     )
+    tail = (int(max_iter), float(tol), costs, iters, conv)
+    if n_chains == 1:  # no parallel region: idle worker threads would spin on the other core
+        _solve_chain(*common, 0, batch, *tail)
+    else:
+        _solve_chains(*common, n_chains, *tail)
     return states, inputs, costs, iters, conv
 
 
@@ -605,7 +655,9 @@ class ILQRSolver:
         self.horizon = cfg.horizon_steps
         self.max_iter = cfg.mpc_max_iter if max_iter is None else max_iter
         self.tol = cfg.mpc_tol if tol is None else tol
-        self.threads = threads if threads is not None else nb.config.NUMBA_NUM_THREADS
+        if threads is None:
+            threads = cfg.mpc_threads if cfg.mpc_threads is not None else nb.config.NUMBA_NUM_THREADS
+        self.threads = max(1, int(threads))
         self.u_hover = hover_input(cfg.gravity_mps2)
         self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
         self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)

@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--predictor", default="oracle", choices=["oracle", "mlp", "constant_velocity"])
     parser.add_argument("--env-id", default="SwingingGate-v0")
+    parser.add_argument(
+        "--mpc-solver", default=None, choices=["ilqr", "fatrop", "ipopt"], help="default: ilqr"
+    )
     parser.add_argument("--lam", type=float, default=0.0, help="lambda (0 = pure passing)")
     parser.add_argument(
         "--grid-step", type=float, default=None, help="t_p grid step in s (default: dt = 0.02)"
@@ -80,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     import hympc_env  # noqa: F401  (registers the envs)
 
     env_kwargs: dict[str, Any] = {"predictor": args.predictor}
+    if args.mpc_solver is not None:
+        env_kwargs["mpc_solver"] = args.mpc_solver
     env = gym.make(args.env_id, **env_kwargs)
     results = []
     print(f"{'seed':>4} {'error_m':>8} {'time_s':>7} {'success':>7} {'steps':>5} {'wall_s':>6}")
