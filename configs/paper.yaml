@@ -40,6 +40,7 @@ env:
   mpc_solver: ilqr
   mpc_tol: 1.0e-6
   mpc_threads: null
+  mpc_plan_chains: 2
   mpc_objective_scale: 0.001
   mpc_max_iter: 100
   predictor: mlp

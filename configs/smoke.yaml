@@ -1,6 +1,23 @@
-# Tiny settings for tests and CI: the SPEC's physics and MPC with a small predictor.
+# Tiny settings for tests and CI: every command finishes in well under a minute.
+# The physics and the MPC are the SPEC's; the budgets, grids and networks are small.
 seed: 0
 env:
   predictor: mlp
   predictor_hidden: 32
   predictor_replay: 8
+search:
+  n_samples: 3
+  tp_grid_step_s: 0.1
+  max_iters: 2
+  budget_samples: 40
+  predictor_pretrain_s: 5.0
+distill:
+  hidden: 32
+  max_epochs: 30
+  patience: 5
+  batch_size: 32
+eval:
+  episodes: 2
+  tp_grid_step_s: 0.1
+run:
+  name: smoke

@@ -122,7 +122,10 @@ class EnvConfig:
     """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
     mpc_threads: int | None = None
     """Threads the iLQR uses for a batch of planning candidates (None: all cores). Parallel
-    worker processes should use 1 each."""
+    worker processes should use 1 each. Results do not depend on it."""
+    mpc_plan_chains: int = 2
+    """The planning API splits a batch into this many warm-start chains (run in parallel
+    threads); part of the solver's definition, so results depend on it."""
     mpc_objective_scale: float = 1e-3
     """The MPC objective is multiplied by this before solving (conditioning)."""
     mpc_max_iter: int = 100
@@ -209,9 +212,12 @@ def make_config(base: EnvConfig | None = None, **kwargs: Any) -> EnvConfig:
 
 
 def _coerce(name: str, value: Any) -> Any:
+    return coerce_value(_HINTS[name], value)
+
+
+def coerce_value(hint: Any, value: Any) -> Any:
     """Convert YAML/CLI-friendly values (lists, ints or numpy scalars for floats) to the
-    field's type; anything else is left for validation to reject."""
-    hint = _HINTS[name]
+    type ``hint``; anything else is left for validation to reject."""
     origin = typing.get_origin(hint)
     if origin is tuple and isinstance(value, list | tuple | np.ndarray):
         args = typing.get_args(hint)
@@ -258,6 +264,7 @@ def _validate(cfg: EnvConfig) -> None:
         "mpc_objective_scale",
         "mpc_max_iter",
         "mpc_tol",
+        "mpc_plan_chains",
         "prediction_horizon_s",
         "predictor_hidden",
         "predictor_lr",
@@ -286,6 +293,11 @@ def _validate(cfg: EnvConfig) -> None:
         raise ConfigError("environment argument 'mpc_threads' must be >= 1 or None")
     if cfg.torch_threads is not None and cfg.torch_threads < 1:
         raise ConfigError("environment argument 'torch_threads' must be >= 1 or None")
+
+
+def check_type(value: Any, hint: Any) -> bool:
+    """Whether ``value`` fits the type hint ``hint`` (the subset of typing used in configs)."""
+    return _type_ok(value, hint)
 
 
 def _type_ok(value: Any, hint: Any) -> bool:
@@ -344,4 +356,12 @@ def config_fields() -> dict[str, dataclasses.Field]:
     return dict(_FIELDS)
 
 
-__all__ = ["ConfigError", "EnvConfig", "make_config", "config_fields", "load_env_config"]
+__all__ = [
+    "ConfigError",
+    "EnvConfig",
+    "check_type",
+    "coerce_value",
+    "config_fields",
+    "load_env_config",
+    "make_config",
+]

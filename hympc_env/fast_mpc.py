@@ -588,6 +588,7 @@ def solve_batch(
     dt: float,
     order: np.ndarray | None = None,
     n_chains: int = 1,
+    threads: int = 1,
     max_iter: int = 50,
     tol: float = 1e-7,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -595,9 +596,10 @@ def solve_batch(
 
     reference, weight: (B, H, 10); terminal_weight: (B, 10); inputs_guess: (B, H, 4).
     ``order`` lists the candidates in solving order; they are split into ``n_chains``
-    consecutive chains solved in parallel threads, each candidate warm-started from the
-    solution of its predecessor in the chain (when that one converged) instead of its own
-    guess. Returns ``(states (B, H+1, 10), inputs (B, H, 4), cost (B,), iterations (B,),
+    consecutive chains, each candidate warm-started from the solution of its predecessor in
+    the chain (when that one converged) instead of its own guess. The chains run on up to
+    ``threads`` threads; the result does not depend on ``threads``.
+    Returns ``(states (B, H+1, 10), inputs (B, H, 4), cost (B,), iterations (B,),
     converged (B,))``; the cost is the unscaled MPC objective.
     """
     reference = np.ascontiguousarray(reference, dtype=np.float64)
@@ -611,6 +613,7 @@ def solve_batch(
     iters = np.zeros(batch, dtype=np.int64)
     conv = np.zeros(batch, dtype=np.bool_)
     n_chains = max(1, min(int(n_chains), batch))
+    threads = max(1, min(int(threads), n_chains, nb.config.NUMBA_NUM_THREADS))
     common = (
         np.asarray(x0, dtype=np.float64),
         reference,
@@ -628,9 +631,12 @@ def solve_batch(
         order,
     )
     tail = (int(max_iter), float(tol), costs, iters, conv)
-    if n_chains == 1:  # no parallel region: idle worker threads would spin on the other core
-        _solve_chain(*common, 0, batch, *tail)
+    if threads == 1:  # no parallel region: idle worker threads would spin on the other core
+        per_chain = (batch + n_chains - 1) // n_chains
+        for c in range(n_chains):
+            _solve_chain(*common, c * per_chain, min(batch, (c + 1) * per_chain), *tail)
     else:
+        nb.set_num_threads(threads)
         _solve_chains(*common, n_chains, *tail)
     return states, inputs, costs, iters, conv
 
@@ -658,6 +664,7 @@ class ILQRSolver:
         if threads is None:
             threads = cfg.mpc_threads if cfg.mpc_threads is not None else nb.config.NUMBA_NUM_THREADS
         self.threads = max(1, int(threads))
+        self.chains = cfg.mpc_plan_chains
         self.u_hover = hover_input(cfg.gravity_mps2)
         self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
         self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
@@ -710,11 +717,12 @@ class ILQRSolver:
             self.cfg.gravity_mps2,
             self.cfg.dt_s,
             order=order,
-            n_chains=min(self.threads, batch),
+            n_chains=self.chains,
+            threads=self.threads,
             max_iter=self.max_iter,
             tol=self.tol,
         )
-        per_solve = (time.perf_counter() - start) * min(self.threads, batch) / batch
+        per_solve = (time.perf_counter() - start) * min(self.threads, self.chains, batch) / batch
         out = []
         for b in range(batch):
             finite = bool(np.isfinite(cost[b]) and np.all(np.isfinite(states[b])))

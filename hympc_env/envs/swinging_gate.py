@@ -244,6 +244,38 @@ class SwingingGateEnv(gym.Env):
             if initial is not None:
                 predictor.load_state_dict(copy.deepcopy(initial))
 
+    def watch_gates(self, seconds: float, seed: int, swing_s: float = 5.0) -> int:
+        """Let the predictors watch the gates swing before any flight (online learning only).
+
+        The gates start from fresh random initial conditions (drawn as at reset, from a
+        generator seeded with ``seed``) every ``swing_s`` seconds. The flight state is not
+        touched, and the learned predictor becomes the one that ``reset(seed=...)`` returns
+        to. Returns the number of gate states observed per gate.
+        """
+        cfg = self.cfg
+        rng = np.random.default_rng(seed)
+        n_total = int(round(seconds / cfg.dt_s))
+        per_swing = max(1, int(round(swing_s / cfg.dt_s)))
+        saved = (getattr(self, "_theta", None), getattr(self, "_theta_dot", None))
+        done = 0
+        while done < n_total:
+            self._theta = rng.uniform(-cfg.gate_theta_max_rad, cfg.gate_theta_max_rad, cfg.n_gates)
+            self._theta_dot = rng.uniform(
+                -cfg.gate_theta_dot_max_radps, cfg.gate_theta_dot_max_radps, cfg.n_gates
+            )
+            for predictor, g in zip(self.predictors, self.gate_states(), strict=True):
+                predictor.reset(g)
+            for _ in range(min(per_swing, n_total - done)):
+                self._advance_gates()
+                done += 1
+        if saved[0] is not None:
+            self._theta, self._theta_dot = saved
+        self._prediction_cache = None
+        self._predictor_initial = [
+            copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
+        ]
+        return done
+
     def save_predictor(self, path: str) -> list[str]:
         """Save the mlp predictor(s) (one file per gate, ``name.gK.pt`` for several gates)."""
         if self.cfg.predictor != "mlp":
