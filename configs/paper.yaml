@@ -39,6 +39,7 @@ env:
   cost_mode: hybrid
   mpc_solver: ilqr
   mpc_tol: 1.0e-6
+  mpc_plan_max_iter: 30
   mpc_threads: null
   mpc_plan_chains: 2
   mpc_objective_scale: 0.001
@@ -60,3 +61,35 @@ env:
   miss_penalty: 5.0
   crash_penalty: 10.0
   time_cost_per_step: 0.01
+search:                       # Algorithm 1 at every step, Algorithm 2's collection
+  mu0: 0.5
+  sigma0: 0.3
+  n_samples: 5
+  tp_grid_step_s: 0.02        # 51 t_p candidates over T_p = 1 s
+  zeta: 3.0
+  sigma_min: 0.01
+  sigma_tol: 0.02
+  max_iters: 5
+  output: mean
+  budget_samples: 3000        # the paper's budget
+  predictor_pretrain_s: 60.0
+  workers: 1
+distill:                      # MLP_theta, MLP_rho: 2 x 256 ELU, MSE, Adam
+  hidden: 256
+  layers: 2
+  lr: 0.001
+  batch_size: 256
+  max_epochs: 300
+  val_fraction: 0.2
+  patience: 25
+  weight_decay: 0.0
+  inputs: relative
+eval:
+  episodes: 20
+  seed: 100000
+  tp_grid_step_s: 0.02
+  workers: 1
+run:
+  root: runs
+  name: paper
+  progress: true

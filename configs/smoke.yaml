@@ -6,8 +6,8 @@ env:
   predictor_hidden: 32
   predictor_replay: 8
 search:
-  n_samples: 3
-  tp_grid_step_s: 0.1
+  n_samples: 2
+  tp_grid_step_s: 0.2
   max_iters: 2
   budget_samples: 40
   predictor_pretrain_s: 5.0
@@ -18,6 +18,6 @@ distill:
   batch_size: 32
 eval:
   episodes: 2
-  tp_grid_step_s: 0.1
+  tp_grid_step_s: 0.2
 run:
   name: smoke

@@ -120,6 +120,9 @@ class EnvConfig:
     (structure-exploiting interior point) or 'ipopt'."""
     mpc_tol: float = 1e-6
     """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
+    mpc_plan_max_iter: int = 30
+    """iLQR iteration limit per planning candidate (the step's own solve uses mpc_max_iter);
+    a candidate stopped early keeps its improved, feasible plan."""
     mpc_threads: int | None = None
     """Threads the iLQR uses for a batch of planning candidates (None: all cores). Parallel
     worker processes should use 1 each. Results do not depend on it."""
@@ -265,6 +268,7 @@ def _validate(cfg: EnvConfig) -> None:
         "mpc_max_iter",
         "mpc_tol",
         "mpc_plan_chains",
+        "mpc_plan_max_iter",
         "prediction_horizon_s",
         "predictor_hidden",
         "predictor_lr",

@@ -680,7 +680,9 @@ class ILQRSolver:
         """The plan one step later: drop the first stage, repeat the last."""
         return np.vstack([states[1:], states[-1:]]), np.vstack([inputs[1:], inputs[-1:]])
 
-    def solve_many(self, x0, reference, weight, target, terminal_weight, guess=None, order=None):
+    def solve_many(
+        self, x0, reference, weight, target, terminal_weight, guess=None, order=None, max_iter=None
+    ):
         """Solve B problems (leading axis of ``reference``, ``weight``, ``terminal_weight``)
         from ``x0``; candidates in ``order`` form chains, each warm-started from its
         predecessor; the first of each chain from ``guess`` (states, inputs) or hover.
@@ -719,7 +721,7 @@ class ILQRSolver:
             order=order,
             n_chains=self.chains,
             threads=self.threads,
-            max_iter=self.max_iter,
+            max_iter=self.max_iter if max_iter is None else max_iter,
             tol=self.tol,
         )
         per_solve = (time.perf_counter() - start) * min(self.threads, self.chains, batch) / batch

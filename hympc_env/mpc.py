@@ -171,9 +171,12 @@ class MPCSolver:
             np.vstack([inputs[1:], inputs[-1:]]),
         )
 
-    def solve_many(self, x0, reference, weight, target, terminal_weight, guess=None, order=None):
+    def solve_many(
+        self, x0, reference, weight, target, terminal_weight, guess=None, order=None, max_iter=None
+    ):
         """Solve B problems one after another in ``order``, each warm-started from the
-        previous successful solution (the first from ``guess``); results in input order."""
+        previous successful solution (the first from ``guess``); results in input order.
+        (``max_iter`` is accepted for interface parity; the NLP solver keeps its own limit.)"""
         batch = np.shape(reference)[0]
         order = range(batch) if order is None else order
         out: list[MPCSolution | None] = [None] * batch

@@ -1,15 +1,187 @@
-"""The ``hympc-train`` command line (typer)."""
+"""The ``hympc-train`` command line (typer).
+
+    hympc-train search  [--config F] [--set k.sub=v]... [--workers K] [--resume RUN_DIR]
+    hympc-train distill --data RUN_DIR [--config F] [--set ...]
+    hympc-train eval    --policy NAME|CHECKPOINT [--config F] [--set ...] [--episodes E]
+    hympc-train fly     (the env's flight check)
+
+Every command writes a run folder ``runs/<command>/<timestamp>_<name>_s<seed>/`` with the
+resolved ``config.yaml`` and ``meta.json`` (versions, git commit) next to its results.
+"""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import typer
+from rich.console import Console
+
+from hympc_env.config import ConfigError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="hyMPC training and evaluation.")
+console = Console(stderr=True, soft_wrap=True)
+
+ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config file (see configs/).")
+SetOpt = typer.Option(
+    None, "--set", "-s", help="Override, e.g. --set search.budget_samples=100 (repeatable)."
+)
+
+
+def _load(config: Path | None, sets: list[str] | None):
+    from hympc_train.config import load_config
+
+    try:
+        return load_config(config, sets or [])
+    except ConfigError as exc:
+        console.print(f"[red]config error:[/red] {exc}")
+        raise typer.Exit(2) from None
+
+
+def _seed_everything(seed: int) -> None:
+    """Seed the global generators some libraries fall back on; hympc's own code draws from
+    generators seeded explicitly (env resets, the search, torch in distillation)."""
+    import random
+
+    import torch
+
+    random.seed(seed)
+    torch.manual_seed(seed)
 
 
 @app.callback()
 def _root() -> None:
     """hyMPC training and evaluation on the SwingingGate environments."""
+
+
+@app.command()
+def search(
+    config: Path | None = ConfigOpt,
+    set_: list[str] | None = SetOpt,
+    workers: int | None = typer.Option(None, help="Local worker processes (default: search.workers)."),
+    resume: Path | None = typer.Option(None, help="Continue the interrupted run in this folder."),
+    budget: int | None = typer.Option(None, help="Samples to collect (default: search.budget_samples)."),
+) -> None:
+    """Collect Algorithm 2's dataset with Algorithm 1 at every control step."""
+    from hympc_train.collect import collect
+    from hympc_train.config import load_config
+    from hympc_train.runs import new_run_dir, write_meta
+
+    if resume is not None:
+        if not (resume / "config.yaml").is_file():
+            console.print(f"[red]error:[/red] {resume} is not a search run folder (no config.yaml)")
+            raise typer.Exit(2)
+        if config is not None or set_:
+            console.print(
+                "[yellow]--resume uses the run's own config.yaml; --config/--set are ignored[/yellow]"
+            )
+        cfg = load_config(resume / "config.yaml")
+        run_dir = resume
+        write_meta(run_dir, "search --resume")
+    else:
+        sets = list(set_ or [])
+        if budget is not None:
+            sets.append(f"search.budget_samples={budget}")
+        cfg = _load(config, sets)
+        run_dir = new_run_dir(cfg, "search")
+    _seed_everything(cfg.seed)
+    typer.echo(f"run folder: {run_dir}")
+    summary = collect(cfg, run_dir, workers=workers)
+    typer.echo(
+        f"dataset: {summary['samples']}/{summary['budget']} samples from {summary['episodes']} episodes "
+        f"in {summary['wall_s']:.1f} s -> {run_dir / 'data'}"
+    )
+
+
+@app.command()
+def distill(
+    data: Path = typer.Option(..., help="Search run folder (or its data/ folder)."),
+    config: Path | None = ConfigOpt,
+    set_: list[str] | None = SetOpt,
+) -> None:
+    """Train MLP_theta: o -> lambda and MLP_rho: o -> t_p on a collected dataset."""
+    from hympc_train.dataset import load_dataset
+    from hympc_train.distill import train_policy_networks
+    from hympc_train.runs import new_run_dir
+
+    cfg = _load(config, set_)
+    try:
+        arrays = load_dataset(data)
+    except FileNotFoundError as exc:
+        console.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2) from None
+    run_dir = new_run_dir(cfg, "distill")
+    (run_dir / "data_source.txt").write_text(str(Path(data).resolve()) + "\n")
+    _seed_everything(cfg.seed)
+    typer.echo(f"run folder: {run_dir}")
+    typer.echo(f"{arrays['lam'].shape[0]} samples from {data}")
+    result = train_policy_networks(
+        arrays,
+        cfg.distill,
+        seed=cfg.seed,
+        out_dir=run_dir,
+        prediction_horizon_s=cfg.env.prediction_horizon_s,
+        progress=cfg.run.progress,
+    )
+    typer.echo(f"checkpoint: {result.checkpoint_path}")
+    summary = result.to_dict()
+    (run_dir / "distill_summary.json").write_text(json.dumps(summary, indent=2))
+    typer.echo(json.dumps(summary))
+
+
+@app.command("eval")
+def eval_(
+    policy: str = typer.Option(
+        ..., help="hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc, or a policy.pt checkpoint."
+    ),
+    checkpoint: Path | None = typer.Option(None, help="Checkpoint for --policy hympc-nn."),
+    config: Path | None = ConfigOpt,
+    set_: list[str] | None = SetOpt,
+    episodes: int | None = typer.Option(None, help="Episodes (default: eval.episodes)."),
+    workers: int | None = typer.Option(None, help="Local worker processes (default: eval.workers)."),
+    gate_predictor: Path | None = typer.Option(
+        None, help="Pre-trained gate predictor (default: watch the gate first, in the run folder)."
+    ),
+) -> None:
+    """Fly seeded episodes with a policy; print and save the paper's metrics."""
+    from hympc_train.config import POLICY_NAMES
+    from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
+    from hympc_train.runs import new_run_dir
+
+    cfg = _load(config, set_)
+    name = policy
+    if policy not in POLICY_NAMES:
+        path = Path(policy)
+        if not path.exists():
+            console.print(
+                f"[red]error:[/red] --policy {policy!r} is neither a policy name "
+                f"({', '.join(POLICY_NAMES)}) nor an existing checkpoint"
+            )
+            raise typer.Exit(2)
+        name, checkpoint = "hympc-nn", path
+    if name == "hympc-nn":
+        if checkpoint is None:
+            console.print(
+                "[red]error:[/red] --policy hympc-nn needs --checkpoint PATH (from hympc-train distill)"
+            )
+            raise typer.Exit(2)
+        if not Path(checkpoint).is_file():
+            console.print(f"[red]error:[/red] checkpoint not found: {checkpoint}")
+            raise typer.Exit(2)
+    run_dir = new_run_dir(cfg, "eval")
+    _seed_everything(cfg.seed)
+    typer.echo(f"run folder: {run_dir}")
+    summary, _ = evaluate(
+        cfg,
+        run_dir,
+        name,
+        checkpoint=str(checkpoint) if checkpoint is not None else None,
+        gate_predictor=str(gate_predictor) if gate_predictor is not None else None,
+        episodes=episodes,
+        workers=workers,
+    )
+    typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
+    typer.echo(f"wall time {summary['wall_s']:.1f} s; results in {run_dir}")
 
 
 @app.command()

@@ -348,6 +348,7 @@ class SwingingGateEnv(gym.Env):
         self._plan: tuple[np.ndarray, np.ndarray] | None = None
         self._last_solution: MPCSolution | None = None
         self._prediction_cache = None
+        self._planned = None
         self.gate_index = 0
         self.steps = 0
         self.time_s = 0.0
@@ -458,6 +459,17 @@ class SwingingGateEnv(gym.Env):
             guess=guess,
         )
 
+    def _planned_guess(self, lam: float, t_p: float):
+        """Warm start for the step's solve: the planning API's solution of the same decision
+        at this step if it computed one, else the shifted previous plan."""
+        cached = getattr(self, "_planned", None)
+        if cached is not None and cached[0] == self.steps:
+            _, lams, t_ps, states, inputs, ok = cached
+            match = np.flatnonzero((lams == lam) & (t_ps == t_p) & ok)
+            if match.size:
+                return states[match[0]], inputs[match[0]]
+        return self._shifted_plan()
+
     def _shifted_plan(self):
         return None if self._plan is None else self.mpc.shift(*self._plan)
 
@@ -493,10 +505,12 @@ class SwingingGateEnv(gym.Env):
             terms.terminal_weight,
             guess=self._shifted_plan(),
             order=np.lexsort((t_p, lam)),
+            max_iter=self.cfg.mpc_plan_max_iter,
         )
         for index, solution in enumerate(solutions):
             states[index], inputs[index] = solution.states, solution.inputs
             ok[index], times[index] = solution.ok, solution.solve_time_s
+        self._planned = (self.steps, lam.copy(), t_p.copy(), states, inputs, ok)
         prediction = self.gate_prediction()[: horizon + 1]
         reward, crossed, error = trajectory_reward(states, prediction, t_p, self.cfg.dt_s, self.reward_params)
         return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
@@ -506,7 +520,7 @@ class SwingingGateEnv(gym.Env):
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         cfg = self.cfg
         terms = self.cost_terms(np.array([lam]), np.array([t_p]))
-        solution = self._solve(terms, 0, self._shifted_plan())
+        solution = self._solve(terms, 0, self._planned_guess(lam, t_p))
         if solution.ok:
             self._plan = (solution.states, solution.inputs)
             u = solution.inputs[0]

@@ -1,0 +1,5 @@
+"""``python -m hympc_train``: the ``hympc-train`` command."""
+
+from hympc_train.cli import app
+
+app(prog_name="hympc-train")

@@ -1,0 +1,97 @@
+"""``hympc-train search``: Algorithm 2's data collection with Algorithm 1 at every step.
+
+Episodes ``0, 1, 2, ...`` (seeds from :func:`~hympc_train.rollout.episode_seed`) are flown
+with :class:`~hympc_train.policies.GaussianSearchPolicy`; every control step stores
+``(o_t, lambda_t, t_p, t)`` with the episode id, seed and outcome. Each finished episode is
+written as one chunk, in episode order, until the budget of samples is reached; the last
+episode is cut so that the dataset holds exactly the budget. ``resume`` continues after the
+last complete chunk: finished episodes are never recomputed, so nothing is lost or duplicated.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+
+from hympc_train.config import TrainConfig
+from hympc_train.dataset import ChunkedDataset
+from hympc_train.parallel import EpisodeJob, run_episodes
+from hympc_train.policies import PolicySpec
+from hympc_train.progress import progress_bar
+from hympc_train.rollout import episode_seed
+
+PREDICTOR_FILE = "gate_predictor.pt"
+
+
+def env_id_for(cfg: TrainConfig) -> str:
+    return "hympc_env:SwingingGates-v0" if cfg.env.n_gates > 1 else "hympc_env:SwingingGate-v0"
+
+
+def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | None = None) -> str | None:
+    """Pre-train the mlp gate predictor by watching the gate (once per run folder).
+
+    Returns the checkpoint path every episode loads, or None for other predictors.
+    """
+    env_kwargs = {**dataclasses.asdict(cfg.env), **(overrides or {})}
+    if env_kwargs.get("predictor") != "mlp":
+        return None
+    path = run_dir / PREDICTOR_FILE
+    if cfg.env.n_gates > 1:
+        marker = run_dir / f"{path.stem}.g0{path.suffix}"
+    else:
+        marker = path
+    if not marker.exists():
+        env = gym.make(env_id_for(cfg), **{**env_kwargs, "predictor_path": None})
+        env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
+        env.unwrapped.save_predictor(str(path))
+        env.close()
+    return str(path)
+
+
+def collect(cfg: TrainConfig, run_dir: Path, workers: int | None = None) -> dict:
+    """Collect (or continue collecting) the dataset of ``run_dir``; returns a summary."""
+    start = time.perf_counter()
+    workers = cfg.search.workers if workers is None else workers
+    dataset = ChunkedDataset(run_dir / "data")
+    counts = dataset.counts()
+    have = sum(counts.values())
+    budget = cfg.search.budget_samples
+    next_episode = max(counts) + 1 if counts else 0
+    predictor_path = prepare_gate_predictor(cfg, run_dir)
+    env_kwargs = {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path}
+    job = EpisodeJob(
+        env_id=env_id_for(cfg),
+        env_kwargs=env_kwargs,
+        policy=PolicySpec("hympc-gaussian", search=cfg.search),
+        record_samples=True,
+    )
+    episodes = ((k, episode_seed(cfg.seed, k)) for k in itertools.count(next_episode))
+    log = run_dir / "episodes.jsonl"
+    with progress_bar(cfg.run.progress) as bar:
+        task = bar.add_task("samples", total=budget, completed=min(have, budget))
+        if have < budget:
+            for result in run_episodes(job, episodes, workers):
+                n = result.summary()["samples"]
+                keep = min(n, budget - have)
+                arrays = {k: v[:keep] for k, v in result.samples.items()}
+                dataset.append(result.episode, arrays)
+                have += keep
+                with log.open("a") as f:
+                    f.write(json.dumps({**result.summary(), "kept": keep}) + "\n")
+                bar.update(task, completed=have)
+                if have >= budget:
+                    break
+    summary = {
+        "samples": have,
+        "budget": budget,
+        "episodes": len(dataset.chunks()),
+        "wall_s": time.perf_counter() - start,
+        "workers": workers,
+    }
+    (run_dir / "search_summary.json").write_text(json.dumps(summary, indent=2))
+    return summary

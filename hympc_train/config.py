@@ -1,0 +1,183 @@
+"""Typed configuration of ``hympc-train``: one YAML file, validated on load.
+
+A file has the top-level keys ``seed``, ``env`` (fields of :class:`hympc_env.EnvConfig`),
+``search``, ``distill``, ``eval`` and ``run``; every key is optional and defaults to the
+SPEC's numbers. ``--set key.sub=value`` overrides (values parsed as YAML) apply after the
+file. An unknown key or a value of the wrong type is a :class:`ConfigError` naming the key and
+the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from hympc_env.config import ConfigError, EnvConfig, check_type, coerce_value, make_config
+from hympc_train.distill import DistillConfig
+
+POLICY_NAMES = ("hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc")
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """Algorithm 1 (Gaussian policy search at each step) and Algorithm 2's data collection."""
+
+    mu0: float = 0.5
+    """Initial mean of the Gaussian over lambda."""
+    sigma0: float = 0.3
+    """Initial standard deviation over lambda."""
+    n_samples: int = 5
+    """N: lambdas drawn per iteration (samples are clipped to [0, 1])."""
+    tp_grid_step_s: float = 0.02
+    """Spacing of the t_p candidates 0, step, ..., T_p (s); 0.02 gives 51 candidates."""
+    zeta: float = 3.0
+    """Inverse temperature of the soft-max weights w_i = exp(zeta (R_i - max R))."""
+    sigma_min: float = 0.01
+    """Floor of the updated standard deviation."""
+    sigma_tol: float = 0.02
+    """Stop iterating when sigma falls below this."""
+    max_iters: int = 5
+    """Iteration limit of Algorithm 1 per control step."""
+    output: Literal["mean", "sample"] = "mean"
+    """Decision lambda* = the final mean, or one sample of the final Gaussian."""
+    budget_samples: int = 3000
+    """Samples (control steps) to collect; the dataset ends with exactly this many."""
+    predictor_pretrain_s: float = 60.0
+    """Seconds the mlp gate predictor watches the gate swing (random swings of 5 s) before
+    any flight; saved in the run folder and loaded by every episode."""
+    workers: int = 1
+    """Local worker processes over episodes (results do not depend on it)."""
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """``hympc-train eval``: seeded evaluation episodes."""
+
+    episodes: int = 20
+    """E: episodes per policy."""
+    seed: int = 100_000
+    """Seed of the evaluation episodes (kept apart from the search's)."""
+    tp_grid_step_s: float = 0.02
+    """t_p grid of the grid-search baselines (high-mpc, manual-mpc)."""
+    workers: int = 1
+    """Local worker processes over episodes (results do not depend on it)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Where and how runs are recorded."""
+
+    root: str = "runs"
+    """Run folders go to ``<root>/<command>/<timestamp>_<name>_s<seed>/``."""
+    name: str = "hympc"
+    """Run name in the folder name."""
+    progress: bool = True
+    """Show rich progress bars."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything a ``hympc-train`` run depends on."""
+
+    seed: int = 0
+    """One seed for env resets, the search's random numbers and torch."""
+    env: EnvConfig = field(default_factory=EnvConfig)
+    search: SearchConfig = field(default_factory=SearchConfig)
+    distill: DistillConfig = field(default_factory=DistillConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    run: RunConfig = field(default_factory=RunConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (tuples as lists) for YAML."""
+        return _plain(dataclasses.asdict(self))
+
+
+_SECTIONS = {
+    "env": EnvConfig,
+    "search": SearchConfig,
+    "distill": DistillConfig,
+    "eval": EvalConfig,
+    "run": RunConfig,
+}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _build_section(cls: type, values: dict[str, Any], where: str) -> Any:
+    if cls is EnvConfig:
+        try:
+            return make_config(**values)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: env: {exc}") from None
+    hints = typing.get_type_hints(cls)
+    out = {}
+    for key, value in values.items():
+        if key not in hints:
+            raise ConfigError(f"{where}: unknown key {key!r} (valid: {sorted(hints)})")
+        value = coerce_value(hints[key], value)
+        if not check_type(value, hints[key]):
+            raise ConfigError(f"{where}: key {key!r} must be {hints[key]}, got {value!r}")
+        out[key] = value
+    return cls(**out)
+
+
+def _parse_override(text: str) -> tuple[list[str], Any]:
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected key.sub=value")
+    key, raw = text.split("=", 1)
+    parts = [p for p in key.strip().split(".") if p]
+    if not parts:
+        raise ConfigError(f"--set {text!r}: empty key")
+    return parts, yaml.safe_load(raw) if raw.strip() else None
+
+
+def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> TrainConfig:
+    """Read a YAML file (or the defaults) and apply ``key.sub=value`` overrides."""
+    data: dict[str, Any] = {}
+    where = "defaults"
+    if path is not None:
+        path = Path(path)
+        where = str(path)
+        if not path.is_file():
+            raise ConfigError(f"config file not found: {path}")
+        loaded = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"{where}: the top level must be a mapping")
+        data = loaded
+    for text in overrides or []:
+        parts, value = _parse_override(text)
+        node = data
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {text!r}: {part!r} is not a section")
+        node[parts[-1]] = value
+    unknown = sorted(set(data) - set(_SECTIONS) - {"seed"})
+    if unknown:
+        raise ConfigError(f"{where}: unknown top-level key(s) {unknown}; valid: seed, {', '.join(_SECTIONS)}")
+    seed = data.get("seed", 0)
+    if not check_type(seed, int):
+        raise ConfigError(f"{where}: key 'seed' must be an integer, got {seed!r}")
+    sections = {}
+    for name, cls in _SECTIONS.items():
+        values = data.get(name) or {}
+        if not isinstance(values, dict):
+            raise ConfigError(f"{where}: {name!r} must be a mapping")
+        sections[name] = _build_section(cls, values, f"{where}: {name}")
+    return TrainConfig(seed=seed, **sections)
+
+
+def save_config(cfg: TrainConfig, path: str | Path) -> None:
+    """Write the resolved config as YAML (loadable by :func:`load_config`)."""
+    Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))

@@ -1,0 +1,122 @@
+"""``hympc-train eval``: fly E seeded episodes with a policy and report the paper's metrics.
+
+Every policy flies the same episodes (seeds from ``eval.seed``). Metrics (SPEC section 3):
+success rate (every gate crossed with traversal error < 0.4 m), mean and std traversal error
+over crossed gates (m), mean traversal time of the first gate over successful episodes (s),
+MPC failures, and wall time per decision (s). Written to ``eval_episodes.jsonl``,
+``eval_summary.json`` and ``eval_summary.md`` in the run folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hympc_train.collect import env_id_for, prepare_gate_predictor
+from hympc_train.config import TrainConfig
+from hympc_train.parallel import EpisodeJob, run_episodes
+from hympc_train.policies import PolicySpec, policy_env_overrides
+from hympc_train.progress import progress_bar
+from hympc_train.rollout import EpisodeResult, episode_seed
+
+
+def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
+    """Aggregate metrics of a list of episodes."""
+    errors = np.array([r.gate_errors_m for r in results], dtype=float)  # (E, n_gates)
+    times = np.array([r.gate_times_s for r in results], dtype=float)
+    success = np.array([r.success for r in results])
+    crossed = np.isfinite(errors)
+    per_gate = []
+    for g in range(errors.shape[1]):
+        ok = np.array([r.gate_success[g] for r in results])
+        per_gate.append(
+            {
+                "gate": g,
+                "success_rate": float(ok.mean()),
+                "error_mean_m": float(errors[crossed[:, g], g].mean())
+                if crossed[:, g].any()
+                else float("nan"),
+                "error_std_m": float(errors[crossed[:, g], g].std()) if crossed[:, g].any() else float("nan"),
+                "time_mean_s": float(times[ok, g].mean()) if ok.any() else float("nan"),
+            }
+        )
+    flat = errors[crossed]
+    return {
+        "policy": results[0].policy if results else "",
+        "episodes": len(results),
+        "success_rate": float(success.mean()) if results else float("nan"),
+        "error_mean_m": float(flat.mean()) if flat.size else float("nan"),
+        "error_std_m": float(flat.std()) if flat.size else float("nan"),
+        "time_mean_s": float(times[success, 0].mean()) if success.any() else float("nan"),
+        "mpc_failures": int(sum(r.mpc_failures for r in results)),
+        "crashes": int(sum(r.crash for r in results)),
+        "decision_wall_s": float(np.mean([r.decision_wall_s for r in results])) if results else float("nan"),
+        "episode_wall_s": float(np.mean([r.wall_s for r in results])) if results else float("nan"),
+        "per_gate": per_gate,
+    }
+
+
+def markdown_row(s: dict[str, Any]) -> str:
+    return (
+        f"| {s['policy']} | {s['episodes']} | {100 * s['success_rate']:.0f} % | {s['error_mean_m']:.3f} "
+        f"| {s['error_std_m']:.3f} | {s['time_mean_s']:.2f} | {s['mpc_failures']} | "
+        f"{1e3 * s['decision_wall_s']:.1f} |"
+    )
+
+
+MARKDOWN_HEADER = (
+    "| policy | episodes | success | error mean (m) | error std (m) | time (s) | MPC failures "
+    "| ms per decision |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+)
+
+
+def evaluate(
+    cfg: TrainConfig,
+    run_dir: Path,
+    policy: str,
+    checkpoint: str | None = None,
+    gate_predictor: str | None = None,
+    episodes: int | None = None,
+    workers: int | None = None,
+    env_overrides: dict[str, Any] | None = None,
+    record_trace: bool = False,
+) -> tuple[dict[str, Any], list[EpisodeResult]]:
+    """Fly the evaluation episodes with ``policy``; write and return the summary."""
+    start = time.perf_counter()
+    n_episodes = cfg.eval.episodes if episodes is None else episodes
+    workers = cfg.eval.workers if workers is None else workers
+    overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
+    if gate_predictor is not None:
+        if not Path(gate_predictor).exists():
+            raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
+        predictor_path = gate_predictor
+    else:
+        predictor_path = prepare_gate_predictor(cfg, run_dir, overrides)
+    env_kwargs = {**dataclasses.asdict(cfg.env), **overrides, "predictor_path": predictor_path}
+    if env_kwargs["predictor"] != "mlp":
+        env_kwargs["predictor_path"] = None
+    spec = PolicySpec(
+        policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s
+    )
+    job = EpisodeJob(env_id_for(cfg), env_kwargs, spec, record_trace=record_trace)
+    seeds = [(k, episode_seed(cfg.eval.seed, k)) for k in range(n_episodes)]
+    results = []
+    log = run_dir / f"eval_episodes_{policy}.jsonl"
+    with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
+        task = bar.add_task(f"eval {policy}", total=n_episodes)
+        for result in run_episodes(job, seeds, workers):
+            results.append(result)
+            f.write(json.dumps(result.summary()) + "\n")
+            bar.update(task, completed=len(results))
+    summary = summarize(results)
+    summary["wall_s"] = time.perf_counter() - start
+    summary["workers"] = workers
+    summary["checkpoint"] = checkpoint
+    (run_dir / f"eval_summary_{policy}.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / f"eval_summary_{policy}.md").write_text(MARKDOWN_HEADER + "\n" + markdown_row(summary) + "\n")
+    return summary, results

@@ -1,0 +1,165 @@
+"""High-level policies that choose ``(lambda, t_p)`` for the env (SPEC section 7).
+
+| name | lambda | t_p | predictor |
+| --- | --- | --- | --- |
+| ``hympc-gaussian`` | Algorithm 1 online | Algorithm 1 | mlp |
+| ``hympc-nn`` | ``MLP_theta(o_t)`` | ``MLP_rho(o_t)`` | mlp |
+| ``high-mpc`` | 0 | best on the grid | oracle |
+| ``manual-mpc`` | ``||p^q_t - p^g_t|| / ||p^q_0 - p^g_0||`` clipped to [0, 1] | best on the grid | mlp |
+| ``standard-mpc`` | - (the env's ``cost_mode="standard"`` ignores the action) | - | mlp |
+
+A policy is built from a picklable :class:`PolicySpec` (so worker processes can rebuild it),
+says which env settings it needs (:attr:`Policy.env_overrides`), is reset with the episode's
+seed, and returns a decision for the current state of the unwrapped env.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hympc_train.config import POLICY_NAMES, SearchConfig
+from hympc_train.gaussian_search import gaussian_search
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """What it takes to rebuild a policy anywhere: its name and plain arguments."""
+
+    name: str
+    search: SearchConfig = field(default_factory=SearchConfig)
+    checkpoint: str | None = None
+    tp_grid_step_s: float = 0.02
+
+
+class Policy:
+    """Base class: ``decide(core, obs) -> (lambda, t_p, info)``."""
+
+    name = "policy"
+    env_overrides: dict[str, Any] = {}
+
+    def reset(self, core, seed: int) -> None:
+        """Called after ``env.reset(seed=seed)``."""
+
+    def decide(self, core, obs: np.ndarray) -> tuple[float, float, dict[str, float]]:
+        raise NotImplementedError
+
+
+class GaussianSearchPolicy(Policy):
+    """hyMPC-Gaussian: Algorithm 1 at every control step (its random numbers from the seed)."""
+
+    name = "hympc-gaussian"
+    env_overrides = {"predictor": "mlp"}
+
+    def __init__(self, search: SearchConfig) -> None:
+        self.search = search
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, core, seed: int) -> None:
+        self.rng = np.random.default_rng([seed, 0xA1])
+
+    def decide(self, core, obs):
+        d = gaussian_search(core, self.search, self.rng)
+        return d.lam, d.t_p, {"mu": d.mu, "sigma": d.sigma, "iterations": d.iterations, "reward": d.reward}
+
+
+class NetworkPolicy(Policy):
+    """hyMPC-NN: the distilled networks ``MLP_theta`` and ``MLP_rho``."""
+
+    name = "hympc-nn"
+    env_overrides = {"predictor": "mlp"}
+
+    def __init__(self, checkpoint: str) -> None:
+        from hympc_train.nn_policy import load
+
+        self.net = load(checkpoint)
+
+    def decide(self, core, obs):
+        lam, t_p = self.net.predict(obs)
+        return float(lam), float(t_p), {}
+
+
+def best_passing_time(core, lam: float, grid_step_s: float) -> tuple[float, float]:
+    """The grid ``t_p`` with the highest ``R(Gamma)`` for ``lam``, and that reward."""
+    plan = core.plan(lam, core.passing_time_grid(grid_step_s))
+    best = plan.best()
+    return float(plan.passing_times_s[best]), float(plan.reward[best])
+
+
+class HighMPCPolicy(Policy):
+    """high-MPC baseline: pure passing (lambda = 0), t_p searched with known gate dynamics."""
+
+    name = "high-mpc"
+    env_overrides = {"predictor": "oracle"}
+
+    def __init__(self, grid_step_s: float) -> None:
+        self.grid_step_s = grid_step_s
+
+    def decide(self, core, obs):
+        t_p, reward = best_passing_time(core, 0.0, self.grid_step_s)
+        return 0.0, t_p, {"reward": reward}
+
+
+class ManualMPCPolicy(Policy):
+    """manual-MPC (paper eq. 21): lambda = current / initial drone-gate distance."""
+
+    name = "manual-mpc"
+    env_overrides = {"predictor": "mlp"}
+
+    def __init__(self, grid_step_s: float) -> None:
+        self.grid_step_s = grid_step_s
+        self.initial_distance: float | None = None
+
+    def reset(self, core, seed: int) -> None:
+        self.initial_distance = None
+
+    def decide(self, core, obs):
+        distance = float(np.linalg.norm(obs[:3]))
+        if self.initial_distance is None or core.steps == 0:
+            self.initial_distance = max(distance, 1e-6)
+        lam = float(np.clip(distance / self.initial_distance, 0.0, 1.0))
+        t_p, reward = best_passing_time(core, lam, self.grid_step_s)
+        return lam, t_p, {"reward": reward}
+
+
+class StandardMPCPolicy(Policy):
+    """Standard MPC: tracks the predicted gate at every step (env ``cost_mode='standard'``)."""
+
+    name = "standard-mpc"
+    env_overrides = {"predictor": "mlp", "cost_mode": "standard"}
+
+    def decide(self, core, obs):
+        return 0.0, 0.0, {}
+
+
+def make_policy(spec: PolicySpec) -> Policy:
+    """Build the policy named in ``spec``."""
+    if spec.name == "hympc-gaussian":
+        return GaussianSearchPolicy(spec.search)
+    if spec.name == "hympc-nn":
+        if spec.checkpoint is None:
+            raise ValueError("policy 'hympc-nn' needs a checkpoint (--policy PATH/policy.pt)")
+        return NetworkPolicy(spec.checkpoint)
+    if spec.name == "high-mpc":
+        return HighMPCPolicy(spec.tp_grid_step_s)
+    if spec.name == "manual-mpc":
+        return ManualMPCPolicy(spec.tp_grid_step_s)
+    if spec.name == "standard-mpc":
+        return StandardMPCPolicy()
+    raise ValueError(f"unknown policy {spec.name!r}; choose one of {', '.join(POLICY_NAMES)} or a checkpoint")
+
+
+def policy_env_overrides(name: str) -> dict[str, Any]:
+    """Env settings the named policy needs (without building it)."""
+    table = {
+        "hympc-gaussian": GaussianSearchPolicy,
+        "hympc-nn": NetworkPolicy,
+        "high-mpc": HighMPCPolicy,
+        "manual-mpc": ManualMPCPolicy,
+        "standard-mpc": StandardMPCPolicy,
+    }
+    if name not in table:
+        raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
+    return dict(table[name].env_overrides)

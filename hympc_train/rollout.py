@@ -1,0 +1,136 @@
+"""Fly one seeded episode with a policy; what ``search`` and ``eval`` both run.
+
+Episode ``k`` of a run with seed ``s`` is reset with :func:`episode_seed` ``(s, k)`` and
+uses no other state, so an episode's result does not depend on which process flies it or
+what it flew before (the env's seeded reset returns the gate predictor to its pre-trained
+state).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hympc_train.policies import Policy
+
+
+def episode_seed(run_seed: int, episode: int) -> int:
+    """Seed of episode ``episode`` in a run seeded with ``run_seed``."""
+    return int(np.random.SeedSequence([int(run_seed), int(episode)]).generate_state(1)[0])
+
+
+@dataclass
+class EpisodeResult:
+    """Outcome of one episode (per-gate arrays have one entry per gate; inf = not crossed)."""
+
+    episode: int
+    seed: int
+    policy: str
+    success: bool
+    gate_errors_m: list[float]
+    gate_times_s: list[float]
+    gate_success: list[bool]
+    crash: bool
+    steps: int
+    mpc_failures: int
+    decision_wall_s: float
+    wall_s: float
+    samples: dict[str, np.ndarray] = field(default_factory=dict)
+    trace: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-friendly fields (no arrays)."""
+        return {
+            "episode": self.episode,
+            "seed": self.seed,
+            "policy": self.policy,
+            "success": self.success,
+            "gate_errors_m": self.gate_errors_m,
+            "gate_times_s": self.gate_times_s,
+            "gate_success": self.gate_success,
+            "crash": self.crash,
+            "steps": self.steps,
+            "mpc_failures": self.mpc_failures,
+            "decision_wall_s": self.decision_wall_s,
+            "wall_s": self.wall_s,
+            "samples": int(next(iter(self.samples.values())).shape[0]) if self.samples else 0,
+        }
+
+
+def run_episode(
+    env: gym.Env,
+    policy: Policy,
+    episode: int,
+    seed: int,
+    record_samples: bool = False,
+    record_trace: bool = False,
+) -> EpisodeResult:
+    """Fly one episode; optionally keep Algorithm 2's samples ``(o_t, lambda, t_p, t)``."""
+    core = env.unwrapped
+    start = time.perf_counter()
+    obs, _ = env.reset(seed=seed)
+    policy.reset(core, seed)
+    rows: dict[str, list] = {"obs": [], "lam": [], "t_p": [], "t": []}
+    trace: dict[str, list] = {
+        "drone": [core.drone_state],
+        "gates": [core.gate_states()],
+        "lam": [],
+        "t_p": [],
+    }
+    decision_s = 0.0
+    steps = 0
+    info: dict[str, Any] = {}
+    while True:
+        t0 = time.perf_counter()
+        lam, t_p, _ = policy.decide(core, obs)
+        decision_s += time.perf_counter() - t0
+        if record_samples:
+            rows["obs"].append(obs)
+            rows["lam"].append(lam)
+            rows["t_p"].append(t_p)
+            rows["t"].append(core.time_s)
+        obs, _, terminated, truncated, info = env.step(core.decision_to_action(lam, t_p))
+        steps += 1
+        if record_trace:
+            trace["drone"].append(core.drone_state)
+            trace["gates"].append(core.gate_states())
+            trace["lam"].append(lam)
+            trace["t_p"].append(t_p)
+        if terminated or truncated:
+            break
+    errors = np.asarray(info["gate_errors_m"], dtype=float)
+    radius = core.cfg.success_radius_m
+    gate_success = [bool(e < radius) for e in errors]
+    result = EpisodeResult(
+        episode=episode,
+        seed=seed,
+        policy=policy.name,
+        success=all(gate_success),
+        gate_errors_m=[float(e) for e in errors],
+        gate_times_s=[float(t) for t in info["gate_times_s"]],
+        gate_success=gate_success,
+        crash=bool(info.get("crash", False)),
+        steps=steps,
+        mpc_failures=int(info["mpc_failures"]),
+        decision_wall_s=decision_s / max(steps, 1),
+        wall_s=time.perf_counter() - start,
+    )
+    if record_samples:
+        n = len(rows["lam"])
+        result.samples = {
+            "obs": np.asarray(rows["obs"], dtype=np.float32).reshape(n, -1),
+            "lam": np.asarray(rows["lam"], dtype=np.float64),
+            "t_p": np.asarray(rows["t_p"], dtype=np.float64),
+            "t": np.asarray(rows["t"], dtype=np.float64),
+            "episode": np.full(n, episode, dtype=np.int64),
+            "seed": np.full(n, seed, dtype=np.int64),
+            "success": np.full(n, result.success, dtype=bool),
+            "traversal_error_m": np.full(n, float(errors[0]), dtype=np.float64),
+        }
+    if record_trace:
+        result.trace = {k: np.asarray(v, dtype=np.float64) for k, v in trace.items()}
+    return result

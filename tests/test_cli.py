@@ -1,0 +1,185 @@
+"""CLI smoke tests on configs/smoke.yaml: search -> distill -> eval, resume, workers, errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hympc_train.cli import app
+from hympc_train.collect import collect
+from hympc_train.config import load_config
+from hympc_train.dataset import ChunkedDataset, load_dataset
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "configs" / "smoke.yaml"
+runner = CliRunner()
+
+
+def _run_dir(output: str) -> Path:
+    for line in output.splitlines():
+        if line.startswith("run folder:"):
+            return Path(line.split(":", 1)[1].strip().split(";")[0])
+    raise AssertionError(f"no run folder in output:\n{output}")
+
+
+@pytest.fixture(scope="module")
+def search_run(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("runs")
+    result = runner.invoke(app, ["search", "--config", str(SMOKE), "--set", f"run.root={root}"])
+    assert result.exit_code == 0, result.output
+    return _run_dir(result.output)
+
+
+def test_search_writes_exact_budget_with_metadata(search_run):
+    data = load_dataset(search_run)
+    budget = load_config(SMOKE).search.budget_samples
+    assert data["lam"].shape == (budget,) and data["obs"].shape == (budget, 20)
+    assert np.all((data["lam"] >= 0) & (data["lam"] <= 1))
+    assert np.all((data["t_p"] >= 0) & (data["t_p"] <= 1))
+    assert len(set(zip(data["episode"], data["t"], strict=True))) == budget  # no duplicates
+    for name in ("config.yaml", "meta.json", "episodes.jsonl", "gate_predictor.pt"):
+        assert (search_run / name).is_file(), name
+    meta = json.loads((search_run / "meta.json").read_text())
+    assert "numpy" in meta["versions"] and "git_commit" in meta
+    assert load_config(search_run / "config.yaml").search.budget_samples == budget
+
+
+def test_distill_then_eval_with_the_checkpoint(search_run, tmp_path):
+    result = runner.invoke(
+        app, ["distill", "--data", str(search_run), "--config", str(SMOKE), "--set", f"run.root={tmp_path}"]
+    )
+    assert result.exit_code == 0, result.output
+    distill_dir = _run_dir(result.output)
+    checkpoint = distill_dir / "policy.pt"
+    assert checkpoint.is_file() and (distill_dir / "loss_curve.png").is_file()
+    assert (distill_dir / "distill_metrics.csv").read_text().count("\n") >= 2
+
+    from hympc_train.nn_policy import load
+
+    lam, t_p = load(checkpoint).predict(load_dataset(search_run)["obs"][0])
+    assert 0 <= lam <= 1 and 0 <= t_p <= 1
+
+    result = runner.invoke(
+        app,
+        [
+            "eval",
+            "--policy",
+            str(checkpoint),
+            "--config",
+            str(SMOKE),
+            "--set",
+            f"run.root={tmp_path}",
+            "--gate-predictor",
+            str(search_run / "gate_predictor.pt"),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    eval_dir = _run_dir(result.output)
+    summary = json.loads((eval_dir / "eval_summary_hympc-nn.json").read_text())
+    assert summary["episodes"] == 2
+    assert 0.0 <= summary["success_rate"] <= 1.0
+    assert np.isfinite(summary["decision_wall_s"]) and summary["mpc_failures"] >= 0
+
+
+@pytest.mark.parametrize("policy", ["high-mpc", "standard-mpc"])
+def test_eval_baselines(policy, tmp_path):
+    result = runner.invoke(
+        app,
+        [
+            "eval",
+            "--policy",
+            policy,
+            "--config",
+            str(SMOKE),
+            "--set",
+            f"run.root={tmp_path}",
+            "--episodes",
+            "1",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads((_run_dir(result.output) / f"eval_summary_{policy}.json").read_text())
+    assert summary["episodes"] == 1 and summary["policy"] == policy
+    errors = summary["per_gate"][0]
+    assert errors["success_rate"] in (0.0, 1.0)
+
+
+def test_config_errors_name_the_key(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("search:\n  budget_sampels: 10\n")
+    result = runner.invoke(app, ["search", "--config", str(bad)])
+    assert result.exit_code == 2
+    assert "budget_sampels" in result.output and "bad.yaml" in result.output
+    result = runner.invoke(app, ["search", "--config", str(SMOKE), "--set", "env.thrust_factor=fast"])
+    assert result.exit_code == 2 and "thrust_factor" in result.output
+    result = runner.invoke(app, ["eval", "--policy", "no-such-policy", "--config", str(SMOKE)])
+    assert result.exit_code == 2 and "no-such-policy" in result.output
+    result = runner.invoke(app, ["eval", "--policy", "hympc-nn", "--checkpoint", str(tmp_path / "x.pt")])
+    assert result.exit_code == 2 and "x.pt" in result.output
+    result = runner.invoke(app, ["distill", "--data", str(tmp_path / "nothing")])
+    assert result.exit_code == 2 and "nothing" in result.output
+
+
+def test_workers_give_identical_dataset(tmp_path):
+    cfg = load_config(SMOKE, ["search.budget_samples=70", f"run.root={tmp_path}", "run.progress=false"])
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    collect(cfg, one, workers=1)
+    collect(cfg, two, workers=2)
+    a, b = load_dataset(one), load_dataset(two)
+    assert a["lam"].shape == (70,)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_resume_after_kill_gives_exact_budget(tmp_path):
+    """Kill a search after its first chunk, resume it, and check nothing is lost or doubled."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    cmd = [
+        sys.executable,
+        "-m",
+        "hympc_train",
+        "search",
+        "--config",
+        str(SMOKE),
+        "--set",
+        "search.budget_samples=70",
+        "--set",
+        f"run.root={tmp_path}",
+        "--set",
+        "run.progress=false",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    run_dir = None
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        line = proc.stdout.readline()
+        if line.startswith("run folder:"):
+            run_dir = Path(line.split(":", 1)[1].strip())
+            break
+    assert run_dir is not None
+    while time.time() < deadline and not ChunkedDataset(run_dir / "data").chunks():
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    first = ChunkedDataset(run_dir / "data").chunks()
+    assert len(first) == 1, "killed after exactly one chunk"
+    first_bytes = first[0][1].read_bytes()
+
+    result = runner.invoke(app, ["search", "--resume", str(run_dir)])
+    assert result.exit_code == 0, result.output
+    data = load_dataset(run_dir)
+    assert data["lam"].shape == (70,)
+    assert len(set(zip(data["episode"], data["t"], strict=True))) == 70
+    assert first[0][1].read_bytes() == first_bytes  # the finished chunk was not recomputed
+    assert sorted(set(data["episode"].tolist())) == [0, 1]
