@@ -112,6 +112,7 @@ def evaluate(
         for result in run_episodes(job, seeds, workers):
             results.append(result)
             f.write(json.dumps(result.summary()) + "\n")
+            f.flush()
             bar.update(task, completed=len(results))
     summary = summarize(results)
     summary["wall_s"] = time.perf_counter() - start
