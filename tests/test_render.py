@@ -102,6 +102,7 @@ def test_close_without_rendering_is_safe():
     bare = Bare()
     rendering.close(bare)
     rendering.close(bare)
+    assert getattr(bare, "_render_cache", None) is None
 
 
 def test_missing_matplotlib_hint(env, monkeypatch):
