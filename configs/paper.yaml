@@ -89,6 +89,20 @@ eval:
   seed: 100000
   tp_grid_step_s: 0.02
   workers: 1
+experiments:                  # hympc-train eval --experiment NAME (SPEC section 9)
+  policies_methods: [hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc]
+  distance_methods: [hympc-nn, high-mpc]
+  distances_m: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+  thrust_methods: [hympc-nn]
+  thrust_factors: [0.6, 0.7, 0.8, 0.9, 1.0]
+  multigate_methods: [hympc-nn]
+  multigate_gates: 3
+  predictor_names: [mlp, oracle, constant_velocity]
+  predictor_watch_s: [0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 120.0]
+  predictor_horizons_s: [0.5, 1.0]
+  predictor_eval_swings: 10
+  predictor_swing_s: 3.0
+  video_fps: 25
 run:
   root: runs
   name: paper

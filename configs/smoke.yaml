@@ -21,3 +21,9 @@ eval:
   tp_grid_step_s: 0.2
 run:
   name: smoke
+experiments:
+  distances_m: [2.0, 4.0]
+  thrust_factors: [0.7, 1.0]
+  predictor_watch_s: [0.0, 2.0]
+  predictor_eval_swings: 2
+  predictor_swing_s: 2.0

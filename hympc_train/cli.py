@@ -3,6 +3,8 @@
     hympc-train search  [--config F] [--set k.sub=v]... [--workers K] [--resume RUN_DIR]
     hympc-train distill --data RUN_DIR [--config F] [--set ...]
     hympc-train eval    --policy NAME|CHECKPOINT [--config F] [--set ...] [--episodes E]
+    hympc-train eval    --experiment policies|distance|thrust|multigate|predictor
+                        [--checkpoint policy.pt] [--methods a,b] [--workers K] [--video]
     hympc-train fly     (the env's flight check)
 
 Every command writes a run folder ``runs/<command>/<timestamp>_<name>_s<seed>/`` with the
@@ -131,24 +133,67 @@ def distill(
 
 @app.command("eval")
 def eval_(
-    policy: str = typer.Option(
-        ..., help="hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc, or a policy.pt checkpoint."
+    policy: str | None = typer.Option(
+        None, help="hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc, or a policy.pt checkpoint."
     ),
-    checkpoint: Path | None = typer.Option(None, help="Checkpoint for --policy hympc-nn."),
+    experiment: str | None = typer.Option(
+        None, help="Run a paper experiment instead: policies, distance, thrust, multigate, predictor."
+    ),
+    checkpoint: Path | None = typer.Option(None, help="Checkpoint for hympc-nn (from hympc-train distill)."),
     config: Path | None = ConfigOpt,
     set_: list[str] | None = SetOpt,
-    episodes: int | None = typer.Option(None, help="Episodes (default: eval.episodes)."),
+    episodes: int | None = typer.Option(
+        None, help="Episodes (per cell for experiments; default: eval.episodes)."
+    ),
     workers: int | None = typer.Option(None, help="Local worker processes (default: eval.workers)."),
     gate_predictor: Path | None = typer.Option(
         None, help="Pre-trained gate predictor (default: watch the gate first, in the run folder)."
     ),
+    methods: str | None = typer.Option(
+        None, help="Comma-separated methods of --experiment (default: the experiments.*_methods config)."
+    ),
+    video: bool = typer.Option(
+        False, help="With --experiment: also write a GIF of episode 0 of the first cell."
+    ),
 ) -> None:
-    """Fly seeded episodes with a policy; print and save the paper's metrics."""
-    from hympc_train.config import POLICY_NAMES
+    """Fly seeded episodes with a policy, or run one of the paper's experiments; save the metrics."""
+    from hympc_train.config import EXPERIMENT_NAMES, POLICY_NAMES
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
 
+    if (policy is None) == (experiment is None):
+        console.print("[red]error:[/red] give exactly one of --policy NAME|CHECKPOINT or --experiment NAME")
+        raise typer.Exit(2)
+    if checkpoint is not None and not Path(checkpoint).is_file():
+        console.print(f"[red]error:[/red] checkpoint not found: {checkpoint}")
+        raise typer.Exit(2)
+    if gate_predictor is not None and not Path(gate_predictor).exists():
+        console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
+        raise typer.Exit(2)
     cfg = _load(config, set_)
+    if experiment is not None:
+        if experiment not in EXPERIMENT_NAMES:
+            valid = ", ".join(EXPERIMENT_NAMES)
+            console.print(f"[red]error:[/red] unknown experiment {experiment!r}; choose one of {valid}")
+            raise typer.Exit(2)
+        method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
+        bad = [m for m in method_list or [] if m not in POLICY_NAMES]
+        if bad:
+            console.print(f"[red]error:[/red] unknown method(s) {bad}; choose from {', '.join(POLICY_NAMES)}")
+            raise typer.Exit(2)
+        if (
+            experiment != "predictor"
+            and "hympc-nn" in (method_list or getattr(cfg.experiments, f"{experiment}_methods"))
+            and checkpoint is None
+        ):
+            console.print(
+                f"[red]error:[/red] experiment {experiment!r} flies hympc-nn: give --checkpoint "
+                "PATH/policy.pt (from hympc-train distill) or other --methods"
+            )
+            raise typer.Exit(2)
+        _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, method_list, video)
+        return
+    assert policy is not None
     name = policy
     if policy not in POLICY_NAMES:
         path = Path(policy)
@@ -159,15 +204,11 @@ def eval_(
             )
             raise typer.Exit(2)
         name, checkpoint = "hympc-nn", path
-    if name == "hympc-nn":
-        if checkpoint is None:
-            console.print(
-                "[red]error:[/red] --policy hympc-nn needs --checkpoint PATH (from hympc-train distill)"
-            )
-            raise typer.Exit(2)
-        if not Path(checkpoint).is_file():
-            console.print(f"[red]error:[/red] checkpoint not found: {checkpoint}")
-            raise typer.Exit(2)
+    if name == "hympc-nn" and checkpoint is None:
+        console.print(
+            "[red]error:[/red] --policy hympc-nn needs --checkpoint PATH (from hympc-train distill)"
+        )
+        raise typer.Exit(2)
     run_dir = new_run_dir(cfg, "eval")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
@@ -182,6 +223,32 @@ def eval_(
     )
     typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
     typer.echo(f"wall time {summary['wall_s']:.1f} s; results in {run_dir}")
+
+
+def _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, methods, video) -> None:
+    import dataclasses
+
+    from hympc_train.experiments import run_experiment
+    from hympc_train.runs import new_run_dir
+
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, name=f"{cfg.run.name}-{experiment}"))
+    run_dir = new_run_dir(cfg, "eval")
+    _seed_everything(cfg.seed)
+    typer.echo(f"run folder: {run_dir}")
+    out = run_experiment(
+        cfg,
+        run_dir,
+        experiment,
+        checkpoint=str(checkpoint) if checkpoint is not None else None,
+        gate_predictor=str(gate_predictor) if gate_predictor is not None else None,
+        episodes=episodes,
+        workers=workers,
+        methods=methods,
+        video=video,
+    )
+    typer.echo((run_dir / f"{experiment}.md").read_text().rstrip())
+    typer.echo(f"wall time {out.wall_s:.1f} s; files: {', '.join(p.name for p in out.files)}")
+    typer.echo(f"results in {run_dir}")
 
 
 @app.command()

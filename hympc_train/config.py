@@ -1,7 +1,7 @@
 """Typed configuration of ``hympc-train``: one YAML file, validated on load.
 
 A file has the top-level keys ``seed``, ``env`` (fields of :class:`hympc_env.EnvConfig`),
-``search``, ``distill``, ``eval`` and ``run``; every key is optional and defaults to the
+``search``, ``distill``, ``eval``, ``experiments`` and ``run``; every key is optional and defaults to the
 SPEC's numbers. ``--set key.sub=value`` overrides (values parsed as YAML) apply after the
 file. An unknown key or a value of the wrong type is a :class:`ConfigError` naming the key and
 the file.
@@ -21,6 +21,7 @@ from hympc_env.config import ConfigError, EnvConfig, check_type, coerce_value, m
 from hympc_train.distill import DistillConfig
 
 POLICY_NAMES = ("hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc")
+PREDICTOR_NAMES = ("mlp", "oracle", "constant_velocity")
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,63 @@ class EvalConfig:
     """Local worker processes over episodes (results do not depend on it)."""
 
 
+EXPERIMENT_NAMES = ("policies", "distance", "thrust", "multigate", "predictor")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """``hympc-train eval --experiment NAME``: the paper's experiments (SPEC section 9).
+
+    Every method of an experiment flies the same ``eval.episodes`` seeded episodes per cell.
+    "hyMPC" in the sweeps is the distilled network (``hympc-nn``); add ``hympc-gaussian``
+    to a ``*_methods`` list to fly Algorithm 1 online as well.
+    """
+
+    policies_methods: tuple[str, ...] = POLICY_NAMES
+    """Methods of the ``policies`` table (single gate)."""
+    distance_methods: tuple[str, ...] = ("hympc-nn", "high-mpc")
+    """Methods of the initial-distance sweep."""
+    distances_m: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    """Initial axial distances from the gate plane (m); the drone starts at the default y, z."""
+    thrust_methods: tuple[str, ...] = ("hympc-nn",)
+    """Methods of the thrust-degradation sweep."""
+    thrust_factors: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9, 1.0)
+    """Simulated maximum-thrust factors k (the MPC still plans with the full thrust)."""
+    multigate_methods: tuple[str, ...] = ("hympc-nn",)
+    """Methods of the multi-gate flight (the single-gate networks, unchanged)."""
+    multigate_gates: int = 3
+    """Gates in the multi-gate flight (pivots ``env.gate_spacing_m`` apart)."""
+    predictor_names: tuple[str, ...] = ("mlp", "oracle", "constant_velocity")
+    """Gate predictors whose accuracy is measured."""
+    predictor_watch_s: tuple[float, ...] = (0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 120.0)
+    """Seconds of watching the gate after which the prediction RMSE is measured (increasing)."""
+    predictor_horizons_s: tuple[float, ...] = (0.5, 1.0)
+    """Look-ahead times of the prediction RMSE (s)."""
+    predictor_eval_swings: int = 10
+    """Held-out swings (seeded from ``eval.seed``) the RMSE is measured on."""
+    predictor_swing_s: float = 3.0
+    """Length of one evaluation swing (s)."""
+    video_fps: int = 25
+    """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
+
+    def __post_init__(self) -> None:
+        for key in ("policies_methods", "distance_methods", "thrust_methods", "multigate_methods"):
+            bad = [m for m in getattr(self, key) if m not in POLICY_NAMES]
+            if bad or not getattr(self, key):
+                raise ConfigError(f"key {key!r}: unknown or no method(s) {bad}; valid: {list(POLICY_NAMES)}")
+        bad = [p for p in self.predictor_names if p not in PREDICTOR_NAMES]
+        if bad:
+            raise ConfigError(f"key 'predictor_names': unknown {bad}; valid: {list(PREDICTOR_NAMES)}")
+        if list(self.predictor_watch_s) != sorted(self.predictor_watch_s) or min(self.predictor_watch_s) < 0:
+            raise ConfigError(
+                f"key 'predictor_watch_s' must be increasing and >= 0, got {self.predictor_watch_s}"
+            )
+        if self.multigate_gates < 2:
+            raise ConfigError(f"key 'multigate_gates' must be >= 2, got {self.multigate_gates}")
+        if self.video_fps < 1:
+            raise ConfigError(f"key 'video_fps' must be >= 1, got {self.video_fps}")
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Where and how runs are recorded."""
@@ -90,6 +148,7 @@ class TrainConfig:
     search: SearchConfig = field(default_factory=SearchConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
+    experiments: ExperimentConfig = field(default_factory=ExperimentConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
     def to_dict(self) -> dict[str, Any]:
@@ -102,6 +161,7 @@ _SECTIONS = {
     "search": SearchConfig,
     "distill": DistillConfig,
     "eval": EvalConfig,
+    "experiments": ExperimentConfig,
     "run": RunConfig,
 }
 
@@ -129,7 +189,10 @@ def _build_section(cls: type, values: dict[str, Any], where: str) -> Any:
         if not check_type(value, hints[key]):
             raise ConfigError(f"{where}: key {key!r} must be {hints[key]}, got {value!r}")
         out[key] = value
-    return cls(**out)
+    try:
+        return cls(**out)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def _parse_override(text: str) -> tuple[list[str], Any]:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.collect import env_id_for, prepare_gate_predictor
+from hympc_train.collect import prepare_gate_predictor
 from hympc_train.config import TrainConfig
 from hympc_train.parallel import EpisodeJob, run_episodes
 from hympc_train.policies import PolicySpec, policy_env_overrides
@@ -75,6 +75,47 @@ MARKDOWN_HEADER = (
 )
 
 
+def episode_job(
+    cfg: TrainConfig,
+    policy: str,
+    predictor_path: str | None,
+    checkpoint: str | None = None,
+    env_overrides: dict[str, Any] | None = None,
+    reset_options: dict[str, Any] | None = None,
+    record_trace: bool = False,
+) -> EpisodeJob:
+    """The job of flying ``policy`` in the env of ``cfg`` (plus the policy's and the caller's
+    env overrides), loading the pre-trained mlp gate predictor from ``predictor_path``."""
+    overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
+    env_kwargs = {**dataclasses.asdict(cfg.env), **overrides, "predictor_path": predictor_path}
+    if env_kwargs["predictor"] != "mlp":
+        env_kwargs["predictor_path"] = None
+    spec = PolicySpec(
+        policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s
+    )
+    n_gates = int(env_kwargs.get("n_gates", cfg.env.n_gates))
+    env_id = "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
+    return EpisodeJob(
+        env_id, env_kwargs, spec, record_trace=record_trace, reset_options=dict(reset_options or {})
+    )
+
+
+def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str:
+    """The given pre-trained gate predictor (checked to exist), or one trained in ``run_dir``."""
+    if gate_predictor is not None:
+        if not Path(gate_predictor).exists():
+            raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
+        return gate_predictor
+    path = prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})
+    assert path is not None
+    return path
+
+
+def evaluation_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:
+    """``(episode, seed)`` of the evaluation episodes: the same for every policy."""
+    return [(k, episode_seed(cfg.eval.seed, k)) for k in range(episodes)]
+
+
 def evaluate(
     cfg: TrainConfig,
     run_dir: Path,
@@ -91,20 +132,11 @@ def evaluate(
     n_episodes = cfg.eval.episodes if episodes is None else episodes
     workers = cfg.eval.workers if workers is None else workers
     overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
-    if gate_predictor is not None:
-        if not Path(gate_predictor).exists():
-            raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
-        predictor_path = gate_predictor
-    else:
-        predictor_path = prepare_gate_predictor(cfg, run_dir, overrides)
-    env_kwargs = {**dataclasses.asdict(cfg.env), **overrides, "predictor_path": predictor_path}
-    if env_kwargs["predictor"] != "mlp":
-        env_kwargs["predictor_path"] = None
-    spec = PolicySpec(
-        policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s
-    )
-    job = EpisodeJob(env_id_for(cfg), env_kwargs, spec, record_trace=record_trace)
-    seeds = [(k, episode_seed(cfg.eval.seed, k)) for k in range(n_episodes)]
+    predictor_path = None
+    if overrides.get("predictor", cfg.env.predictor) == "mlp":
+        predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
+    job = episode_job(cfg, policy, predictor_path, checkpoint, env_overrides, record_trace=record_trace)
+    seeds = evaluation_seeds(cfg, n_episodes)
     results = []
     log = run_dir / f"eval_episodes_{policy}.jsonl"
     with progress_bar(cfg.run.progress) as bar, log.open("w") as f:

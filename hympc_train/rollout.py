@@ -68,11 +68,20 @@ def run_episode(
     seed: int,
     record_samples: bool = False,
     record_trace: bool = False,
+    reset_options: dict[str, Any] | None = None,
+    frames: list[np.ndarray] | None = None,
 ) -> EpisodeResult:
-    """Fly one episode; optionally keep Algorithm 2's samples ``(o_t, lambda, t_p, t)``."""
+    """Fly one episode; optionally keep Algorithm 2's samples ``(o_t, lambda, t_p, t)``.
+
+    ``record_trace`` keeps the drone and gate states (world frame, m, m/s) and the decisions
+    at every step; ``frames`` (a list) collects ``env.render()`` images before the first and
+    after every step (the env needs ``render_mode="rgb_array"``).
+    """
     core = env.unwrapped
     start = time.perf_counter()
-    obs, _ = env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed, options=reset_options)
+    if frames is not None:
+        frames.append(env.render())
     policy.reset(core, seed)
     rows: dict[str, list] = {"obs": [], "lam": [], "t_p": [], "t": []}
     trace: dict[str, list] = {
@@ -80,6 +89,7 @@ def run_episode(
         "gates": [core.gate_states()],
         "lam": [],
         "t_p": [],
+        "time_s": [core.time_s],
     }
     decision_s = 0.0
     steps = 0
@@ -95,11 +105,14 @@ def run_episode(
             rows["t"].append(core.time_s)
         obs, _, terminated, truncated, info = env.step(core.decision_to_action(lam, t_p))
         steps += 1
+        if frames is not None:
+            frames.append(env.render())
         if record_trace:
             trace["drone"].append(core.drone_state)
             trace["gates"].append(core.gate_states())
             trace["lam"].append(lam)
             trace["t_p"].append(t_p)
+            trace["time_s"].append(core.time_s)
         if terminated or truncated:
             break
     errors = np.asarray(info["gate_errors_m"], dtype=float)

@@ -1,0 +1,503 @@
+"""The paper's experiments (SPEC section 9) as ``hympc-train eval --experiment NAME``.
+
+| name | cells (one per method and swept value) |
+| --- | --- |
+| ``policies`` | every policy of SPEC section 7, single gate (Table "policies", standard MPC) |
+| ``distance`` | hyMPC and high-MPC from 1..6 m in front of the gate plane |
+| ``thrust`` | hyMPC, simulated max thrust scaled by k = 0.6..1.0 (the MPC plans with full thrust) |
+| ``multigate`` | hyMPC through three gates 4 m apart, the single-gate networks unchanged |
+| ``predictor`` | gate-prediction RMSE at 0.5 s and 1 s: mlp (as it learns), oracle, constant velocity |
+
+Every cell flies the same ``eval.episodes`` seeded episodes (seeds from ``eval.seed``); all
+episodes of an experiment go through one pool of ``--workers`` processes and come back in
+order, so the files do not depend on the number of workers. The mlp gate predictor is the
+one given (``--gate-predictor``) or is pre-trained once in the run folder by watching the
+gate(s) for ``search.predictor_pretrain_s`` seconds (the multi-gate flight always watches its
+own gates). Each experiment writes, in the run folder:
+
+- ``<name>.csv`` and ``<name>.md``: one row per cell (per gate for ``multigate``), with the
+  paper's figures next to ours in the Markdown table where the paper reports them;
+- ``<name>_episodes.jsonl``: every episode; ``<name>_traces.npz``: episode 0 of every cell;
+- plots (PNG): ``<name>_paths.png`` (top and side views of episode 0 per method),
+  ``<name>_decisions.png`` (lambda and t_p over time in one flight), ``distance_curve.png``,
+  ``thrust_curve.png``, ``predictor_rmse.png``; with ``video=True`` ``<name>_flight.gif``;
+- ``<name>_summary.json``: wall time, workers, files.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hympc_env.config import make_config
+from hympc_train.collect import prepare_gate_predictor
+from hympc_train.config import EXPERIMENT_NAMES, TrainConfig
+from hympc_train.evaluate import episode_job, evaluation_seeds, gate_predictor_path, summarize
+from hympc_train.parallel import run_tasks
+from hympc_train.plots import plot_decisions, plot_paths, plot_prediction, plot_sweep, write_gif
+from hympc_train.policies import make_policy, policy_env_overrides
+from hympc_train.progress import progress_bar
+from hympc_train.rollout import EpisodeResult, run_episode
+
+# The paper's figures (SPEC section 9), for the tables and the curves.
+PAPER: dict[str, Any] = {
+    "policies": {
+        "hympc-gaussian": {"error_mean_m": 0.124, "time_mean_s": 1.52},
+        "hympc-nn": {"success_rate": 1.0, "error_mean_m": 0.101, "time_mean_s": 1.49},
+        "high-mpc": {"error_mean_m": 0.160, "time_mean_s": 1.18},
+        "manual-mpc": {"error_mean_m": 0.121, "time_mean_s": 2.48},
+        "standard-mpc": {"success_rate": 0.5, "error_mean_m": 0.410},
+    },
+    "distance": {
+        "high-mpc": {
+            "success_rate": [0.40, 0.60, 0.80, 0.90, 0.90, 0.95],
+            "error_mean_m": [0.563, 0.367, 0.274, 0.253, 0.238, 0.176],
+        },
+        "hympc-nn": {
+            "success_rate": [1.00, 0.95, 0.95, 0.95, 1.00, 1.00],
+            "error_mean_m": [0.156, 0.146, 0.141, 0.125, 0.101, 0.078],
+        },
+    },
+    "multigate": {
+        "success_rate": [1.0, 1.0, 1.0],
+        "error_mean_m": [0.097, 0.154, 0.167],
+        "time_mean_s": [1.506, 2.527, 3.865],
+    },
+}
+PAPER_DISTANCES_M = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+
+SWEEP_KEY = {"distance": "distance_m", "thrust": "thrust_factor"}
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One method flown in one setting of an experiment."""
+
+    method: str
+    value: float | None = None
+    env_overrides: dict[str, Any] = field(default_factory=dict)
+    reset_options: dict[str, Any] = field(default_factory=dict)
+
+    def label(self, experiment: str) -> str:
+        if self.value is None:
+            return self.method
+        return f"{self.method} {SWEEP_KEY[experiment]}={self.value:g}"
+
+
+@dataclass
+class ExperimentOutput:
+    """Rows of the table and the files an experiment wrote."""
+
+    name: str
+    run_dir: Path
+    rows: list[dict[str, Any]]
+    files: list[Path]
+    wall_s: float
+
+
+def experiment_cells(cfg: TrainConfig, name: str, methods: list[str] | None = None) -> list[Cell]:
+    """The cells of a flight experiment, in the order they are flown and reported."""
+    ex = cfg.experiments
+    if name == "policies":
+        return [Cell(m) for m in (methods or ex.policies_methods)]
+    if name == "distance":
+        return [
+            Cell(m, float(d), reset_options={"axial_distance_m": float(d)})
+            for m in (methods or ex.distance_methods)
+            for d in ex.distances_m
+        ]
+    if name == "thrust":
+        return [
+            Cell(m, float(k), env_overrides={"thrust_factor": float(k)})
+            for m in (methods or ex.thrust_methods)
+            for k in ex.thrust_factors
+        ]
+    if name == "multigate":
+        return [
+            Cell(m, env_overrides={"n_gates": ex.multigate_gates}) for m in (methods or ex.multigate_methods)
+        ]
+    raise ValueError(f"{name!r} is not a flight experiment; choose one of {', '.join(EXPERIMENT_NAMES)}")
+
+
+def run_experiment(
+    cfg: TrainConfig,
+    run_dir: Path,
+    name: str,
+    checkpoint: str | None = None,
+    gate_predictor: str | None = None,
+    episodes: int | None = None,
+    workers: int | None = None,
+    methods: list[str] | None = None,
+    video: bool = False,
+) -> ExperimentOutput:
+    """Run experiment ``name`` and write its CSV, Markdown table, plots (and GIF)."""
+    if name not in EXPERIMENT_NAMES:
+        raise ValueError(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENT_NAMES)}")
+    start = time.perf_counter()
+    if name == "predictor":
+        rows, files = _predictor_experiment(cfg, run_dir)
+    else:
+        rows, files = _flight_experiment(
+            cfg, run_dir, name, checkpoint, gate_predictor, episodes, workers, methods, video
+        )
+    wall = time.perf_counter() - start
+    files.append(_write_csv(rows, run_dir / f"{name}.csv"))
+    files.append(_write_markdown(name, rows, run_dir / f"{name}.md"))
+    summary = {
+        "experiment": name,
+        "wall_s": wall,
+        "workers": cfg.eval.workers if workers is None else workers,
+        "episodes_per_cell": None
+        if name == "predictor"
+        else (cfg.eval.episodes if episodes is None else episodes),
+        "checkpoint": checkpoint,
+        "gate_predictor": gate_predictor,
+        "files": [p.name for p in files],
+    }
+    summary_path = run_dir / f"{name}_summary.json"
+    summary_path.write_text(json.dumps(summary, indent=2))
+    files.append(summary_path)
+    return ExperimentOutput(name, run_dir, rows, files, wall)
+
+
+# --- flights -------------------------------------------------------------------------------------------
+def _flight_experiment(cfg, run_dir, name, checkpoint, gate_predictor, episodes, workers, methods, video):
+    cells = experiment_cells(cfg, name, methods)
+    if any(c.method == "hympc-nn" for c in cells) and checkpoint is None:
+        raise ValueError(
+            f"experiment {name!r} flies hympc-nn: give --checkpoint PATH/policy.pt (from hympc-train "
+            "distill) or choose other --methods"
+        )
+    n_episodes = cfg.eval.episodes if episodes is None else episodes
+    workers = cfg.eval.workers if workers is None else workers
+    needs_mlp = any(
+        policy_env_overrides(c.method).get("predictor", cfg.env.predictor) == "mlp" for c in cells
+    )
+    predictor_path = None
+    if needs_mlp:
+        if name == "multigate":
+            multi = dataclasses.replace(
+                cfg, env=make_config(cfg.env, n_gates=cfg.experiments.multigate_gates)
+            )
+            predictor_path = prepare_gate_predictor(multi, run_dir, {"predictor": "mlp"})
+        else:
+            predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
+    jobs = [
+        episode_job(
+            cfg, c.method, predictor_path, checkpoint, c.env_overrides, c.reset_options, record_trace=True
+        )
+        for c in cells
+    ]
+    seeds = evaluation_seeds(cfg, n_episodes)
+    tasks = [(job, k, seed) for job in jobs for k, seed in seeds]
+    results: list[list[EpisodeResult]] = [[] for _ in cells]
+    log = run_dir / f"{name}_episodes.jsonl"
+    with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
+        task = bar.add_task(f"{name} ({len(cells)} cells x {n_episodes})", total=len(tasks))
+        for i, result in enumerate(run_tasks(tasks, workers)):
+            cell = cells[i // n_episodes]
+            results[i // n_episodes].append(result)
+            f.write(json.dumps({"cell": cell.label(name), "value": cell.value, **result.summary()}) + "\n")
+            f.flush()
+            bar.update(task, completed=i + 1)
+    rows = _flight_rows(name, cells, results)
+    files = [log, _save_traces(name, cells, results, run_dir / f"{name}_traces.npz")]
+    files += _flight_plots(cfg, name, cells, results, rows, run_dir)
+    if video:
+        files.append(_video(cfg, name, jobs[0], seeds[0], run_dir / f"{name}_flight.gif"))
+    return rows, files
+
+
+def _flight_rows(name: str, cells: list[Cell], results: list[list[EpisodeResult]]) -> list[dict[str, Any]]:
+    rows = []
+    for cell, res in zip(cells, results, strict=True):
+        s = summarize(res)
+        base = {"experiment": name, "method": cell.method}
+        if name in SWEEP_KEY:
+            base[SWEEP_KEY[name]] = cell.value
+        metrics = {
+            "episodes": s["episodes"],
+            "success_rate": s["success_rate"],
+            "error_mean_m": s["error_mean_m"],
+            "error_std_m": s["error_std_m"],
+            "time_mean_s": s["time_mean_s"],
+            "mpc_failures": s["mpc_failures"],
+            "crashes": s["crashes"],
+            "decision_ms": 1e3 * s["decision_wall_s"],
+        }
+        if name == "multigate":
+            rows.append({**base, "gate": "all", **metrics})
+            for g in s["per_gate"]:
+                rows.append(
+                    {
+                        **base,
+                        "gate": g["gate"],
+                        **metrics,
+                        "success_rate": g["success_rate"],
+                        "error_mean_m": g["error_mean_m"],
+                        "error_std_m": g["error_std_m"],
+                        "time_mean_s": g["time_mean_s"],
+                    }
+                )
+        else:
+            rows.append({**base, **metrics})
+    return rows
+
+
+def _save_traces(name: str, cells: list[Cell], results: list[list[EpisodeResult]], path: Path) -> Path:
+    arrays = {}
+    for i, res in enumerate(results):
+        for key, value in res[0].trace.items():
+            arrays[f"cell{i}_{key}"] = value
+    arrays["labels"] = np.array([c.label(name) for c in cells])
+    np.savez_compressed(path, **arrays)
+    return path
+
+
+def _flight_plots(cfg, name, cells, results, rows, run_dir) -> list[Path]:
+    files = []
+    first = {}
+    for cell, res in zip(cells, results, strict=True):
+        if name == "policies" or name == "multigate":
+            first[cell.method] = res[0].trace
+    n = len(results[0])
+    if first:
+        title = f"{name}: episode 0 (seed {results[0][0].seed}) of {n}"
+        files.append(plot_paths(first, run_dir / f"{name}_paths.png", title))
+    # lambda and t_p over time: the first hyMPC cell (the largest distance / full thrust for sweeps)
+    pick = [i for i, c in enumerate(cells) if c.method.startswith("hympc")] or [0]
+    idx = pick[-1] if name in SWEEP_KEY else pick[0]
+    trace = results[idx][0].trace
+    files.append(
+        plot_decisions(trace, run_dir / f"{name}_decisions.png", f"{cells[idx].label(name)}: episode 0")
+    )
+    if name == "distance":
+        paper = {
+            m: {
+                k: [
+                    v
+                    for d, v in zip(PAPER_DISTANCES_M, vals, strict=True)
+                    if d in cfg.experiments.distances_m
+                ]
+                for k, vals in figs.items()
+            }
+            for m, figs in PAPER["distance"].items()
+        }
+        files.append(
+            plot_sweep(
+                rows,
+                "distance_m",
+                "initial axial distance (m)",
+                [
+                    ("error_mean_m", "traversal error (m)", "error_std_m"),
+                    ("success_rate", "success rate", None),
+                ],
+                run_dir / "distance_curve.png",
+                f"initial distance, {n} episodes per point",
+                paper
+                if tuple(sorted(cfg.experiments.distances_m)) == tuple(cfg.experiments.distances_m)
+                else None,
+            )
+        )
+    if name == "thrust":
+        files.append(
+            plot_sweep(
+                rows,
+                "thrust_factor",
+                "simulated max-thrust factor k",
+                [
+                    ("error_mean_m", "traversal error (m)", "error_std_m"),
+                    ("time_mean_s", "traversal time (s)", None),
+                    ("success_rate", "success rate", None),
+                ],
+                run_dir / "thrust_curve.png",
+                f"thrust degradation (MPC plans with full thrust), {n} episodes per point",
+            )
+        )
+    return files
+
+
+def _video(cfg: TrainConfig, name: str, job, seed_pair: tuple[int, int], path: Path) -> Path:
+    """Fly ``job``'s episode again in this process with rgb_array frames and write a GIF."""
+    env = gym.make(job.env_id, render_mode="rgb_array", **job.env_kwargs)
+    try:
+        frames: list[np.ndarray] = []
+        run_episode(
+            env,
+            make_policy(job.policy),
+            seed_pair[0],
+            seed_pair[1],
+            reset_options=job.reset_options or None,
+            frames=frames,
+        )
+    finally:
+        env.close()
+    every = max(1, int(round(1.0 / (cfg.env.dt_s * cfg.experiments.video_fps))))
+    kept = frames[::every]
+    if len(frames) and (len(frames) - 1) % every:
+        kept.append(frames[-1])
+    return write_gif(kept, path, cfg.experiments.video_fps)
+
+
+# --- predictor accuracy ----------------------------------------------------------------------------------
+def _predictor_experiment(cfg: TrainConfig, run_dir: Path) -> tuple[list[dict[str, Any]], list[Path]]:
+    from hympc_env.prediction_accuracy import draw_swings, learning_curve
+
+    ex = cfg.experiments
+    swings = draw_swings(
+        ex.predictor_eval_swings, cfg.eval.seed, cfg.env.gate_theta_max_rad, cfg.env.gate_theta_dot_max_radps
+    )
+    rows: list[dict[str, Any]] = []
+    with progress_bar(cfg.run.progress) as bar:
+        for predictor in ex.predictor_names:
+            env_kwargs = {
+                **dataclasses.asdict(cfg.env),
+                "n_gates": 1,
+                "predictor": predictor,
+                "predictor_path": None,
+            }
+            env = gym.make("hympc_env:SwingingGate-v0", **env_kwargs)
+            learns = predictor == "mlp"
+            stages = ex.predictor_watch_s if learns else ex.predictor_watch_s[:1]
+            task = bar.add_task(f"predictor {predictor}", total=len(stages))
+            start = time.perf_counter()
+            curve = learning_curve(
+                env.unwrapped,
+                stages,
+                swings,
+                ex.predictor_horizons_s,
+                ex.predictor_swing_s,
+                seed=cfg.seed,
+                on_stage=lambda _w, task=task: bar.advance(task),
+            )
+            env.close()
+            wall = time.perf_counter() - start
+            if not learns:  # the same figure at every stage, for the curve
+                curve = [{**r, "watched_s": float(w)} for w in ex.predictor_watch_s for r in curve]
+            rows.extend(
+                {"experiment": "predictor", "predictor": predictor, **r, "wall_s": wall} for r in curve
+            )
+    files = [
+        plot_prediction(
+            rows,
+            run_dir / "predictor_rmse.png",
+            f"gate prediction, {ex.predictor_eval_swings} held-out swings",
+        )
+    ]
+    return rows, files
+
+
+# --- tables ----------------------------------------------------------------------------------------------
+def _write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: _fmt_csv(r.get(k)) for k in keys})
+    return path
+
+
+def _fmt_csv(value: Any) -> Any:
+    if isinstance(value, float):
+        return "" if math.isnan(value) else f"{value:.6g}"
+    return value
+
+
+def _num(value: Any, digits: int = 3) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _pct(value: Any) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{100 * value:.0f} %"
+
+
+def _paper_value(name: str, row: dict[str, Any], key: str) -> Any:
+    if name == "policies":
+        return PAPER["policies"].get(row["method"], {}).get(key)
+    if name == "distance":
+        figs = PAPER["distance"].get(row["method"], {}).get(key)
+        d = row["distance_m"]
+        return figs[PAPER_DISTANCES_M.index(d)] if figs is not None and d in PAPER_DISTANCES_M else None
+    if name == "multigate":
+        figs = PAPER["multigate"].get(key)
+        g = row["gate"]
+        return figs[g] if isinstance(g, int) and g < len(figs) and row["method"].startswith("hympc") else None
+    return None
+
+
+def _write_markdown(name: str, rows: list[dict[str, Any]], path: Path) -> Path:
+    if name == "predictor":
+        horizons = sorted({r["horizon_s"] for r in rows})
+        head = "| predictor | watched (s) | " + " | ".join(f"RMSE at {h:g} s (m)" for h in horizons) + " |"
+        lines = [head, "| --- | --- | " + " | ".join("---" for _ in horizons) + " |"]
+        seen = list(dict.fromkeys((r["predictor"], r["watched_s"]) for r in rows))
+        first_stage = min(r["watched_s"] for r in rows)
+        for predictor, watched in seen:
+            if predictor != "mlp" and watched != first_stage:
+                continue  # does not learn: the same figure at every stage
+            cells = {
+                r["horizon_s"]: r["rmse_m"]
+                for r in rows
+                if r["predictor"] == predictor and r["watched_s"] == watched
+            }
+            lines.append(
+                f"| {predictor} | {watched:g} | " + " | ".join(f"{cells[h]:.4f}" for h in horizons) + " |"
+            )
+        path.write_text("\n".join(lines) + "\n")
+        return path
+    first = {"distance": "distance (m)", "thrust": "thrust factor k", "multigate": "gate"}.get(name)
+    head = (
+        ["method"]
+        + ([first] if first else [])
+        + [
+            "episodes",
+            "success",
+            "error mean (m)",
+            "error std (m)",
+            "time (s)",
+            "MPC failures",
+            "ms per decision",
+        ]
+    )
+    has_paper = name in PAPER
+    if has_paper:
+        head += ["paper success", "paper error (m)", "paper time (s)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for r in rows:
+        cols = [r["method"]]
+        if name in SWEEP_KEY:
+            cols.append(f"{r[SWEEP_KEY[name]]:g}")
+        elif name == "multigate":
+            cols.append(str(r["gate"]))
+        cols += [
+            str(r["episodes"]),
+            _pct(r["success_rate"]),
+            _num(r["error_mean_m"]),
+            _num(r["error_std_m"]),
+            _num(r["time_mean_s"], 2),
+            str(r["mpc_failures"]),
+            _num(r["decision_ms"], 1),
+        ]
+        if has_paper:
+            cols += [
+                _pct(_paper_value(name, r, "success_rate")),
+                _num(_paper_value(name, r, "error_mean_m")),
+                _num(_paper_value(name, r, "time_mean_s"), 2),
+            ]
+        lines.append("| " + " | ".join(cols) + " |")
+    path.write_text("\n".join(lines) + "\n")
+    return path
