@@ -454,9 +454,9 @@ def _write_markdown(name: str, rows: list[dict[str, Any]], path: Path) -> Path:
                 for r in rows
                 if r["predictor"] == predictor and r["watched_s"] == watched
             }
-            lines.append(
-                f"| {predictor} | {watched:g} | " + " | ".join(f"{cells[h]:.4f}" for h in horizons) + " |"
-            )
+            when = f"{watched:g}" if predictor == "mlp" else "any"
+            figures = " | ".join(f"{cells[h]:.4f}" for h in horizons)
+            lines.append(f"| {predictor} | {when} | {figures} |")
         path.write_text("\n".join(lines) + "\n")
         return path
     first = {"distance": "distance (m)", "thrust": "thrust factor k", "multigate": "gate"}.get(name)

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SMOKE
+from conftest import run_dir_of as _run_dir
 from typer.testing import CliRunner
 
 from hympc_train.cli import app
@@ -19,24 +21,7 @@ from hympc_train.collect import collect
 from hympc_train.config import load_config
 from hympc_train.dataset import ChunkedDataset, load_dataset
 
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "configs" / "smoke.yaml"
 runner = CliRunner()
-
-
-def _run_dir(output: str) -> Path:
-    for line in output.splitlines():
-        if line.startswith("run folder:"):
-            return Path(line.split(":", 1)[1].strip().split(";")[0])
-    raise AssertionError(f"no run folder in output:\n{output}")
-
-
-@pytest.fixture(scope="module")
-def search_run(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("runs")
-    result = runner.invoke(app, ["search", "--config", str(SMOKE), "--set", f"run.root={root}"])
-    assert result.exit_code == 0, result.output
-    return _run_dir(result.output)
 
 
 def test_search_writes_exact_budget_with_metadata(search_run):

@@ -1,0 +1,43 @@
+"""Shared fixtures: one smoke search run and one distilled smoke checkpoint per test session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from hympc_train.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "configs" / "smoke.yaml"
+
+
+def run_dir_of(output: str) -> Path:
+    """The run folder a ``hympc-train`` command printed."""
+    for line in output.splitlines():
+        if line.startswith("run folder:"):
+            return Path(line.split(":", 1)[1].strip().split(";")[0])
+    raise AssertionError(f"no run folder in output:\n{output}")
+
+
+@pytest.fixture(scope="session")
+def search_run(tmp_path_factory) -> Path:
+    """``hympc-train search`` on the smoke config (dataset and gate_predictor.pt)."""
+    root = tmp_path_factory.mktemp("runs")
+    result = CliRunner().invoke(app, ["search", "--config", str(SMOKE), "--set", f"run.root={root}"])
+    assert result.exit_code == 0, result.output
+    return run_dir_of(result.output)
+
+
+@pytest.fixture(scope="session")
+def smoke_checkpoint(search_run, tmp_path_factory) -> Path:
+    """A policy.pt distilled (smoke settings) from the smoke search run."""
+    from hympc_train.config import load_config
+    from hympc_train.dataset import load_dataset
+    from hympc_train.distill import train_policy_networks
+
+    cfg = load_config(SMOKE)
+    out = tmp_path_factory.mktemp("distill")
+    result = train_policy_networks(load_dataset(search_run), cfg.distill, seed=0, out_dir=out, progress=False)
+    return Path(result.checkpoint_path)
