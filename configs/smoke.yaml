@@ -27,3 +27,11 @@ experiments:
   predictor_watch_s: [0.0, 2.0]
   predictor_eval_swings: 2
   predictor_swing_s: 2.0
+bench:
+  timesteps: 256
+  n_envs: 2
+  ppo_n_steps: 64
+  ppo_batch_size: 64
+  net_arch: [32, 32]
+  off_policy_learning_starts: 64
+  checkpoint_every: 128

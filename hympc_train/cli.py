@@ -5,6 +5,8 @@
     hympc-train eval    --policy NAME|CHECKPOINT [--config F] [--set ...] [--episodes E]
     hympc-train eval    --experiment policies|distance|thrust|multigate|predictor
                         [--checkpoint policy.pt] [--methods a,b] [--workers K] [--video]
+    hympc-train bench   --agent ppo|sac|td3|model.zip|module:callable [--timesteps N] [--n-envs K]
+    hympc-train eval    --agent model.zip|module:callable|file.py:callable
     hympc-train fly     (the env's flight check)
 
 Every command writes a run folder ``runs/<command>/<timestamp>_<name>_s<seed>/`` with the
@@ -139,6 +141,9 @@ def eval_(
     experiment: str | None = typer.Option(
         None, help="Run a paper experiment instead: policies, distance, thrust, multigate, predictor."
     ),
+    agent: str | None = typer.Option(
+        None, help="Evaluate an outside agent: SB3 model.zip, module:callable or file.py:callable."
+    ),
     checkpoint: Path | None = typer.Option(None, help="Checkpoint for hympc-nn (from hympc-train distill)."),
     config: Path | None = ConfigOpt,
     set_: list[str] | None = SetOpt,
@@ -161,8 +166,11 @@ def eval_(
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
 
-    if (policy is None) == (experiment is None):
-        console.print("[red]error:[/red] give exactly one of --policy NAME|CHECKPOINT or --experiment NAME")
+    if sum(x is not None for x in (policy, experiment, agent)) != 1:
+        console.print(
+            "[red]error:[/red] give exactly one of --policy NAME|CHECKPOINT, --experiment NAME "
+            "or --agent SPEC"
+        )
         raise typer.Exit(2)
     if checkpoint is not None and not Path(checkpoint).is_file():
         console.print(f"[red]error:[/red] checkpoint not found: {checkpoint}")
@@ -193,9 +201,12 @@ def eval_(
             raise typer.Exit(2)
         _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, method_list, video)
         return
+    if agent is not None:
+        _check_agent(agent)
+        policy = "agent"
     assert policy is not None
     name = policy
-    if policy not in POLICY_NAMES:
+    if policy not in (*POLICY_NAMES, "agent"):
         path = Path(policy)
         if not path.exists():
             console.print(
@@ -212,17 +223,108 @@ def eval_(
     run_dir = new_run_dir(cfg, "eval")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
-    summary, _ = evaluate(
-        cfg,
-        run_dir,
-        name,
-        checkpoint=str(checkpoint) if checkpoint is not None else None,
-        gate_predictor=str(gate_predictor) if gate_predictor is not None else None,
-        episodes=episodes,
-        workers=workers,
-    )
+    from hympc_train.agents import AgentError
+
+    try:
+        summary, _ = evaluate(
+            cfg,
+            run_dir,
+            name,
+            checkpoint=str(checkpoint) if checkpoint is not None else None,
+            gate_predictor=str(gate_predictor) if gate_predictor is not None else None,
+            episodes=episodes,
+            workers=workers,
+            agent=agent,
+        )
+    except AgentError as exc:
+        console.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2) from None
     typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
     typer.echo(f"wall time {summary['wall_s']:.1f} s; results in {run_dir}")
+
+
+def _check_agent(agent: str) -> None:
+    """Load the agent once here so that a bad spec is a clear error before any run folder."""
+    from hympc_train.agents import AgentError, load_agent
+
+    try:
+        load_agent(agent)
+    except AgentError as exc:
+        console.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2) from None
+
+
+@app.command("bench")
+def bench_(
+    agent: str = typer.Option(
+        ..., help="ppo, sac or td3 (trained here), or a model.zip / module:callable to evaluate."
+    ),
+    timesteps: int | None = typer.Option(None, help="Training steps (default: bench.timesteps)."),
+    n_envs: int | None = typer.Option(
+        None, help="Parallel training envs, SubprocVecEnv (default: bench.n_envs)."
+    ),
+    config: Path | None = ConfigOpt,
+    set_: list[str] | None = SetOpt,
+    episodes: int | None = typer.Option(None, help="Evaluation episodes (default: eval.episodes)."),
+    workers: int | None = typer.Option(None, help="Evaluation worker processes (default: eval.workers)."),
+    gate_predictor: Path | None = typer.Option(
+        None, help="Pre-trained gate predictor (default: watch the gate first, in the run folder)."
+    ),
+) -> None:
+    """Train a Stable-Baselines3 agent on SwingingGate-v0 and evaluate it on the eval protocol."""
+    import dataclasses
+
+    from hympc_train.agents import SB3_ALGOS
+    from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
+    from hympc_train.runs import new_run_dir
+
+    if gate_predictor is not None and not Path(gate_predictor).exists():
+        console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
+        raise typer.Exit(2)
+    algo = agent.lower()
+    trains = algo in SB3_ALGOS
+    if not trains and ":" not in agent and not agent.endswith(".zip"):
+        console.print(
+            f"[red]error:[/red] unknown agent {agent!r}: choose {', '.join(SB3_ALGOS)}, a model.zip "
+            "or module:callable"
+        )
+        raise typer.Exit(2)
+    if not trains:
+        _check_agent(agent)
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        if trains:
+            console.print("[red]error:[/red] bench needs Stable-Baselines3: pip install 'hympc[sb3]'")
+            raise typer.Exit(2) from None
+    cfg = _load(config, set_)
+    from hympc_train.agents import agent_label, safe_filename
+
+    label = algo if trains else safe_filename(agent_label(agent))
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, name=f"{cfg.run.name}-{label}"))
+    run_dir = new_run_dir(cfg, "bench")
+    _seed_everything(cfg.seed)
+    typer.echo(f"run folder: {run_dir}")
+    gp = str(gate_predictor) if gate_predictor is not None else None
+    if trains:
+        from hympc_train.bench import bench
+
+        try:
+            summary = bench(cfg, run_dir, algo, timesteps, n_envs, gp, episodes, workers)
+        except ValueError as exc:
+            console.print(f"[red]error:[/red] {exc}")
+            raise typer.Exit(2) from None
+        training = summary["training"]
+        typer.echo(
+            f"trained {algo} for {training['timesteps']} steps on {training['n_envs']} envs in "
+            f"{training['train_wall_s']:.1f} s -> {run_dir / 'model.zip'}"
+        )
+    else:
+        summary, _ = evaluate(
+            cfg, run_dir, "agent", agent=agent, gate_predictor=gp, episodes=episodes, workers=workers
+        )
+    typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
+    typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {run_dir}")
 
 
 def _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, methods, video) -> None:

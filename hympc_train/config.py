@@ -1,10 +1,10 @@
 """Typed configuration of ``hympc-train``: one YAML file, validated on load.
 
 A file has the top-level keys ``seed``, ``env`` (fields of :class:`hympc_env.EnvConfig`),
-``search``, ``distill``, ``eval``, ``experiments`` and ``run``; every key is optional and defaults to the
-SPEC's numbers. ``--set key.sub=value`` overrides (values parsed as YAML) apply after the
-file. An unknown key or a value of the wrong type is a :class:`ConfigError` naming the key and
-the file.
+``search``, ``distill``, ``eval``, ``experiments``, ``bench`` and ``run``; every key is
+optional and defaults to the SPEC's numbers. ``--set key.sub=value`` overrides (values parsed
+as YAML) apply after the file. An unknown key or a value of the wrong type is a
+:class:`ConfigError` naming the key and the file.
 """
 
 from __future__ import annotations
@@ -127,6 +127,39 @@ class ExperimentConfig:
 
 
 @dataclass(frozen=True)
+class BenchConfig:
+    """``hympc-train bench``: a Stable-Baselines3 agent trained on the env, then evaluated.
+
+    The env is the config's ``env`` section (by default the paper's single gate with the mlp
+    predictor, pre-trained by watching the gate as for ``eval``); SB3's defaults apply to
+    everything not listed here.
+    """
+
+    timesteps: int = 50_000
+    """Environment steps of training (summed over the parallel envs)."""
+    n_envs: int = 2
+    """Parallel training envs (``SubprocVecEnv``, spawn, ``hympc_env:SwingingGate-v0``)."""
+    learning_rate: float = 3e-4
+    """Adam learning rate of every algorithm."""
+    net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layers of the actor and critic MLPs."""
+    gamma: float = 0.99
+    """Discount factor."""
+    ppo_n_steps: int = 512
+    """PPO: steps per env per rollout."""
+    ppo_batch_size: int = 64
+    """PPO: minibatch size."""
+    off_policy_learning_starts: int = 1000
+    """SAC/TD3: random steps before learning starts."""
+    off_policy_buffer_size: int = 100_000
+    """SAC/TD3: replay buffer size."""
+    checkpoint_every: int = 10_000
+    """Save the model every this many steps into ``checkpoints/`` (0: never)."""
+    torch_threads: int = 1
+    """Torch threads of the learner process."""
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """Where and how runs are recorded."""
 
@@ -149,6 +182,7 @@ class TrainConfig:
     distill: DistillConfig = field(default_factory=DistillConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
     experiments: ExperimentConfig = field(default_factory=ExperimentConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
     def to_dict(self) -> dict[str, Any]:
@@ -162,6 +196,7 @@ _SECTIONS = {
     "distill": DistillConfig,
     "eval": EvalConfig,
     "experiments": ExperimentConfig,
+    "bench": BenchConfig,
     "run": RunConfig,
 }
 

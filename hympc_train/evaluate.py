@@ -83,6 +83,7 @@ def episode_job(
     env_overrides: dict[str, Any] | None = None,
     reset_options: dict[str, Any] | None = None,
     record_trace: bool = False,
+    agent: str | None = None,
 ) -> EpisodeJob:
     """The job of flying ``policy`` in the env of ``cfg`` (plus the policy's and the caller's
     env overrides), loading the pre-trained mlp gate predictor from ``predictor_path``."""
@@ -91,7 +92,7 @@ def episode_job(
     if env_kwargs["predictor"] != "mlp":
         env_kwargs["predictor_path"] = None
     spec = PolicySpec(
-        policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s
+        policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s, agent=agent
     )
     n_gates = int(env_kwargs.get("n_gates", cfg.env.n_gates))
     env_id = "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
@@ -126,8 +127,13 @@ def evaluate(
     workers: int | None = None,
     env_overrides: dict[str, Any] | None = None,
     record_trace: bool = False,
+    agent: str | None = None,
 ) -> tuple[dict[str, Any], list[EpisodeResult]]:
-    """Fly the evaluation episodes with ``policy``; write and return the summary."""
+    """Fly the evaluation episodes with ``policy``; write and return the summary.
+
+    ``policy="agent"`` flies the outside agent ``agent`` (:mod:`hympc_train.agents`); its
+    files are named after :func:`~hympc_train.agents.agent_label`.
+    """
     start = time.perf_counter()
     n_episodes = cfg.eval.episodes if episodes is None else episodes
     workers = cfg.eval.workers if workers is None else workers
@@ -135,12 +141,21 @@ def evaluate(
     predictor_path = None
     if overrides.get("predictor", cfg.env.predictor) == "mlp":
         predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
-    job = episode_job(cfg, policy, predictor_path, checkpoint, env_overrides, record_trace=record_trace)
+    job = episode_job(
+        cfg, policy, predictor_path, checkpoint, env_overrides, record_trace=record_trace, agent=agent
+    )
+    label = policy
+    if policy == "agent":
+        from hympc_train.agents import agent_label, safe_filename
+
+        if agent is None:
+            raise ValueError("policy 'agent' needs an agent spec")
+        label = safe_filename(agent_label(agent))
     seeds = evaluation_seeds(cfg, n_episodes)
     results = []
-    log = run_dir / f"eval_episodes_{policy}.jsonl"
+    log = run_dir / f"eval_episodes_{label}.jsonl"
     with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
-        task = bar.add_task(f"eval {policy}", total=n_episodes)
+        task = bar.add_task(f"eval {label}", total=n_episodes)
         for result in run_episodes(job, seeds, workers):
             results.append(result)
             f.write(json.dumps(result.summary()) + "\n")
@@ -150,6 +165,7 @@ def evaluate(
     summary["wall_s"] = time.perf_counter() - start
     summary["workers"] = workers
     summary["checkpoint"] = checkpoint
-    (run_dir / f"eval_summary_{policy}.json").write_text(json.dumps(summary, indent=2))
-    (run_dir / f"eval_summary_{policy}.md").write_text(MARKDOWN_HEADER + "\n" + markdown_row(summary) + "\n")
+    summary["agent"] = agent
+    (run_dir / f"eval_summary_{label}.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / f"eval_summary_{label}.md").write_text(MARKDOWN_HEADER + "\n" + markdown_row(summary) + "\n")
     return summary, results

@@ -7,6 +7,7 @@
 | ``high-mpc`` | 0 | best on the grid | oracle |
 | ``manual-mpc`` | ``||p^q_t - p^g_t|| / ||p^q_0 - p^g_0||`` clipped to [0, 1] | best on the grid | mlp |
 | ``standard-mpc`` | - (the env's ``cost_mode="standard"`` ignores the action) | - | mlp |
+| ``agent`` | an outside agent's ``predict(obs) -> action`` (:mod:`hympc_train.agents`) | same | the env's |
 
 A policy is built from a picklable :class:`PolicySpec` (so worker processes can rebuild it),
 says which env settings it needs (:attr:`Policy.env_overrides`), is reset with the episode's
@@ -32,6 +33,8 @@ class PolicySpec:
     search: SearchConfig = field(default_factory=SearchConfig)
     checkpoint: str | None = None
     tp_grid_step_s: float = 0.02
+    agent: str | None = None
+    """Agent spec of the ``agent`` policy: ``model.zip``, ``module:callable`` or ``file.py:callable``."""
 
 
 class Policy:
@@ -134,6 +137,26 @@ class StandardMPCPolicy(Policy):
         return 0.0, 0.0, {}
 
 
+class AgentPolicy(Policy):
+    """An outside agent (SB3 model or entry point) acting on the env's observation and action."""
+
+    env_overrides: dict[str, Any] = {}
+
+    def __init__(self, agent: str) -> None:
+        from hympc_train.agents import agent_label, load_agent
+
+        self.spec = agent
+        self.agent = load_agent(agent)
+        self.name = agent_label(agent)
+
+    def decide(self, core, obs):
+        from hympc_train.agents import checked_action
+
+        action = np.clip(checked_action(self.agent.predict(obs), self.spec), -1.0, 1.0)
+        lam, t_p = core.action_to_decision(action)
+        return float(lam), float(t_p), {}
+
+
 def make_policy(spec: PolicySpec) -> Policy:
     """Build the policy named in ``spec``."""
     if spec.name == "hympc-gaussian":
@@ -148,6 +171,10 @@ def make_policy(spec: PolicySpec) -> Policy:
         return ManualMPCPolicy(spec.tp_grid_step_s)
     if spec.name == "standard-mpc":
         return StandardMPCPolicy()
+    if spec.name == "agent":
+        if spec.agent is None:
+            raise ValueError("policy 'agent' needs an agent spec (model.zip or module:callable)")
+        return AgentPolicy(spec.agent)
     raise ValueError(f"unknown policy {spec.name!r}; choose one of {', '.join(POLICY_NAMES)} or a checkpoint")
 
 
@@ -159,6 +186,7 @@ def policy_env_overrides(name: str) -> dict[str, Any]:
         "high-mpc": HighMPCPolicy,
         "manual-mpc": ManualMPCPolicy,
         "standard-mpc": StandardMPCPolicy,
+        "agent": AgentPolicy,
     }
     if name not in table:
         raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")

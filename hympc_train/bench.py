@@ -1,0 +1,233 @@
+"""``hympc-train bench``: train a Stable-Baselines3 agent on the env, then evaluate it like ``eval``.
+
+Training runs ``bench.n_envs`` copies of ``hympc_env:SwingingGate-v0`` (the config's ``env``
+section, the mlp gate predictor pre-trained once by watching the gate) in a
+``SubprocVecEnv`` with the spawn start method, each wrapped in SB3's ``Monitor`` (CSV logs in
+``monitor/`` with the episode return, length, wall time and ``gates_passed``). The model is
+saved as ``model.zip`` with ``agent.json`` (algorithm, timesteps, wall time) next to it, and
+every ``bench.checkpoint_every`` steps into ``checkpoints/``. Then the model flies the
+evaluation episodes of ``eval`` (same seeds, same metrics, :func:`hympc_train.evaluate.evaluate`)
+deterministically, so that its row stands next to hyMPC's. ``learning_curve.png`` shows the
+episode return and the success rate (all gates passed) against training timesteps.
+
+Seeds: the vec env is seeded with ``seed`` (env ``i`` gets ``seed + i``) and the algorithm with
+``seed``; with several subprocess envs the training is reproducible up to the order in which
+torch's CPU kernels reduce, so the same seed gives the same model on the same machine.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hympc_train.agents import SB3_ALGOS
+from hympc_train.config import TrainConfig
+from hympc_train.evaluate import evaluate, gate_predictor_path
+
+
+def _require_sb3():
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise RuntimeError("hympc-train bench needs Stable-Baselines3: pip install 'hympc[sb3]'") from exc
+
+
+def make_model(algo: str, venv, cfg: TrainConfig):
+    """The SB3 algorithm ``algo`` with the ``bench`` settings, on CPU."""
+    import stable_baselines3 as sb3
+
+    b = cfg.bench
+    policy_kwargs: dict[str, Any] = {"net_arch": list(b.net_arch)}
+    common = {
+        "learning_rate": b.learning_rate,
+        "gamma": b.gamma,
+        "seed": cfg.seed,
+        "device": "cpu",
+        "verbose": 0,
+    }
+    if algo == "ppo":
+        ppo = {"n_steps": b.ppo_n_steps, "batch_size": b.ppo_batch_size}
+        return sb3.PPO("MlpPolicy", venv, policy_kwargs=policy_kwargs, **ppo, **common)
+    off = {"learning_starts": b.off_policy_learning_starts, "buffer_size": b.off_policy_buffer_size}
+    if algo == "sac":
+        return sb3.SAC("MlpPolicy", venv, policy_kwargs=policy_kwargs, **off, **common)
+    if algo == "td3":
+        return sb3.TD3("MlpPolicy", venv, policy_kwargs=policy_kwargs, **off, **common)
+    raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(SB3_ALGOS)}")
+
+
+def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _Callback(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_save = every if every > 0 else None
+
+        def _on_step(self) -> bool:
+            bar.update(task, completed=self.num_timesteps)
+            if self.next_save is not None and self.num_timesteps >= self.next_save:
+                path = run_dir / "checkpoints" / f"{algo}_{self.num_timesteps}_steps.zip"
+                path.parent.mkdir(exist_ok=True)
+                self.model.save(str(path))
+                self.next_save += every
+            return True
+
+    return _Callback()
+
+
+def train_agent(
+    cfg: TrainConfig,
+    run_dir: Path,
+    algo: str,
+    timesteps: int | None = None,
+    n_envs: int | None = None,
+    gate_predictor: str | None = None,
+) -> tuple[Path, dict[str, Any]]:
+    """Train ``algo`` on the env; returns the model path and the training summary."""
+    _require_sb3()
+    import torch
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from hympc_train.progress import progress_bar
+
+    if algo not in SB3_ALGOS:
+        raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(SB3_ALGOS)}")
+    b = cfg.bench
+    timesteps = b.timesteps if timesteps is None else timesteps
+    n_envs = b.n_envs if n_envs is None else n_envs
+    if timesteps < 1 or n_envs < 1:
+        raise ValueError(f"--timesteps and --n-envs must be positive, got {timesteps} and {n_envs}")
+    torch.set_num_threads(b.torch_threads)
+    predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor) if cfg.env.predictor == "mlp" else None
+    env_kwargs = {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path, "mpc_threads": 1}
+    monitor_dir = run_dir / "monitor"
+    start = time.perf_counter()
+    venv = make_vec_env(
+        env_id_of(cfg),
+        n_envs=n_envs,
+        seed=cfg.seed,
+        env_kwargs=env_kwargs,
+        monitor_dir=str(monitor_dir),
+        monitor_kwargs={"info_keywords": ("gates_passed",)},
+        vec_env_cls=SubprocVecEnv if n_envs > 1 else None,
+        vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None,
+    )
+    try:
+        model = make_model(algo, venv, cfg)
+        with progress_bar(cfg.run.progress) as bar:
+            task = bar.add_task(f"train {algo}", total=timesteps)
+            model.learn(
+                total_timesteps=timesteps,
+                callback=_progress_callback(bar, task, b.checkpoint_every, run_dir, algo),
+            )
+        model_path = run_dir / "model.zip"
+        model.save(str(model_path))
+    finally:
+        venv.close()
+    wall = time.perf_counter() - start
+    summary = {
+        "algo": algo,
+        "label": algo,
+        "timesteps": int(model.num_timesteps),
+        "n_envs": n_envs,
+        "train_wall_s": wall,
+        "gate_predictor": predictor_path,
+        "env_id": env_id_of(cfg),
+    }
+    (run_dir / "agent.json").write_text(json.dumps(summary, indent=2))
+    plot_learning_curve(
+        monitor_dir, run_dir / "learning_curve.png", cfg.env.n_gates, f"{algo} on {env_id_of(cfg)}"
+    )
+    return model_path, summary
+
+
+def env_id_of(cfg: TrainConfig) -> str:
+    return "hympc_env:SwingingGates-v0" if cfg.env.n_gates > 1 else "hympc_env:SwingingGate-v0"
+
+
+def learning_curve(monitor_dir: Path, n_gates: int) -> dict[str, np.ndarray]:
+    """Episodes of the Monitor CSVs in wall-time order: cumulative timesteps, return, success.
+
+    Reads SB3's ``*.monitor.csv`` files (a ``#{json}`` line with ``t_start``, then ``r,l,t,...``)
+    without pandas.
+    """
+    import csv
+
+    episodes = []
+    for path in sorted(Path(monitor_dir).glob("*.monitor.csv")):
+        with path.open() as f:
+            header = json.loads(f.readline().lstrip("#"))
+            for row in csv.DictReader(f):
+                episodes.append(
+                    (
+                        header["t_start"] + float(row["t"]),
+                        int(row["l"]),
+                        float(row["r"]),
+                        float(row.get("gates_passed") or 0) >= n_gates,
+                    )
+                )
+    episodes.sort()
+    arr = np.array([e[1:] for e in episodes], dtype=float).reshape(-1, 3)
+    return {"timesteps": np.cumsum(arr[:, 0]), "return": arr[:, 1], "success": arr[:, 2]}
+
+
+def plot_learning_curve(monitor_dir: Path, path: Path, n_gates: int, title: str) -> Path:
+    """Episode return and success rate (moving averages over 20 episodes) vs timesteps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    curve = learning_curve(monitor_dir, n_gates)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.4))
+    x = curve["timesteps"]
+    for ax, key, label in ((a1, "return", "episode return"), (a2, "success", "success rate")):
+        y = curve[key]
+        ax.plot(x, y, ".", alpha=0.3, ms=3)
+        if y.size:
+            w = min(20, y.size)
+            smooth = np.convolve(y, np.ones(w) / w, mode="valid")
+            ax.plot(x[w - 1 :], smooth, "-", lw=1.5, label=f"mean of {w}")
+            ax.legend(fontsize=7)
+        ax.set_xlabel("timesteps")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    a2.set_ylim(-0.05, 1.05)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def bench(
+    cfg: TrainConfig,
+    run_dir: Path,
+    algo: str,
+    timesteps: int | None = None,
+    n_envs: int | None = None,
+    gate_predictor: str | None = None,
+    episodes: int | None = None,
+    workers: int | None = None,
+) -> dict[str, Any]:
+    """Train, then evaluate on the eval protocol; returns the evaluation summary (with training)."""
+    model_path, training = train_agent(cfg, run_dir, algo, timesteps, n_envs, gate_predictor)
+    summary, _ = evaluate(
+        cfg,
+        run_dir,
+        "agent",
+        agent=str(model_path),
+        gate_predictor=training["gate_predictor"],
+        episodes=episodes,
+        workers=workers,
+    )
+    summary["training"] = training
+    (run_dir / "bench_summary.json").write_text(json.dumps(summary, indent=2))
+    return summary

@@ -1,0 +1,95 @@
+"""``hympc-train bench`` (SB3 on SubprocVecEnv) and outside agents on the eval protocol."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from conftest import SMOKE, run_dir_of
+from typer.testing import CliRunner
+
+from hympc_train.bench import learning_curve
+from hympc_train.cli import app
+
+pytest.importorskip("stable_baselines3")
+runner = CliRunner()
+HERE = Path(__file__).resolve().parent
+
+
+def _invoke(*args: str):
+    return runner.invoke(app, [*args, "--config", str(SMOKE)])
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory, search_run) -> Path:
+    root = tmp_path_factory.mktemp("bench")
+    result = _invoke(
+        "bench", "--agent", "ppo", "--n-envs", "2", "--timesteps", "256", "--set", f"run.root={root}",
+        "--gate-predictor", str(search_run / "gate_predictor.pt"),
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return run_dir_of(result.output)
+
+
+def test_bench_ppo_trains_on_subprocess_envs_and_evaluates(ppo_run):
+    agent = json.loads((ppo_run / "agent.json").read_text())
+    assert agent["algo"] == "ppo" and agent["n_envs"] == 2 and agent["timesteps"] >= 256
+    assert agent["env_id"] == "hympc_env:SwingingGate-v0"
+    monitors = sorted((ppo_run / "monitor").glob("*.monitor.csv"))
+    assert len(monitors) == 2  # one Monitor per subprocess env
+    assert (ppo_run / "model.zip").is_file() and (ppo_run / "learning_curve.png").stat().st_size > 0
+    assert list((ppo_run / "checkpoints").glob("ppo_*_steps.zip"))
+    curve = learning_curve(ppo_run / "monitor", n_gates=1)
+    assert curve["timesteps"].size == curve["success"].size
+    summary = json.loads((ppo_run / "bench_summary.json").read_text())
+    assert summary["policy"] == "ppo" and summary["episodes"] == 2
+    assert 0.0 <= summary["success_rate"] <= 1.0
+
+
+def test_saved_model_evaluates_identically_through_eval(ppo_run, tmp_path, search_run):
+    result = _invoke(
+        "eval", "--agent", str(ppo_run / "model.zip"), "--set", f"run.root={tmp_path}",
+        "--gate-predictor", str(search_run / "gate_predictor.pt"),
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    again = json.loads((run_dir_of(result.output) / "eval_summary_ppo.json").read_text())
+    first = json.loads((ppo_run / "eval_summary_ppo.json").read_text())
+    for key in ("success_rate", "error_mean_m", "time_mean_s", "mpc_failures", "per_gate"):
+        assert again[key] == first[key], key
+
+
+@pytest.mark.parametrize(
+    "spec",
+    ["agents_for_tests:make_constant_agent", str(HERE / "agents_for_tests.py") + ":make_constant_agent"],
+)
+def test_entry_point_agent_is_evaluated(spec, tmp_path):
+    result = _invoke(
+        "eval", "--agent", spec, "--episodes", "2", "--workers", "2", "--set", f"run.root={tmp_path}"
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads((run_dir_of(result.output) / "eval_summary_make_constant_agent.json").read_text())
+    assert summary["episodes"] == 2 and summary["policy"] == "make_constant_agent"
+    assert summary["agent"] == spec and 0.0 <= summary["success_rate"] <= 1.0
+
+
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        ("missing/model.zip", "agent model not found"),
+        ("agents_for_tests:no_such_function", "has no callable"),
+        ("no_such_module_xyz:make", "cannot import module"),
+        ("agents_for_tests:make_nothing", "has no predict"),
+        ("agents_for_tests:make_nan_agent", "expected 2 finite numbers"),
+    ],
+)
+def test_bad_agents_are_clear_errors(spec, message, tmp_path):
+    result = _invoke("eval", "--agent", spec, "--episodes", "1", "--set", f"run.root={tmp_path}")
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+
+
+def test_bench_rejects_unknown_algorithm(tmp_path):
+    result = _invoke("bench", "--agent", "dqn", "--set", f"run.root={tmp_path}")
+    assert result.exit_code == 2
+    assert "dqn" in result.output
