@@ -42,6 +42,8 @@ env:
   mpc_plan_max_iter: 30
   mpc_threads: null
   mpc_plan_chains: 2
+  mpc_plan_tol: 1.0e-5
+  mpc_warm_starts: 3
   mpc_objective_scale: 0.001
   mpc_max_iter: 100
   predictor: mlp

@@ -129,6 +129,13 @@ class EnvConfig:
     mpc_plan_chains: int = 2
     """The planning API splits a batch into this many warm-start chains (run in parallel
     threads); part of the solver's definition, so results depend on it."""
+    mpc_plan_tol: float = 1e-5
+    """Relative tolerance of the iLQR on planning candidates (the step's solve uses ``mpc_tol``)."""
+    mpc_warm_starts: int = 3
+    """iLQR warm starts: besides the shifted plan and the chain predecessor, each candidate
+    (and the step's solve) tries this many remembered solutions of this and the previous
+    control step nearest in (lambda, passing instant) and starts from the one with the lowest
+    objective (0: off). Part of the solver's definition: results depend on it."""
     mpc_objective_scale: float = 1e-3
     """The MPC objective is multiplied by this before solving (conditioning)."""
     mpc_max_iter: int = 100
@@ -269,6 +276,7 @@ def _validate(cfg: EnvConfig) -> None:
         "mpc_tol",
         "mpc_plan_chains",
         "mpc_plan_max_iter",
+        "mpc_plan_tol",
         "prediction_horizon_s",
         "predictor_hidden",
         "predictor_lr",
@@ -293,6 +301,8 @@ def _validate(cfg: EnvConfig) -> None:
     for name in ("predictor_updates_per_step", "predictor_replay", "predictor_warmup_s"):
         if getattr(cfg, name) < 0:
             raise ConfigError(f"environment argument {name!r} must be >= 0")
+    if cfg.mpc_warm_starts < 0:
+        raise ConfigError("environment argument 'mpc_warm_starts' must be >= 0")
     if cfg.mpc_threads is not None and cfg.mpc_threads < 1:
         raise ConfigError("environment argument 'mpc_threads' must be >= 1 or None")
     if cfg.torch_threads is not None and cfg.torch_threads < 1:

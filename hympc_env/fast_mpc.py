@@ -48,11 +48,10 @@ def _deriv(x, u, g, out):
 
 @nb.njit(cache=True)
 def _deriv_jac(x, u, fx, fu):
-    """Jacobians of the derivative: fx (10, 10), fu (10, 4), overwritten."""
+    """Jacobians of the derivative: fx (10, 10), fu (10, 4). Only the structurally non-zero
+    entries are written: pass arrays that are zero elsewhere (allocated with np.zeros)."""
     qw, qx, qy, qz = x[6], x[7], x[8], x[9]
     c, wx, wy, wz = u[0], u[1], u[2], u[3]
-    fx[:, :] = 0.0
-    fu[:, :] = 0.0
     fx[0, 3] = 1.0
     fx[1, 4] = 1.0
     fx[2, 5] = 1.0
@@ -91,22 +90,40 @@ def _rk4(x, u, g, dt, out, k1, k2, k3, k4, tmp):
 
 
 @nb.njit(cache=True)
+def _jac_workspace():
+    """Scratch arrays of :func:`_rk4_jac_ws`: fx, fu (zero off-structure), kk, z, dz, kd, acc."""
+    nz = NX + NU
+    return (
+        np.zeros((NX, NX)),
+        np.zeros((NX, NU)),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty((NX, nz)),
+        np.empty((NX, nz)),
+        np.empty((NX, nz)),
+    )
+
+
+@nb.njit(cache=True)
 def _rk4_jac(x, u, g, dt, A, B):
-    """Exact Jacobians A (10, 10), B (10, 4) of one RK4 step at (x, u).
+    """Exact Jacobians A (10, 10), B (10, 4) of one RK4 step at (x, u) (allocating)."""
+    fx, fu, kk, z, dz, kd, acc_j = _jac_workspace()
+    _rk4_jac_ws(x, u, g, dt, A, B, fx, fu, kk, z, dz, kd, acc_j)
+
+
+@nb.njit(cache=True)
+def _rk4_jac_ws(x, u, g, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
+    """:func:`_rk4_jac` with caller-provided scratch (see :func:`_jac_workspace`).
 
     Uses the model's structure: only rows 3-9 of the derivative depend on the quaternion
     and the inputs, and rows 0-2 copy the velocity.
     """
-    fx = np.empty((NX, NX))
-    fu = np.empty((NX, NU))
-    kk = np.empty(NX)
-    z = x.copy()
     nz = NX + NU
-    dz = np.zeros((NX, nz))  # d z_stage / d [x, u]
-    kd = np.empty((NX, nz))  # d k_stage / d [x, u]
-    acc_j = np.zeros((NX, nz))
     for i in range(NX):
-        dz[i, i] = 1.0
+        z[i] = x[i]
+        for j in range(nz):
+            dz[i, j] = 1.0 if i == j else 0.0  # d z_stage / d [x, u]
+            acc_j[i, j] = 0.0
     weights = (1.0, 2.0, 2.0, 1.0)
     steps = (0.5, 0.5, 1.0, 0.0)
     for s in range(4):
@@ -200,7 +217,12 @@ def _chol_solve(H, free, rhs, out):
 
     Returns False if H_ff is not positive definite.
     """
-    L = np.zeros((NU, NU))
+    return _chol_solve_ws(H, free, rhs, out, np.zeros((NU, NU)), np.empty(NU))
+
+
+@nb.njit(cache=True)
+def _chol_solve_ws(H, free, rhs, out, L, y):
+    """:func:`_chol_solve` with scratch ``L`` (4, 4) and ``y`` (4,)."""
     for i in range(NU):
         for j in range(i + 1):
             if free[i] and free[j]:
@@ -217,7 +239,6 @@ def _chol_solve(H, free, rhs, out):
                 L[i, j] = s / L[j, j]
     m_cols = rhs.shape[1]
     for col in range(m_cols):
-        y = np.empty(NU)
         for i in range(NU):
             s = rhs[i, col] if free[i] else 0.0
             for m in range(i):
@@ -237,12 +258,17 @@ def _box_qp(H, q, lower, upper, x0, x, free):
 
     Writes the solution to ``x`` and the final free set to ``free``; returns success.
     """
+    return _box_qp_ws(
+        H, q, lower, upper, x0, x, free, np.empty(NU), np.empty((NU, 1)), np.empty((NU, 1)), np.empty(NU),
+        np.zeros((NU, NU)), np.empty(NU),
+    )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _box_qp_ws(H, q, lower, upper, x0, x, free, grad, step, rhs, trial, L, y):
+    """:func:`_box_qp` with caller-provided scratch."""
     for i in range(NU):
         x[i] = min(max(x0[i], lower[i]), upper[i])
-    grad = np.empty(NU)
-    step = np.empty((NU, 1))
-    rhs = np.empty((NU, 1))
-    trial = np.empty(NU)
     ok = True
     for _ in range(30):
         for i in range(NU):
@@ -268,7 +294,7 @@ def _box_qp(H, q, lower, upper, x0, x, free):
             break
         for i in range(NU):
             rhs[i, 0] = -grad[i]
-        ok = _chol_solve(H, free, rhs, step)
+        ok = _chol_solve_ws(H, free, rhs, step, L, y)
         if not ok:
             return False
         value = 0.0
@@ -350,6 +376,13 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
     k3 = np.empty(NX)
     k4 = np.empty(NX)
     tmp = np.empty(NX)
+    fx, fu, kk, zs, dz, kd, acc_j = _jac_workspace()
+    qp_grad = np.empty(NU)
+    qp_step = np.empty((NU, 1))
+    qp_rhs = np.empty((NU, 1))
+    qp_trial = np.empty(NU)
+    chol_L = np.zeros((NU, NU))
+    chol_y = np.empty(NU)
     mu = 1e-6
     converged = False
     iterations = 0
@@ -358,7 +391,7 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
     for it in range(max_iter):
         iterations = it + 1
         for k in range(horizon):
-            _rk4_jac(X[k], U[k], g, dt, A[k], B[k])
+            _rk4_jac_ws(X[k], U[k], g, dt, A[k], B[k], fx, fu, kk, zs, dz, kd, acc_j)
         backward_ok = False
         dv1 = 0.0
         dv2 = 0.0
@@ -408,13 +441,27 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
                 for i in range(NU):
                     lower[i] = ulo[i] - U[k, i]
                     upper[i] = uhi[i] - U[k, i]
-                if not _box_qp(Quu, Qu, lower, upper, kff[k], du, free):
+                if not _box_qp_ws(
+                    Quu,
+                    Qu,
+                    lower,
+                    upper,
+                    kff[k],
+                    du,
+                    free,
+                    qp_grad,
+                    qp_step,
+                    qp_rhs,
+                    qp_trial,
+                    chol_L,
+                    chol_y,
+                ):
                     backward_ok = False
                     break
                 for i in range(NU):
                     for j in range(NX):
                         rhs[i, j] = -Qux[i, j]
-                if not _chol_solve(Quu, free, rhs, kfb_k):
+                if not _chol_solve_ws(Quu, free, rhs, kfb_k, chol_L, chol_y):
                     backward_ok = False
                     break
                 for i in range(NU):
@@ -501,6 +548,13 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
 
 
 @nb.njit(cache=True)
+def _guess_cost(x0, Ug, ref, W, xt, wt, qu, uh, g, dt, Xs):
+    """Objective of the input sequence ``Ug`` (already within bounds); ``Xs`` is scratch."""
+    _rollout(x0, Ug, g, dt, Xs)
+    return _cost(Xs, Ug, ref, W, xt, wt, qu, uh)
+
+
+@nb.njit(cache=True)
 def _solve_chain(
     x0,
     refs,
@@ -523,14 +577,38 @@ def _solve_chain(
     costs,
     iters,
     conv,
+    pool,
+    options,
 ):
-    """Solve ``order[start:stop]`` in turn, each warm-started from its converged predecessor."""
+    """Solve ``order[start:stop]`` in turn. Each candidate starts from the best, by its own
+    objective, of: its guess ``U[b]``, the warm starts ``pool[options[b, :]]`` (``-1`` = none),
+    and the solution of its predecessor in the chain (when that one converged)."""
+    n_opt = options.shape[1]
     for pos in range(start, stop):
         b = order[pos]
+        best = _guess_cost(x0, U[b], refs[b], Ws[b], xt, wts[b], qu, uh, g, dt, X[b])
+        if not np.isfinite(best):
+            best = np.inf
+        pick = -1
+        for o in range(n_opt):
+            idx = options[b, o]
+            if idx >= 0:
+                c = _guess_cost(x0, pool[idx], refs[b], Ws[b], xt, wts[b], qu, uh, g, dt, X[b])
+                if c < best:
+                    best = c
+                    pick = idx
+        from_prev = False
         if pos > start:
             prev = order[pos - 1]
             if conv[prev]:
-                U[b, :, :] = U[prev]
+                c = _guess_cost(x0, U[prev], refs[b], Ws[b], xt, wts[b], qu, uh, g, dt, X[b])
+                if c < best:
+                    best = c
+                    from_prev = True
+        if from_prev:
+            U[b, :, :] = U[order[pos - 1]]
+        elif pick >= 0:
+            U[b, :, :] = pool[pick]
         J, it, ok = _solve_one(
             x0, refs[b], Ws[b], xt, wts[b], qu, uh, ulo, uhi, g, dt, U[b], X[b], max_iter, tol
         )
@@ -541,7 +619,28 @@ def _solve_chain(
 
 @nb.njit(cache=True, parallel=True)
 def _solve_chains(
-    x0, refs, Ws, xt, wts, qu, uh, ulo, uhi, g, dt, U, X, order, n_chains, max_iter, tol, costs, iters, conv
+    x0,
+    refs,
+    Ws,
+    xt,
+    wts,
+    qu,
+    uh,
+    ulo,
+    uhi,
+    g,
+    dt,
+    U,
+    X,
+    order,
+    n_chains,
+    max_iter,
+    tol,
+    costs,
+    iters,
+    conv,
+    pool,
+    options,
 ):
     n = order.shape[0]
     per_chain = (n + n_chains - 1) // n_chains
@@ -570,6 +669,8 @@ def _solve_chains(
             costs,
             iters,
             conv,
+            pool,
+            options,
         )
 
 
@@ -591,14 +692,18 @@ def solve_batch(
     threads: int = 1,
     max_iter: int = 50,
     tol: float = 1e-7,
+    pool: np.ndarray | None = None,
+    options: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve B problems from one initial state ``x0``.
 
     reference, weight: (B, H, 10); terminal_weight: (B, 10); inputs_guess: (B, H, 4).
     ``order`` lists the candidates in solving order; they are split into ``n_chains``
-    consecutive chains, each candidate warm-started from the solution of its predecessor in
-    the chain (when that one converged) instead of its own guess. The chains run on up to
-    ``threads`` threads; the result does not depend on ``threads``.
+    consecutive chains. Each candidate starts from whichever has the lowest objective of its
+    own guess, the warm starts ``pool[options[b]]`` (pool (P, H, 4) input sequences within
+    the bounds, options (B, K) indices, -1 = none) and its chain predecessor's solution (when
+    that one converged). The chains run on up to ``threads`` threads; the result does not
+    depend on ``threads``.
     Returns ``(states (B, H+1, 10), inputs (B, H, 4), cost (B,), iterations (B,),
     converged (B,))``; the cost is the unscaled MPC objective.
     """
@@ -606,9 +711,15 @@ def solve_batch(
     weight = np.ascontiguousarray(weight, dtype=np.float64)
     batch, horizon = reference.shape[:2]
     inputs = np.array(np.broadcast_to(inputs_guess, (batch, horizon, NU)), dtype=np.float64)
+    inputs = np.clip(inputs, u_low, u_high)
     states = np.empty((batch, horizon + 1, NX))
     wts = np.ascontiguousarray(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64)
     order = np.arange(batch) if order is None else np.asarray(order, dtype=np.int64)
+    if pool is None or options is None:
+        pool = np.empty((0, horizon, NU))
+        options = np.full((batch, 0), -1, dtype=np.int64)
+    pool = np.clip(np.ascontiguousarray(pool, dtype=np.float64), u_low, u_high)
+    options = np.ascontiguousarray(options, dtype=np.int64).reshape(batch, -1)
     costs = np.empty(batch)
     iters = np.zeros(batch, dtype=np.int64)
     conv = np.zeros(batch, dtype=np.bool_)
@@ -630,7 +741,7 @@ def solve_batch(
         states,
         order,
     )
-    tail = (int(max_iter), float(tol), costs, iters, conv)
+    tail = (int(max_iter), float(tol), costs, iters, conv, pool, options)
     if threads == 1:  # no parallel region: idle worker threads would spin on the other core
         per_chain = (batch + n_chains - 1) // n_chains
         for c in range(n_chains):
@@ -681,11 +792,25 @@ class ILQRSolver:
         return np.vstack([states[1:], states[-1:]]), np.vstack([inputs[1:], inputs[-1:]])
 
     def solve_many(
-        self, x0, reference, weight, target, terminal_weight, guess=None, order=None, max_iter=None
+        self,
+        x0,
+        reference,
+        weight,
+        target,
+        terminal_weight,
+        guess=None,
+        order=None,
+        max_iter=None,
+        warm_pool=None,
+        n_chains=None,
+        tol=None,
     ):
         """Solve B problems (leading axis of ``reference``, ``weight``, ``terminal_weight``)
-        from ``x0``; candidates in ``order`` form chains, each warm-started from its
-        predecessor; the first of each chain from ``guess`` (states, inputs) or hover.
+        from ``x0``; candidates in ``order`` form ``n_chains`` chains (default
+        ``cfg.mpc_plan_chains``). Each starts from the lowest-objective of ``guess`` (states,
+        inputs; default hover), its chain predecessor's solution and, with ``warm_pool =
+        (pool (P, H, 4), options (B, K))``, the pool entries listed for it. ``max_iter`` and
+        ``tol`` override the solver's iteration limit and relative tolerance.
         Returns a list of :class:`~hympc_env.mpc.MPCSolution` in the original order."""
         import time
 
@@ -704,6 +829,7 @@ class ILQRSolver:
         if not params_ok:
             states, inputs = self.initial_guess(x0) if guess is None else guess
             return [MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)] * batch
+        chains = self.chains if n_chains is None else int(n_chains)
         start = time.perf_counter()
         states, inputs, cost, iters, conv = solve_batch(
             x0,
@@ -719,12 +845,14 @@ class ILQRSolver:
             self.cfg.gravity_mps2,
             self.cfg.dt_s,
             order=order,
-            n_chains=self.chains,
+            n_chains=chains,
             threads=self.threads,
             max_iter=self.max_iter if max_iter is None else max_iter,
-            tol=self.tol,
+            tol=self.tol if tol is None else float(tol),
+            pool=None if warm_pool is None else warm_pool[0],
+            options=None if warm_pool is None else warm_pool[1],
         )
-        per_solve = (time.perf_counter() - start) * min(self.threads, self.chains, batch) / batch
+        per_solve = (time.perf_counter() - start) * min(self.threads, chains, batch) / batch
         out = []
         for b in range(batch):
             finite = bool(np.isfinite(cost[b]) and np.all(np.isfinite(states[b])))

@@ -9,6 +9,10 @@
     hympc-train eval    --agent model.zip|module:callable|file.py:callable
     hympc-train fly     (the env's flight check)
 
+``search``, ``eval`` and ``bench`` fly their episodes on ``--backend local`` (``--workers``
+processes, the default) or ``--backend ray`` (``--workers`` Ray actors on a local Ray instance,
+or on the cluster at ``--address auto|ray://host:10001``); the results are the same.
+
 Every command writes a run folder ``runs/<command>/<timestamp>_<name>_s<seed>/`` with the
 resolved ``config.yaml`` and ``meta.json`` (versions, git commit) next to its results.
 """
@@ -20,6 +24,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from hympc_env.config import ConfigError
 
@@ -30,6 +35,39 @@ ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config file (see con
 SetOpt = typer.Option(
     None, "--set", "-s", help="Override, e.g. --set search.budget_samples=100 (repeatable)."
 )
+
+
+BackendOpt = typer.Option(
+    None, help="Where episodes fly: local (worker processes) or ray (Ray actors) (default: run.backend)."
+)
+AddressOpt = typer.Option(
+    None,
+    "--address",
+    help="Ray cluster of --backend ray: auto or ray://host:10001 (default: run.ray_address; "
+    "none: start a local Ray instance).",
+)
+
+
+def _with_backend(cfg, backend: str | None, address: str | None):
+    """``cfg`` with ``--backend``/``--address`` applied to ``run``; exit 2 on a bad backend."""
+    import dataclasses
+
+    from hympc_train.parallel import check_backend
+
+    run = cfg.run
+    run = dataclasses.replace(
+        run,
+        backend=run.backend if backend is None else backend,
+        ray_address=run.ray_address if address is None else address,
+    )
+    try:
+        check_backend(run.backend)
+    except (ValueError, ImportError) as exc:
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(2) from None
+    if run.backend != "ray" and address is not None:
+        console.print("[yellow]--address is for --backend ray; ignored[/yellow]")
+    return dataclasses.replace(cfg, run=run)
 
 
 def _load(config: Path | None, sets: list[str] | None):
@@ -65,6 +103,8 @@ def search(
     workers: int | None = typer.Option(None, help="Local worker processes (default: search.workers)."),
     resume: Path | None = typer.Option(None, help="Continue the interrupted run in this folder."),
     budget: int | None = typer.Option(None, help="Samples to collect (default: search.budget_samples)."),
+    backend: str | None = BackendOpt,
+    address: str | None = AddressOpt,
 ) -> None:
     """Collect Algorithm 2's dataset with Algorithm 1 at every control step."""
     from hympc_train.collect import collect
@@ -79,14 +119,14 @@ def search(
             console.print(
                 "[yellow]--resume uses the run's own config.yaml; --config/--set are ignored[/yellow]"
             )
-        cfg = load_config(resume / "config.yaml")
+        cfg = _with_backend(load_config(resume / "config.yaml"), backend, address)
         run_dir = resume
         write_meta(run_dir, "search --resume")
     else:
         sets = list(set_ or [])
         if budget is not None:
             sets.append(f"search.budget_samples={budget}")
-        cfg = _load(config, sets)
+        cfg = _with_backend(_load(config, sets), backend, address)
         run_dir = new_run_dir(cfg, "search")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
@@ -160,6 +200,8 @@ def eval_(
     video: bool = typer.Option(
         False, help="With --experiment: also write a GIF of episode 0 of the first cell."
     ),
+    backend: str | None = BackendOpt,
+    address: str | None = AddressOpt,
 ) -> None:
     """Fly seeded episodes with a policy, or run one of the paper's experiments; save the metrics."""
     from hympc_train.config import EXPERIMENT_NAMES, POLICY_NAMES
@@ -178,7 +220,7 @@ def eval_(
     if gate_predictor is not None and not Path(gate_predictor).exists():
         console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
         raise typer.Exit(2)
-    cfg = _load(config, set_)
+    cfg = _with_backend(_load(config, set_), backend, address)
     if experiment is not None:
         if experiment not in EXPERIMENT_NAMES:
             valid = ", ".join(EXPERIMENT_NAMES)
@@ -270,6 +312,10 @@ def bench_(
     gate_predictor: Path | None = typer.Option(
         None, help="Pre-trained gate predictor (default: watch the gate first, in the run folder)."
     ),
+    backend: str | None = typer.Option(
+        None, help="Where the evaluation episodes fly: local or ray (default: run.backend)."
+    ),
+    address: str | None = AddressOpt,
 ) -> None:
     """Train a Stable-Baselines3 agent on SwingingGate-v0 and evaluate it on the eval protocol."""
     import dataclasses
@@ -295,9 +341,9 @@ def bench_(
         import stable_baselines3  # noqa: F401
     except ImportError:
         if trains:
-            console.print("[red]error:[/red] bench needs Stable-Baselines3: pip install 'hympc[sb3]'")
+            console.print("[red]error:[/red] bench needs Stable-Baselines3: pip install 'hympc\\[sb3]'")
             raise typer.Exit(2) from None
-    cfg = _load(config, set_)
+    cfg = _with_backend(_load(config, set_), backend, address)
     from hympc_train.agents import agent_label, safe_filename
 
     label = algo if trains else safe_filename(agent_label(agent))

@@ -20,7 +20,7 @@ import gymnasium as gym
 
 from hympc_train.config import TrainConfig
 from hympc_train.dataset import ChunkedDataset
-from hympc_train.parallel import EpisodeJob, run_episodes
+from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec
 from hympc_train.progress import progress_bar
 from hympc_train.rollout import episode_seed
@@ -53,10 +53,23 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     return str(path)
 
 
-def collect(cfg: TrainConfig, run_dir: Path, workers: int | None = None) -> dict:
-    """Collect (or continue collecting) the dataset of ``run_dir``; returns a summary."""
+def collect(
+    cfg: TrainConfig,
+    run_dir: Path,
+    workers: int | None = None,
+    backend: str | None = None,
+    address: str | None = None,
+) -> dict:
+    """Collect (or continue collecting) the dataset of ``run_dir``; returns a summary.
+
+    ``workers``, ``backend`` and ``address`` default to ``search.workers``, ``run.backend``
+    and ``run.ray_address`` (see :func:`hympc_train.parallel.run_tasks`).
+    """
     start = time.perf_counter()
     workers = cfg.search.workers if workers is None else workers
+    backend = cfg.run.backend if backend is None else backend
+    address = cfg.run.ray_address if address is None else address
+    check_backend(backend)
     dataset = ChunkedDataset(run_dir / "data")
     counts = dataset.counts()
     have = sum(counts.values())
@@ -75,7 +88,7 @@ def collect(cfg: TrainConfig, run_dir: Path, workers: int | None = None) -> dict
     with progress_bar(cfg.run.progress) as bar:
         task = bar.add_task("samples", total=budget, completed=min(have, budget))
         if have < budget:
-            for result in run_episodes(job, episodes, workers):
+            for result in run_episodes(job, episodes, workers, backend, address):
                 n = result.summary()["samples"]
                 keep = min(n, budget - have)
                 arrays = {k: v[:keep] for k, v in result.samples.items()}
@@ -92,6 +105,7 @@ def collect(cfg: TrainConfig, run_dir: Path, workers: int | None = None) -> dict
         "episodes": len(dataset.chunks()),
         "wall_s": time.perf_counter() - start,
         "workers": workers,
+        "backend": backend,
     }
     (run_dir / "search_summary.json").write_text(json.dumps(summary, indent=2))
     return summary

@@ -52,7 +52,7 @@ class SearchConfig:
     """Seconds the mlp gate predictor watches the gate swing (random swings of 5 s) before
     any flight; saved in the run folder and loaded by every episode."""
     workers: int = 1
-    """Local worker processes over episodes (results do not depend on it)."""
+    """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class EvalConfig:
     tp_grid_step_s: float = 0.02
     """t_p grid of the grid-search baselines (high-mpc, manual-mpc)."""
     workers: int = 1
-    """Local worker processes over episodes (results do not depend on it)."""
+    """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
 
 
 EXPERIMENT_NAMES = ("policies", "distance", "thrust", "multigate", "predictor")
@@ -169,6 +169,12 @@ class RunConfig:
     """Run name in the folder name."""
     progress: bool = True
     """Show rich progress bars."""
+    backend: Literal["local", "ray"] = "local"
+    """Where episodes fly: ``local`` worker processes, or ``ray`` actors (``pip install
+    'hympc[ray]'``); ``*.workers`` sets their number, and results do not depend on either."""
+    ray_address: str | None = None
+    """Ray cluster of the ``ray`` backend: None = start a local Ray instance, ``"auto"`` = join
+    the running cluster, or ``"ray://host:10001"``."""
 
 
 @dataclass(frozen=True)

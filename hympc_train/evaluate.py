@@ -19,7 +19,7 @@ import numpy as np
 
 from hympc_train.collect import prepare_gate_predictor
 from hympc_train.config import TrainConfig
-from hympc_train.parallel import EpisodeJob, run_episodes
+from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec, policy_env_overrides
 from hympc_train.progress import progress_bar
 from hympc_train.rollout import EpisodeResult, episode_seed
@@ -128,15 +128,21 @@ def evaluate(
     env_overrides: dict[str, Any] | None = None,
     record_trace: bool = False,
     agent: str | None = None,
+    backend: str | None = None,
+    address: str | None = None,
 ) -> tuple[dict[str, Any], list[EpisodeResult]]:
     """Fly the evaluation episodes with ``policy``; write and return the summary.
 
     ``policy="agent"`` flies the outside agent ``agent`` (:mod:`hympc_train.agents`); its
-    files are named after :func:`~hympc_train.agents.agent_label`.
+    files are named after :func:`~hympc_train.agents.agent_label`. ``workers``, ``backend``
+    and ``address`` default to ``eval.workers``, ``run.backend`` and ``run.ray_address``.
     """
     start = time.perf_counter()
     n_episodes = cfg.eval.episodes if episodes is None else episodes
     workers = cfg.eval.workers if workers is None else workers
+    backend = cfg.run.backend if backend is None else backend
+    address = cfg.run.ray_address if address is None else address
+    check_backend(backend)
     overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
     predictor_path = None
     if overrides.get("predictor", cfg.env.predictor) == "mlp":
@@ -156,7 +162,7 @@ def evaluate(
     log = run_dir / f"eval_episodes_{label}.jsonl"
     with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
         task = bar.add_task(f"eval {label}", total=n_episodes)
-        for result in run_episodes(job, seeds, workers):
+        for result in run_episodes(job, seeds, workers, backend, address):
             results.append(result)
             f.write(json.dumps(result.summary()) + "\n")
             f.flush()
@@ -164,6 +170,7 @@ def evaluate(
     summary = summarize(results)
     summary["wall_s"] = time.perf_counter() - start
     summary["workers"] = workers
+    summary["backend"] = backend
     summary["checkpoint"] = checkpoint
     summary["agent"] = agent
     (run_dir / f"eval_summary_{label}.json").write_text(json.dumps(summary, indent=2))

@@ -42,7 +42,7 @@ from hympc_env.config import make_config
 from hympc_train.collect import prepare_gate_predictor
 from hympc_train.config import EXPERIMENT_NAMES, TrainConfig
 from hympc_train.evaluate import episode_job, evaluation_seeds, gate_predictor_path, summarize
-from hympc_train.parallel import run_tasks
+from hympc_train.parallel import check_backend, run_tasks
 from hympc_train.plots import plot_decisions, plot_paths, plot_prediction, plot_sweep, write_gif
 from hympc_train.policies import make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
@@ -138,16 +138,35 @@ def run_experiment(
     workers: int | None = None,
     methods: list[str] | None = None,
     video: bool = False,
+    backend: str | None = None,
+    address: str | None = None,
 ) -> ExperimentOutput:
-    """Run experiment ``name`` and write its CSV, Markdown table, plots (and GIF)."""
+    """Run experiment ``name`` and write its CSV, Markdown table, plots (and GIF).
+
+    ``workers``, ``backend`` and ``address`` default to ``eval.workers``, ``run.backend`` and
+    ``run.ray_address`` (see :func:`hympc_train.parallel.run_tasks`).
+    """
     if name not in EXPERIMENT_NAMES:
         raise ValueError(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENT_NAMES)}")
+    backend = cfg.run.backend if backend is None else backend
+    address = cfg.run.ray_address if address is None else address
+    check_backend(backend)
     start = time.perf_counter()
     if name == "predictor":
         rows, files = _predictor_experiment(cfg, run_dir)
     else:
         rows, files = _flight_experiment(
-            cfg, run_dir, name, checkpoint, gate_predictor, episodes, workers, methods, video
+            cfg,
+            run_dir,
+            name,
+            checkpoint,
+            gate_predictor,
+            episodes,
+            workers,
+            methods,
+            video,
+            backend,
+            address,
         )
     wall = time.perf_counter() - start
     files.append(_write_csv(rows, run_dir / f"{name}.csv"))
@@ -156,6 +175,7 @@ def run_experiment(
         "experiment": name,
         "wall_s": wall,
         "workers": cfg.eval.workers if workers is None else workers,
+        "backend": backend,
         "episodes_per_cell": None
         if name == "predictor"
         else (cfg.eval.episodes if episodes is None else episodes),
@@ -170,7 +190,19 @@ def run_experiment(
 
 
 # --- flights -------------------------------------------------------------------------------------------
-def _flight_experiment(cfg, run_dir, name, checkpoint, gate_predictor, episodes, workers, methods, video):
+def _flight_experiment(
+    cfg,
+    run_dir,
+    name,
+    checkpoint,
+    gate_predictor,
+    episodes,
+    workers,
+    methods,
+    video,
+    backend="local",
+    address=None,
+):
     cells = experiment_cells(cfg, name, methods)
     if any(c.method == "hympc-nn" for c in cells) and checkpoint is None:
         raise ValueError(
@@ -203,7 +235,7 @@ def _flight_experiment(cfg, run_dir, name, checkpoint, gate_predictor, episodes,
     log = run_dir / f"{name}_episodes.jsonl"
     with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
         task = bar.add_task(f"{name} ({len(cells)} cells x {n_episodes})", total=len(tasks))
-        for i, result in enumerate(run_tasks(tasks, workers)):
+        for i, result in enumerate(run_tasks(tasks, workers, backend, address)):
             cell = cells[i // n_episodes]
             results[i // n_episodes].append(result)
             f.write(json.dumps({"cell": cell.label(name), "value": cell.value, **result.summary()}) + "\n")

@@ -238,6 +238,31 @@ class SwingingGateEnv(gym.Env):
             predictor.load(_indexed_path(cfg.predictor_path, index, cfg.n_gates))
         return predictor
 
+    def copy_flight_state(self, other: SwingingGateEnv) -> None:
+        """Put this env at ``other``'s flight state: drone, gates, time, next gate, current plan.
+
+        For comparing solvers on the same states (benchmarks, tests). The predictors restart
+        from the current gate states (exact for ``oracle`` and ``constant_velocity``; an mlp
+        predictor keeps its weights but forgets the previous gate state); the iLQR's
+        warm-start memory is cleared.
+        """
+        if other._drone is None:
+            raise RuntimeError("the source env has not been reset")
+        if other.cfg.n_gates != self.cfg.n_gates:
+            raise ValueError("both envs need the same number of gates")
+        if self._drone is None:
+            self.reset(seed=0)
+        self._drone = other._drone.copy()
+        self._theta = np.array(other._theta, dtype=np.float64)
+        self._theta_dot = np.array(other._theta_dot, dtype=np.float64)
+        self.steps, self.time_s, self.gate_index = other.steps, other.time_s, other.gate_index
+        self._plan = None if other._plan is None else (other._plan[0].copy(), other._plan[1].copy())
+        self._prediction_cache = None
+        self._planned = None
+        self._memory = self._memory_previous = None
+        for predictor, gate in zip(self.predictors, self.gate_states(), strict=True):
+            predictor.reset(gate)
+
     def reset_predictors(self) -> None:
         """Return learned predictors to their state at construction (initial or loaded)."""
         for predictor, initial in zip(self.predictors, self._predictor_initial, strict=True):
@@ -349,6 +374,8 @@ class SwingingGateEnv(gym.Env):
         self._last_solution: MPCSolution | None = None
         self._prediction_cache = None
         self._planned = None
+        self._memory: dict[str, Any] | None = None
+        self._memory_previous: dict[str, Any] | None = None
         self.gate_index = 0
         self.steps = 0
         self.time_s = 0.0
@@ -460,15 +487,74 @@ class SwingingGateEnv(gym.Env):
         )
 
     def _planned_guess(self, lam: float, t_p: float):
-        """Warm start for the step's solve: the planning API's solution of the same decision
-        at this step if it computed one, else the shifted previous plan."""
+        """Warm start for the step's solve (CasADi solvers): the planning API's solution of
+        the same decision at this step if it computed one, else the shifted previous plan."""
         cached = getattr(self, "_planned", None)
         if cached is not None and cached[0] == self.steps:
             _, lams, t_ps, states, inputs, ok = cached
-            match = np.flatnonzero((lams == lam) & (t_ps == t_p) & ok)
+            close = (np.abs(lams - lam) < 1e-6) & (np.abs(t_ps - t_p) < 1e-6) & ok
+            match = np.flatnonzero(close)
             if match.size:
                 return states[match[0]], inputs[match[0]]
         return self._shifted_plan()
+
+    # --- warm-start memory of the iLQR ---------------------------------------------------------------
+    def _remember(self, lam: np.ndarray, t_p: np.ndarray, inputs: np.ndarray, ok: np.ndarray) -> None:
+        """Keep this step's solutions (and the previous step's) as warm starts."""
+        if self.cfg.mpc_warm_starts == 0 or self.mpc.kind != "ilqr" or not ok.any():
+            return
+        self._rotate_memory()
+        entry = {"step": self.steps, "lam": lam[ok], "t_p": t_p[ok], "inputs": inputs[ok]}
+        if self._memory is None:
+            self._memory = entry
+            return
+        for key in ("lam", "t_p", "inputs"):
+            self._memory[key] = np.concatenate([self._memory[key], entry[key]])
+
+    def _rotate_memory(self) -> None:
+        """Keep only this step's memory and the previous step's."""
+        memory, previous = self._memory, self._memory_previous
+        if memory is not None and memory["step"] != self.steps:
+            previous = memory if memory["step"] == self.steps - 1 else None
+            memory = None
+        if previous is not None and previous["step"] != self.steps - 1:
+            previous = None
+        self._memory, self._memory_previous = memory, previous
+
+    def _warm_pool(self, lam: np.ndarray, t_p: np.ndarray):
+        """``(pool, options)`` for the iLQR: the ``mpc_warm_starts`` remembered solutions
+        nearest to each candidate in (lambda, passing instant); previous-step solutions are
+        shifted by one step (their passing instant is ``t_p - dt`` from now)."""
+        k = self.cfg.mpc_warm_starts
+        if k == 0 or self.mpc.kind != "ilqr":
+            return None
+        self._rotate_memory()
+        keys_lam, keys_tp, pools = [], [], []
+        if self._memory is not None:
+            keys_lam.append(self._memory["lam"])
+            keys_tp.append(self._memory["t_p"])
+            pools.append(self._memory["inputs"])
+        if self._memory_previous is not None:
+            prev = self._memory_previous
+            keys_lam.append(prev["lam"])
+            keys_tp.append(prev["t_p"] - self.cfg.dt_s)
+            inputs = prev["inputs"]
+            pools.append(np.concatenate([inputs[:, 1:], inputs[:, -1:]], axis=1))
+        if not pools:
+            return None
+        pool_lam = np.concatenate(keys_lam)
+        pool_tp = np.concatenate(keys_tp)
+        pool = np.concatenate(pools)
+        distance = np.abs(lam[:, None] - pool_lam[None, :]) + np.abs(t_p[:, None] - pool_tp[None, :]) / max(
+            self.cfg.prediction_horizon_s, 1e-9
+        )
+        k = min(k, pool.shape[0])
+        options = (
+            np.argpartition(distance, k - 1, axis=1)[:, :k]
+            if k < pool.shape[0]
+            else np.tile(np.arange(pool.shape[0]), (lam.size, 1))
+        )
+        return pool, options.astype(np.int64)
 
     def _shifted_plan(self):
         return None if self._plan is None else self.mpc.shift(*self._plan)
@@ -497,6 +583,7 @@ class SwingingGateEnv(gym.Env):
         inputs = np.empty((batch, horizon, 4))
         ok = np.zeros(batch, dtype=bool)
         times = np.zeros(batch)
+        warm = self._warm_pool(lam, t_p)
         solutions = self.mpc.solve_many(
             self._drone,
             terms.reference,
@@ -506,11 +593,13 @@ class SwingingGateEnv(gym.Env):
             guess=self._shifted_plan(),
             order=np.lexsort((t_p, lam)),
             max_iter=self.cfg.mpc_plan_max_iter,
+            **({} if warm is None else {"warm_pool": warm, "tol": self.cfg.mpc_plan_tol}),
         )
         for index, solution in enumerate(solutions):
             states[index], inputs[index] = solution.states, solution.inputs
             ok[index], times[index] = solution.ok, solution.solve_time_s
         self._planned = (self.steps, lam.copy(), t_p.copy(), states, inputs, ok)
+        self._remember(lam, t_p, inputs, ok)
         prediction = self.gate_prediction()[: horizon + 1]
         reward, crossed, error = trajectory_reward(states, prediction, t_p, self.cfg.dt_s, self.reward_params)
         return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
@@ -520,7 +609,21 @@ class SwingingGateEnv(gym.Env):
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         cfg = self.cfg
         terms = self.cost_terms(np.array([lam]), np.array([t_p]))
-        solution = self._solve(terms, 0, self._planned_guess(lam, t_p))
+        warm = self._warm_pool(np.array([lam]), np.array([t_p]))
+        if warm is None:
+            solution = self._solve(terms, 0, self._planned_guess(lam, t_p))
+        else:
+            solution = self.mpc.solve_many(
+                self._drone,
+                terms.reference,
+                terms.weight,
+                self.target_state(),
+                terms.terminal_weight,
+                guess=self._shifted_plan(),
+                warm_pool=warm,
+            )[0]
+        if solution.ok:
+            self._remember(np.array([lam]), np.array([t_p]), solution.inputs[None], np.array([True]))
         if solution.ok:
             self._plan = (solution.states, solution.inputs)
             u = solution.inputs[0]
