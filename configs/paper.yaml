@@ -38,7 +38,7 @@ env:
   follow_time_s: null
   cost_mode: hybrid
   mpc_solver: ilqr
-  mpc_tol: 1.0e-6
+  mpc_tol: 1.0e-5
   mpc_plan_max_iter: 30
   mpc_threads: null
   mpc_plan_chains: 2

@@ -118,7 +118,7 @@ class EnvConfig:
     """MPC solver: 'ilqr' (box-constrained iLQR compiled with numba, the fast default,
     checked against the CasADi reference), or the CasADi NLP with 'fatrop'
     (structure-exploiting interior point) or 'ipopt'."""
-    mpc_tol: float = 1e-6
+    mpc_tol: float = 1e-5
     """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
     mpc_plan_max_iter: int = 30
     """iLQR iteration limit per planning candidate (the step's own solve uses mpc_max_iter);

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 GATE_NORMAL = np.array([1.0, 0.0, 0.0])
@@ -82,11 +83,16 @@ class Pendulum:
         """Gate states at ``0, dt, ..., n_steps * dt`` from (theta, theta_dot): (n_steps+1, 10)."""
         thetas = np.empty(n_steps + 1)
         rates = np.empty(n_steps + 1)
-        thetas[0], rates[0] = theta, theta_dot
-        th, om = np.float64(theta), np.float64(theta_dot)
-        for k in range(n_steps):
-            th, om = self.step(th, om, dt, substeps)
-            thetas[k + 1], rates[k + 1] = th, om
+        _rollout_angles(
+            float(theta),
+            float(theta_dot),
+            self.gravity_mps2 / self.arm_length_m,
+            float(self.damping_per_s),
+            float(dt),
+            int(substeps),
+            thetas,
+            rates,
+        )
         return gate_state(self, thetas, rates)
 
     def angle_from_state(self, state: np.ndarray) -> tuple[float, float]:
@@ -95,6 +101,26 @@ class Pendulum:
         tangent = np.array([np.cos(theta), np.sin(theta)])
         theta_dot = float(state[4:6] @ tangent) / self.arm_length_m
         return float(theta), theta_dot
+
+
+@nb.njit(cache=True)
+def _rollout_angles(th, om, w2, b, dt, substeps, thetas, rates):
+    """:meth:`Pendulum._step_scalar` repeated (the same arithmetic, compiled): fills
+    ``thetas``/``rates`` (n+1,) from (th, om)."""
+    thetas[0], rates[0] = th, om
+    h = dt / substeps
+    for k in range(thetas.shape[0] - 1):
+        for _ in range(substeps):
+            k1t, k1o = om, -w2 * math.sin(th) - b * om
+            t2, o2 = th + 0.5 * h * k1t, om + 0.5 * h * k1o
+            k2t, k2o = o2, -w2 * math.sin(t2) - b * o2
+            t3, o3 = th + 0.5 * h * k2t, om + 0.5 * h * k2o
+            k3t, k3o = o3, -w2 * math.sin(t3) - b * o3
+            t4, o4 = th + h * k3t, om + h * k3o
+            k4t, k4o = o4, -w2 * math.sin(t4) - b * o4
+            th = th + (h / 6.0) * (k1t + 2 * k2t + 2 * k3t + k4t)
+            om = om + (h / 6.0) * (k1o + 2 * k2o + 2 * k3o + k4o)
+        thetas[k + 1], rates[k + 1] = th, om
 
 
 def gate_state(pendulum: Pendulum, theta: np.ndarray, theta_dot: np.ndarray) -> np.ndarray:

@@ -651,12 +651,16 @@ class SwingingGateEnv(gym.Env):
         terminated = False
         if finite and self.gate_index < cfg.n_gates:
             i = self.gate_index
-            crossing = find_crossings(
-                np.stack([drone_before[:3], drone_after[:3]]),
-                np.stack([gates_before[i, :3], gates_after[i, :3]]),
-                cfg.dt_s,
-            )
-            if bool(crossing.crossed):
+            s_before = float((drone_before[:3] - gates_before[i, :3]) @ GATE_NORMAL)
+            s_after = float((drone_after[:3] - gates_after[i, :3]) @ GATE_NORMAL)
+            crossing = None
+            if s_before < 0.0 <= s_after:  # the plane is crossed: interpolate (find_crossings)
+                crossing = find_crossings(
+                    np.stack([drone_before[:3], drone_after[:3]]),
+                    np.stack([gates_before[i, :3], gates_after[i, :3]]),
+                    cfg.dt_s,
+                )
+            if crossing is not None and bool(crossing.crossed):
                 crossed_gate, error = i, float(crossing.error_m)
                 crossing_time = (self.steps - 1) * cfg.dt_s + float(crossing.time_s)
                 success = error < cfg.success_radius_m
