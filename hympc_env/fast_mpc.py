@@ -860,8 +860,8 @@ class ILQRSolver:
             out.append(MPCSolution(states[b], inputs[b], finite, status, per_solve, int(iters[b])))
         return out
 
-    def solve(self, x0, reference, weight, target, terminal_weight, guess=None):
-        """One problem; see :meth:`solve_many`."""
+    def solve(self, x0, reference, weight, target, terminal_weight, guess=None, warm_pool=None):
+        """One problem; see :meth:`solve_many` (``warm_pool`` options of shape (1, K))."""
         return self.solve_many(
             x0,
             np.asarray(reference)[None],
@@ -869,6 +869,7 @@ class ILQRSolver:
             target,
             np.asarray(terminal_weight)[None],
             guess=guess,
+            warm_pool=warm_pool,
         )[0]
 
 

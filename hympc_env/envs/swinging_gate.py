@@ -613,15 +613,15 @@ class SwingingGateEnv(gym.Env):
         if warm is None:
             solution = self._solve(terms, 0, self._planned_guess(lam, t_p))
         else:
-            solution = self.mpc.solve_many(
+            solution = self.mpc.solve(
                 self._drone,
-                terms.reference,
-                terms.weight,
+                terms.reference[0],
+                terms.weight[0],
                 self.target_state(),
-                terms.terminal_weight,
+                terms.terminal_weight[0],
                 guess=self._shifted_plan(),
                 warm_pool=warm,
-            )[0]
+            )
         if solution.ok:
             self._remember(np.array([lam]), np.array([t_p]), solution.inputs[None], np.array([True]))
         if solution.ok:
