@@ -15,7 +15,8 @@
    timing).
 
     python benchmarks/planning.py                       # about 5 minutes
-    python benchmarks/planning.py --states 1 --budget 60 --skip-collection
+    python benchmarks/planning.py --states 1 --skip-collection
+    python benchmarks/planning.py --collection-only --budget 240
 """
 
 from __future__ import annotations
@@ -138,6 +139,7 @@ def main() -> None:
     parser.add_argument("--reference-decision", action="store_true", help="also a full IPOPT decision")
     parser.add_argument("--budget", type=int, default=120, help="samples per collection run")
     parser.add_argument("--skip-collection", action="store_true")
+    parser.add_argument("--collection-only", action="store_true", help="only section [4]")
     args = parser.parse_args()
     cfg = SearchConfig()
     grid = np.arange(0.0, 1.0 + 1e-9, cfg.tp_grid_step_s)
@@ -145,6 +147,8 @@ def main() -> None:
     n_cand = cfg.n_samples * grid.size
     print(f"Algorithm 1: N={cfg.n_samples} x {grid.size} t_p = {n_cand} candidates per iteration")
 
+    if args.collection_only:
+        return collection_section(args.budget)
     # warm-up: numba compilation and CasADi builds are not timed
     warm = gym.make("SwingingGate-v0", predictor="oracle")
     warm.reset(seed=0)
@@ -191,17 +195,21 @@ def main() -> None:
         print(f"    {predictor:18s} {rate:6.0f} steps/s, MPC solve in step: median {1e3 * solve:.2f} ms")
 
     if not args.skip_collection:
-        print(f"\n[4] hympc-train search throughput, paper settings, budget {args.budget} samples:")
-        with tempfile.TemporaryDirectory() as tmp:
-            root = Path(tmp)
-            env = gym.make("SwingingGate-v0")
-            env.unwrapped.watch_gates(60.0, seed=0)
-            predictor_file = root / "gate_predictor.pt"
-            env.unwrapped.save_predictor(str(predictor_file))
-            rates = {w: collection(args.budget, w, predictor_file, root) for w in (1, 2)}
-        print(f"    1 worker:  {rates[1]:.2f} samples/s")
-        print(f"    2 workers: {rates[2]:.2f} samples/s ({rates[2] / rates[1]:.2f}x)")
-        print(f"    3000 samples at 2 workers: about {3000 / rates[2] / 60:.0f} min")
+        collection_section(args.budget)
+
+
+def collection_section(budget: int) -> None:
+    print(f"\n[4] hympc-train search throughput, paper settings, budget {budget} samples:")
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        env = gym.make("SwingingGate-v0")
+        env.unwrapped.watch_gates(60.0, seed=0)
+        predictor_file = root / "gate_predictor.pt"
+        env.unwrapped.save_predictor(str(predictor_file))
+        rates = {w: collection(budget, w, predictor_file, root) for w in (1, 2)}
+    print(f"    1 worker:  {rates[1]:.2f} samples/s")
+    print(f"    2 workers: {rates[2]:.2f} samples/s ({rates[2] / rates[1]:.2f}x)")
+    print(f"    3000 samples at 2 workers: about {3000 / rates[2] / 60:.0f} min")
 
 
 if __name__ == "__main__":

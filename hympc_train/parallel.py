@@ -150,8 +150,13 @@ def _run_local(tasks: Iterable[tuple[EpisodeJob, int, int]], workers: int) -> It
                     pending.append(pool.submit(_fly, _single_threaded(nxt[0]), nxt[1], nxt[2]))
                 yield result
         finally:
+            unfinished = [fut for fut in pending if not fut.done()]
             for fut in pending:
                 fut.cancel()
+            if unfinished:  # the caller stopped early (e.g. the budget is reached): do not
+                # wait for episodes nobody will read; stop the workers now
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.terminate()
 
 
 # --- Ray -----------------------------------------------------------------------------------------------
