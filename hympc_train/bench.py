@@ -180,11 +180,9 @@ def learning_curve(monitor_dir: Path, n_gates: int) -> dict[str, np.ndarray]:
 
 def plot_learning_curve(monitor_dir: Path, path: Path, n_gates: int, title: str) -> Path:
     """Episode return and success rate (moving averages over 20 episodes) vs timesteps."""
-    import matplotlib
+    from hympc_train.plots import pyplot_agg, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot_agg()
     curve = learning_curve(monitor_dir, n_gates)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.4))
     x = curve["timesteps"]
@@ -200,11 +198,7 @@ def plot_learning_curve(monitor_dir: Path, path: Path, n_gates: int, title: str)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     a2.set_ylim(-0.05, 1.05)
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)
 
 
 def bench(

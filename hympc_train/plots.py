@@ -16,7 +16,8 @@ import numpy as np
 from hympc_env.traversal import find_crossings
 
 
-def _pyplot():
+def pyplot_agg():
+    """matplotlib.pyplot on the non-interactive Agg back-end."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -25,10 +26,21 @@ def _pyplot():
     return plt
 
 
+def save_figure(fig, path: Path, title: str = "") -> Path:
+    """Give ``fig`` its title, save it as PNG at ``path`` and close it."""
+    plt = pyplot_agg()
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_paths(traces: dict[str, dict[str, np.ndarray]], path: Path, title: str = "") -> Path:
     """Top (x-y) and side (x-z) views of one flight per method: drone path, gate-centre path,
     crossing point (drone and gate centre at the interpolated crossing instant)."""
-    plt = _pyplot()
+    plt = pyplot_agg()
     n = max(len(traces), 1)
     fig, axes = plt.subplots(2, n, figsize=(3.6 * n, 6.4), squeeze=False)
     for col, (label, trace) in enumerate(traces.items()):
@@ -66,17 +78,12 @@ def plot_paths(traces: dict[str, dict[str, np.ndarray]], path: Path, title: str 
     axes[0, 0].legend(fontsize=7, loc="best")
     axes[0, 0].annotate("top view", (0.02, 0.02), xycoords="axes fraction", fontsize=7)
     axes[1, 0].annotate("side view", (0.02, 0.02), xycoords="axes fraction", fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)
 
 
 def plot_decisions(trace: dict[str, np.ndarray], path: Path, title: str = "") -> Path:
     """lambda and t_p chosen at every control step of one flight."""
-    plt = _pyplot()
+    plt = pyplot_agg()
     t = trace["time_s"][:-1]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.0, 4.4), sharex=True)
     a1.plot(t, trace["lam"], color="tab:purple")
@@ -89,10 +96,7 @@ def plot_decisions(trace: dict[str, np.ndarray], path: Path, title: str = "") ->
     a2.grid(alpha=0.3)
     if title:
         a1.set_title(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_sweep(
@@ -109,7 +113,7 @@ def plot_sweep(
     ``paper`` optionally adds the paper's figures as dashed lines: ``{method: {y_key: values}}``
     at the same x values.
     """
-    plt = _pyplot()
+    plt = pyplot_agg()
     fig, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels), 3.6), squeeze=False)
     methods = list(dict.fromkeys(r["method"] for r in rows))
     for ax, (y_key, y_label, err_key) in zip(axes[0], panels, strict=True):
@@ -140,17 +144,12 @@ def plot_sweep(
             ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)
 
 
 def plot_prediction(rows: Sequence[dict[str, Any]], path: Path, title: str = "") -> Path:
     """Gate-prediction RMSE against seconds watched, one panel per look-ahead."""
-    plt = _pyplot()
+    plt = pyplot_agg()
     horizons = sorted({float(r["horizon_s"]) for r in rows})
     fig, axes = plt.subplots(1, len(horizons), figsize=(4.4 * len(horizons), 3.6), squeeze=False)
     names = list(dict.fromkeys(r["predictor"] for r in rows))
@@ -165,12 +164,7 @@ def plot_prediction(rows: Sequence[dict[str, Any]], path: Path, title: str = "")
         ax.set_ylabel(f"position RMSE at {h:g} s (m)")
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].legend(fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)
 
 
 def write_gif(frames: Sequence[np.ndarray], path: Path, fps: int) -> Path:
