@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from hympc_train.agents import SB3_ALGOS
+from hympc_train.collect import env_id_for
 from hympc_train.config import TrainConfig
 from hympc_train.evaluate import evaluate, gate_predictor_path
 
@@ -110,7 +111,7 @@ def train_agent(
     monitor_dir = run_dir / "monitor"
     start = time.perf_counter()
     venv = make_vec_env(
-        env_id_of(cfg),
+        env_id_for(cfg.env.n_gates),
         n_envs=n_envs,
         seed=cfg.seed,
         env_kwargs=env_kwargs,
@@ -139,17 +140,16 @@ def train_agent(
         "n_envs": n_envs,
         "train_wall_s": wall,
         "gate_predictor": predictor_path,
-        "env_id": env_id_of(cfg),
+        "env_id": env_id_for(cfg.env.n_gates),
     }
     (run_dir / "agent.json").write_text(json.dumps(summary, indent=2))
     plot_learning_curve(
-        monitor_dir, run_dir / "learning_curve.png", cfg.env.n_gates, f"{algo} on {env_id_of(cfg)}"
+        monitor_dir,
+        run_dir / "learning_curve.png",
+        cfg.env.n_gates,
+        f"{algo} on {env_id_for(cfg.env.n_gates)}",
     )
     return model_path, summary
-
-
-def env_id_of(cfg: TrainConfig) -> str:
-    return "hympc_env:SwingingGates-v0" if cfg.env.n_gates > 1 else "hympc_env:SwingingGate-v0"
 
 
 def learning_curve(monitor_dir: Path, n_gates: int) -> dict[str, np.ndarray]:

@@ -28,8 +28,9 @@ from hympc_train.rollout import episode_seed
 PREDICTOR_FILE = "gate_predictor.pt"
 
 
-def env_id_for(cfg: TrainConfig) -> str:
-    return "hympc_env:SwingingGates-v0" if cfg.env.n_gates > 1 else "hympc_env:SwingingGate-v0"
+def env_id_for(n_gates: int) -> str:
+    """The registered id (``module:id`` form, for spawned workers) for ``n_gates`` gates."""
+    return "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
 
 
 def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | None = None) -> str | None:
@@ -46,7 +47,7 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     else:
         marker = path
     if not marker.exists():
-        env = gym.make(env_id_for(cfg), **{**env_kwargs, "predictor_path": None})
+        env = gym.make(env_id_for(cfg.env.n_gates), **{**env_kwargs, "predictor_path": None})
         env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
         env.unwrapped.save_predictor(str(path))
         env.close()
@@ -78,7 +79,7 @@ def collect(
     predictor_path = prepare_gate_predictor(cfg, run_dir)
     env_kwargs = {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path}
     job = EpisodeJob(
-        env_id=env_id_for(cfg),
+        env_id=env_id_for(cfg.env.n_gates),
         env_kwargs=env_kwargs,
         policy=PolicySpec("hympc-gaussian", search=cfg.search),
         record_samples=True,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.collect import prepare_gate_predictor
+from hympc_train.collect import env_id_for, prepare_gate_predictor
 from hympc_train.config import TrainConfig
 from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec, policy_env_overrides
@@ -95,7 +95,7 @@ def episode_job(
         policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s, agent=agent
     )
     n_gates = int(env_kwargs.get("n_gates", cfg.env.n_gates))
-    env_id = "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
+    env_id = env_id_for(n_gates)
     return EpisodeJob(
         env_id, env_kwargs, spec, record_trace=record_trace, reset_options=dict(reset_options or {})
     )
