@@ -1,0 +1,33 @@
+"""Level 0 stays exactly as it was (SPEC section 10): replay the recorded reference episodes.
+
+``tests/reference/level0_episodes.npz`` was written by ``tests/reference/record_level0.py``
+before the gate models, stressors and levels existed. Every observation, reward, action and
+per-gate traversal figure (and, for the planning cases, every candidate's ``R(Gamma)``) must
+come out bit for bit the same.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REFERENCE = Path(__file__).parent / "reference"
+_spec = importlib.util.spec_from_file_location("record_level0", REFERENCE / "record_level0.py")
+record = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(record)
+STORED = np.load(REFERENCE / "level0_episodes.npz")
+
+
+@pytest.mark.parametrize("case", record.CASES, ids=[c[0] for c in record.CASES])
+def test_level0_episode_is_bit_for_bit_unchanged(case):
+    name, env_id, kwargs, seed, options, mode = case
+    episode = record.fly(env_id, kwargs, seed, options, mode)
+    stored_keys = sorted(k.split("/", 1)[1] for k in STORED.files if k.startswith(f"{name}/"))
+    assert sorted(episode) == stored_keys
+    for key, value in episode.items():
+        expected = STORED[f"{name}/{key}"]
+        assert value.shape == expected.shape, f"{name}/{key}: {value.shape} != {expected.shape}"
+        assert np.array_equal(value, expected, equal_nan=True), f"{name}/{key} differs from the reference"
