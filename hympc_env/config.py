@@ -75,6 +75,21 @@ class EnvConfig:
     """Initial angle theta ~ U[-max, max] (rad)."""
     gate_theta_dot_max_radps: float = math.pi / 20
     """Initial rate theta' ~ U[-max, max] (rad/s)."""
+    gate_models: tuple[str, ...] = ("planar",)
+    """Gate model of every gate (SPEC section 10; :mod:`hympc_env.gate_models`): ``planar``
+    (the paper's), ``axial``, ``spring``, ``spherical``, ``sliding``. With several names,
+    each gate's model is drawn uniformly from them at every reset."""
+    gate_spring_per_s2: float = 73.6
+    """kappa of the ``spring`` gate: theta'' = -(g/L) sin th - kappa th - b th' (1/s^2); with
+    L = 2 m the small-angle frequency is sqrt(g/L + kappa) / 2 pi = 1.41 Hz (the pendulum's 0.35 Hz)."""
+    gate_spherical_rate_max_radps: float = 1.0
+    """``spherical`` gate: initial angular-velocity components about x and y ~ U[-max, max] (rad/s)."""
+    gate_sliding_amplitude_m: tuple[float, float] = (0.5, 1.0)
+    """``sliding`` gate: lateral amplitude A ~ U[min, max] per episode (m)."""
+    gate_sliding_frequency_hz: tuple[float, float] = (0.5, 1.0)
+    """``sliding`` gate: frequency f ~ U[min, max] per episode (Hz)."""
+    gate_sliding_vertical_m: float = 0.0
+    """``sliding`` gate: vertical amplitude A_z ~ U[-max, max] per episode (m; 0 = lateral only)."""
 
     # --- scene and episode --------------------------------------------------------------------
     drone_start_m: tuple[float, float, float] = (-5.0, 0.0, 1.5)
@@ -95,6 +110,35 @@ class EnvConfig:
     """Flight box: how far past the last gate plane (along +x) the drone may go (m)."""
     terminate_on_miss: bool = False
     """With several gates, end the episode at the first missed gate."""
+
+    # --- stressors of the levels (SPEC section 10); every one is off by default -------------------
+    wind_mean_mps2: float = 0.0
+    """Wind: radius of the horizontal disc the episode's mean acceleration is drawn from (m/s^2)."""
+    wind_gust_mps2: float = 0.0
+    """Wind: stationary std sigma of the Ornstein-Uhlenbeck gust on each axis (m/s^2)."""
+    wind_gust_time_s: float = 1.0
+    """Wind: correlation time tau of the gusts (s)."""
+    gate_noise_position_m: float = 0.0
+    """Sensing noise: std of the gate centre position the controller sees (m); traversal uses the truth."""
+    gate_noise_velocity_mps: float = 0.0
+    """Sensing noise: std of the gate centre velocity the controller sees (m/s)."""
+    thrust_factor_range: tuple[float, float] | None = None
+    """Draw the simulated thrust factor k ~ U[k_min, k_max] per episode (replaces thrust_factor)."""
+    cold_predictor: bool = False
+    """The mlp predictor starts every episode untrained (no watching, nothing loaded) and
+    learns only online during the flight."""
+    course_spacing_m: tuple[float, float] | None = None
+    """Course: draw the distance between consecutive pivots along x ~ U[min, max] per episode
+    (None: the fixed gate_spacing_m)."""
+    course_offset_y_m: float = 0.0
+    """Course: every pivot's y is shifted by U[-max, max] per episode (m)."""
+    course_offset_z_m: float = 0.0
+    """Course: every pivot's z is shifted by U[-max, max] per episode (m)."""
+    privileged: bool = False
+    """The controller is told what the level hides (SPEC section 10, the privileged
+    reference): the MPC's model includes the current wind acceleration (constant over its
+    horizon) and the episode's thrust factor. (The ``oracle`` predictor always reads the true
+    gate state and model.)"""
 
     # --- MPC (SPEC section 4) ----------------------------------------------------------------
     horizon_steps: int = 50
@@ -189,12 +233,28 @@ class EnvConfig:
         _validate(self)
 
     @property
+    def randomizes_layout(self) -> bool:
+        """Whether the gates' models or pivots are drawn per episode (a course)."""
+        return (
+            len(self.gate_models) > 1
+            or self.course_spacing_m is not None
+            or self.course_offset_y_m > 0
+            or self.course_offset_z_m > 0
+        )
+
+    @property
+    def max_last_pivot_x_m(self) -> float:
+        """The largest x the last pivot can have (m)."""
+        spacing = self.gate_spacing_m if self.course_spacing_m is None else self.course_spacing_m[1]
+        return self.gate_pivot_m[0] + (self.n_gates - 1) * spacing
+
+    @property
     def prediction_steps(self) -> int:
         """Number of dt_s steps in T_p."""
         return int(round(self.prediction_horizon_s / self.dt_s))
 
     def gate_pivots(self) -> list[tuple[float, float, float]]:
-        """Pivot of every gate (m)."""
+        """Pivot of every gate without course randomisation (m)."""
         px, py, pz = self.gate_pivot_m
         return [(px + i * self.gate_spacing_m, py, pz) for i in range(self.n_gates)]
 
@@ -307,6 +367,64 @@ def _validate(cfg: EnvConfig) -> None:
         raise ConfigError("environment argument 'mpc_threads' must be >= 1 or None")
     if cfg.torch_threads is not None and cfg.torch_threads < 1:
         raise ConfigError("environment argument 'torch_threads' must be >= 1 or None")
+    _validate_levels(cfg)
+
+
+def _validate_levels(cfg: EnvConfig) -> None:
+    """The gate-model and stressor fields of SPEC section 10."""
+    from hympc_env.gate_models import GATE_MODELS
+
+    unknown = [m for m in cfg.gate_models if m not in GATE_MODELS]
+    if unknown or not cfg.gate_models:
+        raise ConfigError(
+            f"environment argument 'gate_models': unknown or no gate model(s) {unknown}; "
+            f"choose from {list(GATE_MODELS)}"
+        )
+    for name in (
+        "gate_spring_per_s2",
+        "gate_spherical_rate_max_radps",
+        "gate_sliding_vertical_m",
+        "wind_mean_mps2",
+        "wind_gust_mps2",
+        "gate_noise_position_m",
+        "gate_noise_velocity_mps",
+        "course_offset_y_m",
+        "course_offset_z_m",
+    ):
+        if getattr(cfg, name) < 0:
+            raise ConfigError(f"environment argument {name!r} must be >= 0, got {getattr(cfg, name)!r}")
+    if not cfg.wind_gust_time_s > 0:
+        raise ConfigError(
+            f"environment argument 'wind_gust_time_s' must be > 0, got {cfg.wind_gust_time_s!r}"
+        )
+    ranges = {
+        "gate_sliding_amplitude_m": cfg.gate_sliding_amplitude_m,
+        "gate_sliding_frequency_hz": cfg.gate_sliding_frequency_hz,
+        "thrust_factor_range": cfg.thrust_factor_range,
+        "course_spacing_m": cfg.course_spacing_m,
+    }
+    for name, pair in ranges.items():
+        if pair is None:
+            continue
+        lo, hi = pair
+        if not 0 < lo <= hi and not (name == "gate_sliding_amplitude_m" and 0 <= lo <= hi):
+            raise ConfigError(f"environment argument {name!r} needs 0 < min <= max, got {pair!r}")
+    if cfg.thrust_factor_range is not None and cfg.thrust_factor_range[0] * cfg.thrust_max_mps2 <= (
+        cfg.thrust_min_mps2
+    ):
+        raise ConfigError(
+            "environment argument 'thrust_factor_range': k_min * thrust_max_mps2 must exceed thrust_min_mps2"
+        )
+    if cfg.cold_predictor and cfg.predictor_path is not None:
+        raise ConfigError(
+            "environment argument 'cold_predictor': a cold predictor starts every episode untrained, "
+            "so predictor_path cannot be loaded; drop one of them"
+        )
+    if cfg.cold_predictor and cfg.predictor_warmup_s > 0:
+        raise ConfigError(
+            "environment argument 'cold_predictor': a cold predictor does not watch the gate "
+            "first; set predictor_warmup_s to 0"
+        )
 
 
 def check_type(value: Any, hint: Any) -> bool:

@@ -31,15 +31,17 @@ NX, NU = 10, 4
 
 
 @nb.njit(cache=True)
-def _deriv(x, u, g, out):
+def _deriv(x, u, a_ext, out):
+    """x' of the model; ``a_ext`` (3,) is the external acceleration (m/s^2, world frame):
+    gravity ``[0, 0, -g]`` plus any known extra acceleration (a privileged MPC's wind)."""
     qw, qx, qy, qz = x[6], x[7], x[8], x[9]
     c, wx, wy, wz = u[0], u[1], u[2], u[3]
     out[0] = x[3]
     out[1] = x[4]
     out[2] = x[5]
-    out[3] = 2.0 * (qw * qy + qx * qz) * c
-    out[4] = 2.0 * (qy * qz - qw * qx) * c
-    out[5] = (qw * qw - qx * qx - qy * qy + qz * qz) * c - g
+    out[3] = 2.0 * (qw * qy + qx * qz) * c + a_ext[0]
+    out[4] = 2.0 * (qy * qz - qw * qx) * c + a_ext[1]
+    out[5] = (qw * qw - qx * qx - qy * qy + qz * qz) * c + a_ext[2]
     out[6] = 0.5 * (-wx * qx - wy * qy - wz * qz)
     out[7] = 0.5 * (wx * qw + wz * qy - wy * qz)
     out[8] = 0.5 * (wy * qw - wz * qx + wx * qz)
@@ -74,17 +76,17 @@ def _deriv_jac(x, u, fx, fu):
 
 
 @nb.njit(cache=True)
-def _rk4(x, u, g, dt, out, k1, k2, k3, k4, tmp):
-    _deriv(x, u, g, k1)
+def _rk4(x, u, a_ext, dt, out, k1, k2, k3, k4, tmp):
+    _deriv(x, u, a_ext, k1)
     for i in range(NX):
         tmp[i] = x[i] + 0.5 * dt * k1[i]
-    _deriv(tmp, u, g, k2)
+    _deriv(tmp, u, a_ext, k2)
     for i in range(NX):
         tmp[i] = x[i] + 0.5 * dt * k2[i]
-    _deriv(tmp, u, g, k3)
+    _deriv(tmp, u, a_ext, k3)
     for i in range(NX):
         tmp[i] = x[i] + dt * k3[i]
-    _deriv(tmp, u, g, k4)
+    _deriv(tmp, u, a_ext, k4)
     for i in range(NX):
         out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -105,14 +107,14 @@ def _jac_workspace():
 
 
 @nb.njit(cache=True)
-def _rk4_jac(x, u, g, dt, A, B):
+def _rk4_jac(x, u, a_ext, dt, A, B):
     """Exact Jacobians A (10, 10), B (10, 4) of one RK4 step at (x, u) (allocating)."""
     fx, fu, kk, z, dz, kd, acc_j = _jac_workspace()
-    _rk4_jac_ws(x, u, g, dt, A, B, fx, fu, kk, z, dz, kd, acc_j)
+    _rk4_jac_ws(x, u, a_ext, dt, A, B, fx, fu, kk, z, dz, kd, acc_j)
 
 
 @nb.njit(cache=True)
-def _rk4_jac_ws(x, u, g, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
+def _rk4_jac_ws(x, u, a_ext, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
     """:func:`_rk4_jac` with caller-provided scratch (see :func:`_jac_workspace`).
 
     Uses the model's structure: only rows 3-9 of the derivative depend on the quaternion
@@ -127,7 +129,7 @@ def _rk4_jac_ws(x, u, g, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
     weights = (1.0, 2.0, 2.0, 1.0)
     steps = (0.5, 0.5, 1.0, 0.0)
     for s in range(4):
-        _deriv(z, u, g, kk)
+        _deriv(z, u, a_ext, kk)
         _deriv_jac(z, u, fx, fu)
         for j in range(nz):
             for i in range(3):
@@ -183,7 +185,7 @@ def _mul_AtM(A, M, dt, out):
 
 
 @nb.njit(cache=True)
-def _rollout(x0, U, g, dt, X):
+def _rollout(x0, U, a_ext, dt, X):
     k1 = np.empty(NX)
     k2 = np.empty(NX)
     k3 = np.empty(NX)
@@ -191,7 +193,7 @@ def _rollout(x0, U, g, dt, X):
     tmp = np.empty(NX)
     X[0, :] = x0
     for k in range(U.shape[0]):
-        _rk4(X[k], U[k], g, dt, X[k + 1], k1, k2, k3, k4, tmp)
+        _rk4(X[k], U[k], a_ext, dt, X[k + 1], k1, k2, k3, k4, tmp)
 
 
 @nb.njit(cache=True)
@@ -337,7 +339,7 @@ def _box_qp_ws(H, q, lower, upper, x0, x, free, grad, step, rhs, trial, L, y):
 
 
 @nb.njit(cache=True)
-def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol):
+def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, a_ext, dt, U, X, max_iter, tol):
     """iLQR from the initial inputs ``U`` (H, 4), modified in place with ``X`` (H+1, 10).
 
     Returns (cost, iterations, converged).
@@ -346,7 +348,7 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
     for k in range(horizon):
         for i in range(NU):
             U[k, i] = min(max(U[k, i], ulo[i]), uhi[i])
-    _rollout(x0, U, g, dt, X)
+    _rollout(x0, U, a_ext, dt, X)
     J = _cost(X, U, ref, W, xt, wt, qu, uh)
     A = np.empty((horizon, NX, NX))
     B = np.empty((horizon, NX, NU))
@@ -391,7 +393,7 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
     for it in range(max_iter):
         iterations = it + 1
         for k in range(horizon):
-            _rk4_jac_ws(X[k], U[k], g, dt, A[k], B[k], fx, fu, kk, zs, dz, kd, acc_j)
+            _rk4_jac_ws(X[k], U[k], a_ext, dt, A[k], B[k], fx, fu, kk, zs, dz, kd, acc_j)
         backward_ok = False
         dv1 = 0.0
         dv2 = 0.0
@@ -519,7 +521,7 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
                     for j in range(NX):
                         acc += Kfb[k, i, j] * (Xn[k, j] - X[k, j])
                     Un[k, i] = min(max(acc, ulo[i]), uhi[i])
-                _rk4(Xn[k], Un[k], g, dt, Xn[k + 1], k1, k2, k3, k4, tmp)
+                _rk4(Xn[k], Un[k], a_ext, dt, Xn[k + 1], k1, k2, k3, k4, tmp)
             Jn = _cost(Xn, Un, ref, W, xt, wt, qu, uh)
             expected = -(alpha * dv1 + alpha * alpha * dv2)
             if np.isfinite(Jn) and (J - Jn) > 1e-4 * max(expected, 0.0) and Jn < J:
@@ -548,9 +550,9 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, g, dt, U, X, max_iter, tol)
 
 
 @nb.njit(cache=True)
-def _guess_cost(x0, Ug, ref, W, xt, wt, qu, uh, g, dt, Xs):
+def _guess_cost(x0, Ug, ref, W, xt, wt, qu, uh, a_ext, dt, Xs):
     """Objective of the input sequence ``Ug`` (already within bounds); ``Xs`` is scratch."""
-    _rollout(x0, Ug, g, dt, Xs)
+    _rollout(x0, Ug, a_ext, dt, Xs)
     return _cost(Xs, Ug, ref, W, xt, wt, qu, uh)
 
 
@@ -565,7 +567,7 @@ def _solve_chain(
     uh,
     ulo,
     uhi,
-    g,
+    a_ext,
     dt,
     U,
     X,
@@ -586,14 +588,14 @@ def _solve_chain(
     n_opt = options.shape[1]
     for pos in range(start, stop):
         b = order[pos]
-        best = _guess_cost(x0, U[b], refs[b], Ws[b], xt, wts[b], qu, uh, g, dt, X[b])
+        best = _guess_cost(x0, U[b], refs[b], Ws[b], xt, wts[b], qu, uh, a_ext, dt, X[b])
         if not np.isfinite(best):
             best = np.inf
         pick = -1
         for o in range(n_opt):
             idx = options[b, o]
             if idx >= 0:
-                c = _guess_cost(x0, pool[idx], refs[b], Ws[b], xt, wts[b], qu, uh, g, dt, X[b])
+                c = _guess_cost(x0, pool[idx], refs[b], Ws[b], xt, wts[b], qu, uh, a_ext, dt, X[b])
                 if c < best:
                     best = c
                     pick = idx
@@ -601,7 +603,7 @@ def _solve_chain(
         if pos > start:
             prev = order[pos - 1]
             if conv[prev]:
-                c = _guess_cost(x0, U[prev], refs[b], Ws[b], xt, wts[b], qu, uh, g, dt, X[b])
+                c = _guess_cost(x0, U[prev], refs[b], Ws[b], xt, wts[b], qu, uh, a_ext, dt, X[b])
                 if c < best:
                     best = c
                     from_prev = True
@@ -610,7 +612,7 @@ def _solve_chain(
         elif pick >= 0:
             U[b, :, :] = pool[pick]
         J, it, ok = _solve_one(
-            x0, refs[b], Ws[b], xt, wts[b], qu, uh, ulo, uhi, g, dt, U[b], X[b], max_iter, tol
+            x0, refs[b], Ws[b], xt, wts[b], qu, uh, ulo, uhi, a_ext, dt, U[b], X[b], max_iter, tol
         )
         costs[b] = J
         iters[b] = it
@@ -628,7 +630,7 @@ def _solve_chains(
     uh,
     ulo,
     uhi,
-    g,
+    a_ext,
     dt,
     U,
     X,
@@ -657,7 +659,7 @@ def _solve_chains(
             uh,
             ulo,
             uhi,
-            g,
+            a_ext,
             dt,
             U,
             X,
@@ -694,6 +696,7 @@ def solve_batch(
     tol: float = 1e-7,
     pool: np.ndarray | None = None,
     options: np.ndarray | None = None,
+    extra_acceleration: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve B problems from one initial state ``x0``.
 
@@ -703,7 +706,8 @@ def solve_batch(
     own guess, the warm starts ``pool[options[b]]`` (pool (P, H, 4) input sequences within
     the bounds, options (B, K) indices, -1 = none) and its chain predecessor's solution (when
     that one converged). The chains run on up to ``threads`` threads; the result does not
-    depend on ``threads``.
+    depend on ``threads``. ``extra_acceleration`` (3,) is a known constant acceleration
+    (m/s^2, world frame) added to the model's, e.g. a privileged MPC's wind.
     Returns ``(states (B, H+1, 10), inputs (B, H, 4), cost (B,), iterations (B,),
     converged (B,))``; the cost is the unscaled MPC objective.
     """
@@ -735,7 +739,7 @@ def solve_batch(
         np.asarray(u_hover, dtype=np.float64),
         np.asarray(u_low, dtype=np.float64),
         np.asarray(u_high, dtype=np.float64),
-        float(gravity),
+        _external_acceleration(gravity, extra_acceleration),
         float(dt),
         inputs,
         states,
@@ -752,13 +756,20 @@ def solve_batch(
     return states, inputs, costs, iters, conv
 
 
+def _external_acceleration(gravity: float, extra: np.ndarray | None) -> np.ndarray:
+    """Gravity ``[0, 0, -g]`` plus an optional extra acceleration (m/s^2)."""
+    a_ext = np.array([0.0, 0.0, -float(gravity)])
+    return a_ext if extra is None else a_ext + np.asarray(extra, dtype=np.float64).reshape(3)
+
+
 class ILQRSolver:
     """The SPEC's MPC solved by :func:`solve_batch`, with the interface of
     :class:`hympc_env.mpc.MPCSolver` (``solve``, ``solve_many``, ``shift``, ``initial_guess``).
 
     A solve is ``ok`` when its result is finite; ``status`` says whether the iteration
     converged (``"converged"``) or stopped at the iteration limit (``"max_iter"``), in which
-    case the improved, feasible plan is still used.
+    case the improved, feasible plan is still used. :meth:`set_model` tells the model a known
+    extra acceleration and maximum thrust (the privileged reference of SPEC section 10).
     """
 
     kind = "ilqr"
@@ -780,6 +791,16 @@ class ILQRSolver:
         self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
         self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
         self.q_input = np.asarray(cfg.q_input, dtype=np.float64)
+        self.extra_acceleration: np.ndarray | None = None
+
+    def set_model(
+        self, extra_acceleration: np.ndarray | None = None, thrust_max: float | None = None
+    ) -> None:
+        """Plan with a known constant extra acceleration (m/s^2, world frame; None: none)
+        and maximum thrust (m/s^2; None: ``cfg.thrust_max_mps2``)."""
+        self.extra_acceleration = None if extra_acceleration is None else np.array(extra_acceleration, float)
+        self.u_high = self.u_high.copy()
+        self.u_high[0] = self.cfg.thrust_max_mps2 if thrust_max is None else float(thrust_max)
 
     def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Hover in place: every state ``x0``, every input hover."""
@@ -851,6 +872,7 @@ class ILQRSolver:
             tol=self.tol if tol is None else float(tol),
             pool=None if warm_pool is None else warm_pool[0],
             options=None if warm_pool is None else warm_pool[1],
+            extra_acceleration=self.extra_acceleration,
         )
         per_solve = (time.perf_counter() - start) * min(self.threads, chains, batch) / batch
         out = []
@@ -878,18 +900,25 @@ def rk4_jacobians(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> tu
     A = np.empty((NX, NX))
     B = np.empty((NX, NU))
     _rk4_jac(
-        np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64), float(gravity), float(dt), A, B
+        np.asarray(x, dtype=np.float64),
+        np.asarray(u, dtype=np.float64),
+        _external_acceleration(gravity, None),
+        float(dt),
+        A,
+        B,
     )
     return A, B
 
 
-def rk4_step(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> np.ndarray:
+def rk4_step(
+    x: np.ndarray, u: np.ndarray, gravity: float, dt: float, extra_acceleration: np.ndarray | None = None
+) -> np.ndarray:
     """One RK4 step of this module's model (exposed for tests)."""
     out = np.empty(NX)
     _rk4(
         np.asarray(x, dtype=np.float64),
         np.asarray(u, dtype=np.float64),
-        float(gravity),
+        _external_acceleration(gravity, extra_acceleration),
         float(dt),
         out,
         np.empty(NX),

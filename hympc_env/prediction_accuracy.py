@@ -1,8 +1,9 @@
 """How well a gate predictor predicts: position RMSE at fixed look-ahead times (SPEC section 5).
 
 For each evaluation swing the true gate trajectory is integrated from a drawn initial
-condition; the predictor watches it state by state (a learning predictor learns during the
-swing, as in flight, and is restored afterwards, so evaluating never teaches it), and every
+state of the gate model (:mod:`hympc_env.gate_models`); the predictor watches it state by
+state (a learning predictor learns during the swing, as in flight, and is restored
+afterwards, so evaluating never teaches it), and every
 ``query_every`` steps it predicts the next ``max(horizons)`` seconds. The error at look-ahead
 ``h`` is the distance between the predicted and the true gate centre ``h`` seconds later
 (world frame, m); the RMSE is over all queries of all swings. The first query is made once
@@ -20,28 +21,20 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from hympc_env.gate import Pendulum
+from hympc_env.gate_models import GateModel
 from hympc_env.predictors import GatePredictor
 
 
-def draw_swings(
-    n: int, seed: int, theta_max_rad: float, theta_dot_max_radps: float
-) -> list[tuple[float, float]]:
-    """``n`` initial conditions ``(theta, theta_dot)`` drawn uniformly as at reset (rad, rad/s)."""
+def draw_swings(model: GateModel, n: int, seed: int) -> list[np.ndarray]:
+    """``n`` initial states of ``model`` drawn with its sampler, one swing at a time."""
     rng = np.random.default_rng(seed)
-    return [
-        (
-            float(rng.uniform(-theta_max_rad, theta_max_rad)),
-            float(rng.uniform(-theta_dot_max_radps, theta_dot_max_radps)),
-        )
-        for _ in range(n)
-    ]
+    return [model.sample_initial(rng, 1)[0] for _ in range(n)]
 
 
 def prediction_rmse(
     predictor: GatePredictor,
-    pendulum: Pendulum,
-    swings: Sequence[tuple[float, float]],
+    model: GateModel,
+    swings: Sequence[np.ndarray],
     dt: float,
     substeps: int,
     horizons_s: Sequence[float] = (0.5, 1.0),
@@ -61,13 +54,14 @@ def prediction_rmse(
     if n_swing <= n_max + 1:
         raise ValueError(f"swing_s={swing_s} must exceed the longest horizon {max(horizons_s)} s")
     squared: list[list[float]] = [[] for _ in steps]
-    for theta, theta_dot in swings:
-        truth = pendulum.rollout(theta, theta_dot, dt, n_swing, substeps)  # (n_swing + 1, 10)
+    for initial in swings:
+        states = model.rollout_states(initial, dt, n_swing, substeps)
+        truth = model.pose(states)  # (n_swing + 1, 10)
         snapshot = copy.deepcopy(predictor.state_dict()) if hasattr(predictor, "state_dict") else None
         watcher = predictor if snapshot is not None else copy.deepcopy(predictor)
-        watcher.reset(truth[0])
+        watcher.reset(truth[0], states[0])
         for i in range(1, n_swing - n_max + 1):
-            watcher.observe(truth[i])
+            watcher.observe(truth[i], states[i])
             if i % query_every:
                 continue
             predicted = watcher.predict(n_max)
@@ -81,7 +75,7 @@ def prediction_rmse(
 def learning_curve(
     core,
     watch_s: Sequence[float],
-    swings: Sequence[tuple[float, float]],
+    swings: Sequence[np.ndarray],
     horizons_s: Sequence[float] = (0.5, 1.0),
     swing_s: float = 3.0,
     seed: int = 0,
@@ -103,7 +97,7 @@ def learning_curve(
             core.watch_gates(target - watched, seed=seed + stage)
             watched = float(target)
         rmse = prediction_rmse(
-            core.predictors[0], core.pendulums[0], swings, cfg.dt_s, cfg.sim_substeps, horizons_s, swing_s
+            core.predictors[0], core.gates[0].model, swings, cfg.dt_s, cfg.sim_substeps, horizons_s, swing_s
         )
         rows.extend({"watched_s": watched, "horizon_s": h, "rmse_m": r} for h, r in rmse.items())
         if on_stage is not None:

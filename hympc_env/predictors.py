@@ -3,14 +3,16 @@
 Every predictor has the same interface: :meth:`GatePredictor.reset` at the start of an
 episode with the first observed gate state, :meth:`GatePredictor.observe` for each new state
 (one ``dt`` after the previous), and :meth:`GatePredictor.predict` returning the predicted
-gate states at ``0, dt, ..., n dt`` (row 0 is the current observation).
+gate states at ``0, dt, ..., n dt`` (row 0 is the current observation). A predictor with
+``knows_truth`` (the oracle) is given the true pose and the gate model's internal state;
+the others see the poses the controller sees (with the level's sensing noise).
 
 - :class:`MLPPredictor` (hyMPC): ``f_w(x_{t-d}, x_t) -> x_{t+d}``, two hidden layers of ELU
   units trained online (Adam) on the one-step error each time a state arrives, rolled out
   recursively. It predicts the normalised increment ``x_{t+d} - x_t``; input and output
   normalisers are running statistics. Its weights, normalisers and replay memory persist
   across episodes (the gate's physics stay the same) and can be saved and loaded.
-- :class:`OraclePredictor` (high-MPC, known dynamics): integrates the true pendulum.
+- :class:`OraclePredictor` (high-MPC, known dynamics): integrates the true gate model.
 - :class:`ConstantVelocityPredictor`: position moves with the current velocity, orientation fixed.
 """
 
@@ -21,17 +23,21 @@ from typing import Protocol
 
 import numpy as np
 
-from hympc_env.gate import Pendulum
+from hympc_env.gate_models import GateModel
 
 
 class GatePredictor(Protocol):
     """What the env needs from a gate predictor."""
 
-    def reset(self, gate_state: np.ndarray) -> None:
+    knows_truth: bool
+    """Whether the env gives it the true pose and model state (``oracle``) instead of the observed pose."""
+
+    def reset(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
         """Start a new episode at the observed ``gate_state`` (10,)."""
 
-    def observe(self, gate_state: np.ndarray) -> None:
-        """A new gate state arrived, ``dt`` after the previous one."""
+    def observe(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
+        """A new gate state arrived, ``dt`` after the previous one (``model_state``: the
+        gate model's internal state, given to predictors that know the truth)."""
 
     def predict(self, n_steps: int) -> np.ndarray:
         """Predicted states (n_steps + 1, 10) at ``0, dt, ..., n_steps dt`` from now."""
@@ -46,14 +52,16 @@ def _normalize_quat(states: np.ndarray) -> np.ndarray:
 class ConstantVelocityPredictor:
     """Naive extrapolation: ``p(t) = p_0 + v_0 t``, velocity and orientation held."""
 
+    knows_truth = False
+
     def __init__(self, dt: float) -> None:
         self.dt = dt
         self._current: np.ndarray | None = None
 
-    def reset(self, gate_state: np.ndarray) -> None:
+    def reset(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
         self._current = np.array(gate_state, dtype=np.float64)
 
-    def observe(self, gate_state: np.ndarray) -> None:
+    def observe(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
         self._current = np.array(gate_state, dtype=np.float64)
 
     def predict(self, n_steps: int) -> np.ndarray:
@@ -65,25 +73,34 @@ class ConstantVelocityPredictor:
 
 
 class OraclePredictor:
-    """Known dynamics: recovers (theta, theta') from the observed state and integrates the
-    true pendulum with the simulator's integrator."""
+    """Known dynamics: is told the gate model and its true state (the env sets :attr:`model`
+    for each episode) and integrates it with the simulator's integrator. Pendulums read their
+    state off the true pose (:meth:`~hympc_env.gate_models.GateModel.oracle_state`)."""
 
-    def __init__(self, pendulum: Pendulum, dt: float, substeps: int) -> None:
-        self.pendulum = pendulum
+    knows_truth = True
+
+    def __init__(self, model: GateModel, dt: float, substeps: int) -> None:
+        self.model = model
         self.dt = dt
         self.substeps = substeps
         self._current: np.ndarray | None = None
+        self._state: np.ndarray | None = None
 
-    def reset(self, gate_state: np.ndarray) -> None:
-        self._current = np.array(gate_state, dtype=np.float64)
+    def reset(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
+        self.observe(gate_state, model_state)
 
-    def observe(self, gate_state: np.ndarray) -> None:
+    def observe(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
+        if model_state is None:
+            model_state = self.model.state_from_pose(gate_state)
+            if model_state is None:
+                raise ValueError(f"the oracle of a {self.model.name!r} gate needs the gate's model state")
         self._current = np.array(gate_state, dtype=np.float64)
+        self._state = np.array(model_state, dtype=np.float64)
 
     def predict(self, n_steps: int) -> np.ndarray:
         assert self._current is not None, "call reset() first"
-        theta, theta_dot = self.pendulum.angle_from_state(self._current)
-        out = self.pendulum.rollout(theta, theta_dot, self.dt, n_steps, self.substeps)
+        state = self.model.oracle_state(self._state, self._current)
+        out = self.model.rollout(state, self.dt, n_steps, self.substeps)
         out[0] = self._current
         return out
 
@@ -129,6 +146,8 @@ class MLPPredictor:
         seed: seeds the network initialisation and replay sampling (deterministic).
         memory: size of the replay memory (transitions).
     """
+
+    knows_truth = False
 
     def __init__(
         self,
@@ -176,11 +195,11 @@ class MLPPredictor:
         self._sync_numpy()
 
     # --- episode interface ----------------------------------------------------------------------
-    def reset(self, gate_state: np.ndarray) -> None:
+    def reset(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
         self._previous = None
         self._current = np.array(gate_state, dtype=np.float64)
 
-    def observe(self, gate_state: np.ndarray) -> None:
+    def observe(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
         new = np.array(gate_state, dtype=np.float64)
         if self._previous is not None and self._current is not None:
             self._learn(np.concatenate([self._previous, self._current]), new - self._current)

@@ -28,11 +28,14 @@ VEL = slice(3, 6)
 QUAT = slice(6, 10)
 
 
-def state_derivative(x: Sequence[Any], u: Sequence[Any], gravity: float) -> list[Any]:
+def state_derivative(
+    x: Sequence[Any], u: Sequence[Any], gravity: float, accel: Sequence[Any] | None = None
+) -> list[Any]:
     """Time derivative of the state as a list of 10 components.
 
     ``x[i]`` and ``u[i]`` may be CasADi scalars (``SX``/``MX`` elements) or numpy arrays of
-    any common shape (batched evaluation); only ``+ - *`` are used.
+    any common shape (batched evaluation); only ``+ - *`` are used. ``accel`` is an extra
+    world-frame acceleration (m/s^2, 3 components, e.g. wind) added to ``v'``; None adds nothing.
     """
     _px, _py, _pz, vx, vy, vz, qw, qx, qy, qz = (x[i] for i in range(STATE_DIM))
     c, wx, wy, wz = (u[i] for i in range(INPUT_DIM))
@@ -40,6 +43,8 @@ def state_derivative(x: Sequence[Any], u: Sequence[Any], gravity: float) -> list
     ax = 2.0 * (qw * qy + qx * qz) * c
     ay = 2.0 * (qy * qz - qw * qx) * c
     az = (qw * qw - qx * qx - qy * qy + qz * qz) * c - gravity
+    if accel is not None:
+        ax, ay, az = ax + accel[0], ay + accel[1], az + accel[2]
     # q (x) (0, w): quaternion kinematics with body rates.
     dqw = 0.5 * (-wx * qx - wy * qy - wz * qz)
     dqx = 0.5 * (wx * qw + wz * qy - wy * qz)
@@ -60,28 +65,37 @@ def rk4_step(f: Callable[[Any, Any], Any], x: Any, u: Any, dt: float, substeps: 
     return x
 
 
-def numpy_derivative(x: np.ndarray, u: np.ndarray, gravity: float) -> np.ndarray:
-    """Batched numeric derivative: ``x`` of shape (..., 10), ``u`` of shape (..., 4)."""
+def numpy_derivative(
+    x: np.ndarray, u: np.ndarray, gravity: float, accel: np.ndarray | None = None
+) -> np.ndarray:
+    """Batched numeric derivative: ``x`` of shape (..., 10), ``u`` of shape (..., 4);
+    ``accel`` (3,) an extra world-frame acceleration (m/s^2) or None."""
     xs = np.moveaxis(np.asarray(x, dtype=np.float64), -1, 0)
     us = np.moveaxis(np.asarray(u, dtype=np.float64), -1, 0)
-    d = state_derivative(xs, us, gravity)
+    d = state_derivative(xs, us, gravity, accel)
     return np.stack(np.broadcast_arrays(*d), axis=-1)
 
 
-def casadi_dynamics(gravity: float, dt: float, substeps: int = 1):
+def casadi_dynamics(gravity: float, dt: float, substeps: int = 1, with_accel: bool = False):
     """CasADi functions ``(f, F)``: continuous ``f(x, u) -> x'`` and RK4 step ``F(x, u) -> x+``.
 
     ``F`` integrates over ``dt`` seconds with ``substeps`` RK4 stages and does not renormalise
-    the quaternion (the MPC keeps it close to unit norm over its 1 s horizon).
+    the quaternion (the MPC keeps it close to unit norm over its 1 s horizon). With
+    ``with_accel`` both take a third argument, a constant extra acceleration ``a`` (3,)
+    (``f(x, u, a)``, ``F(x, u, a)``).
     """
     import casadi as ca
 
     x = ca.SX.sym("x", STATE_DIM)
     u = ca.SX.sym("u", INPUT_DIM)
-    f = ca.Function("quad_f", [x, u], [ca.vertcat(*state_derivative(x, u, gravity))])
-    x_next = rk4_step(lambda xx, uu: f(xx, uu), x, u, dt, substeps)
-    step = ca.Function("quad_F", [x, u], [x_next])
-    return f, step
+    if not with_accel:
+        f = ca.Function("quad_f", [x, u], [ca.vertcat(*state_derivative(x, u, gravity))])
+        x_next = rk4_step(lambda xx, uu: f(xx, uu), x, u, dt, substeps)
+        return f, ca.Function("quad_F", [x, u], [x_next])
+    a = ca.SX.sym("a", 3)
+    f = ca.Function("quad_f", [x, u, a], [ca.vertcat(*state_derivative(x, u, gravity, a))])
+    x_next = rk4_step(lambda xx, uu: f(xx, uu, a), x, u, dt, substeps)
+    return f, ca.Function("quad_F", [x, u, a], [x_next])
 
 
 def hover_state(position: Sequence[float]) -> np.ndarray:
@@ -135,19 +149,26 @@ class QuadrotorSimulator:
         """Input actually applied by the simulated motors."""
         return np.clip(np.asarray(u, dtype=np.float64), self.u_low, self.u_high)
 
-    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """State after one ``dt`` from ``x`` under the clipped input ``u``."""
+    def set_thrust_factor(self, thrust_factor: float, thrust_max: float) -> None:
+        """Degrade (or restore) the simulated maximum thrust to ``thrust_factor * thrust_max``."""
+        self.u_high = self.u_high.copy()
+        self.u_high[0] = thrust_factor * thrust_max
+
+    def step(self, x: np.ndarray, u: np.ndarray, accel: np.ndarray | None = None) -> np.ndarray:
+        """State after one ``dt`` from ``x`` under the clipped input ``u``; ``accel`` (3,) is
+        an extra world-frame acceleration held over the step (wind, m/s^2), None for none."""
         u_applied = self.clip_input(u)
         x = np.asarray(x, dtype=np.float64)
+        a = None if accel is None else [float(v) for v in accel]
         if x.ndim == 1:  # one state: plain floats are faster than numpy's per-call cost
             u_list = u_applied.tolist()
 
             def f(xx, _uu):
-                return np.array(state_derivative(xx.tolist(), u_list, self.gravity))
+                return np.array(state_derivative(xx.tolist(), u_list, self.gravity, a))
         else:
 
             def f(xx, uu):
-                return numpy_derivative(xx, uu, self.gravity)
+                return numpy_derivative(xx, uu, self.gravity, a)
 
         x_next = rk4_step(f, x, u_applied, self.dt, self.substeps)
         return normalize_quaternion(x_next)

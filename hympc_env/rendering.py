@@ -8,8 +8,9 @@ array of shape ``(480, 640, 3)`` (``FRAME_HEIGHT_PX`` x ``FRAME_WIDTH_PX``). Eac
   quaternion ``env.drone_state[6:10]`` (w, x, y, z; body to world), plus a short thrust axis
   (body z);
 * the path the drone has flown so far (``env.history["drone"]``);
-* every gate opening as a closed rectangle (:func:`hympc_env.gate.opening_corners`), the gate
-  still to be passed highlighted, and the pendulum arm from each pivot to its gate centre;
+* every gate opening as a closed rectangle (:func:`hympc_env.gate_models.opening_corners`,
+  the gate's own width and height axes), the gate still to be passed highlighted, and the
+  pendulum arm from each pivot to its gate centre (gates with a pivot);
 * the MPC's planned drone trajectory of the last step (``env.planned_states[:, :3]``), if any;
 * the predicted path of the next gate's centre (``env.gate_prediction()[:, :3]``) while a gate
   is still ahead;
@@ -38,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from hympc_env.gate import opening_corners
+from hympc_env.gate_models import opening_corners
 
 FRAME_WIDTH_PX = 640
 FRAME_HEIGHT_PX = 480
@@ -87,8 +88,7 @@ class _RenderCache:
 
         self.gate_lines = [line(lw=1.5) for _ in range(cfg.n_gates)]
         self.arm_lines = [line(color=_COLORS["arm"], lw=1.0) for _ in range(cfg.n_gates)]
-        pivots = np.asarray(cfg.gate_pivots(), dtype=np.float64)
-        ax.plot(*pivots.T, ls="none", marker="o", ms=3, color=_COLORS["arm"])
+        self.pivots = line(ls="none", marker="o", ms=3, color=_COLORS["arm"])
         self.prediction = line(color=_COLORS["prediction"], lw=1.5, ls="--", label="gate prediction")
         self.path = line(color=_COLORS["path"], lw=1.2, label="flown path")
         self.plan = line(color=_COLORS["plan"], lw=1.5, label="MPC plan")
@@ -108,6 +108,7 @@ class _RenderCache:
         self.animated = [
             self.shadow,
             self.drop,
+            self.pivots,
             *self.arm_lines,
             *self.gate_lines,
             self.prediction,
@@ -180,7 +181,7 @@ def scene_limits(env: Any) -> tuple[tuple[float, float], tuple[float, float], tu
     cfg = env.cfg
     start = getattr(env, "_start", None)
     start_x = float(cfg.drone_start_m[0] if start is None else start[0])
-    last_pivot_x = float(cfg.gate_pivots()[-1][0])
+    last_pivot_x = float(cfg.max_last_pivot_x_m)
     x_limits = (start_x - 1.0, last_pivot_x + cfg.target_behind_gate_m + 1.0)
     return x_limits, _Y_LIMITS_M, _Z_LIMITS_M
 
@@ -240,12 +241,15 @@ def render_frame(env: Any) -> np.ndarray:
     cache.set_limits(scene_limits(env))
 
     gates = env.gate_states()
-    for i, (gate, pivot) in enumerate(zip(gates, cfg.gate_pivots(), strict=True)):
+    mounts = [g.model.mount_m for g in env.gates]
+    for i, (gate, mount) in enumerate(zip(gates, mounts, strict=True)):
         is_next = i == env.gate_index
         _set_line(cache.gate_lines[i], opening_corners(gate, cfg.gate_width_m, cfg.gate_height_m))
         cache.gate_lines[i].set_color(_COLORS["gate_next" if is_next else "gate"])
         cache.gate_lines[i].set_linewidth(2.5 if is_next else 1.5)
-        _set_line(cache.arm_lines[i], np.array([pivot, gate[:3]]))
+        _set_line(cache.arm_lines[i], None if mount is None else np.array([mount, gate[:3]]))
+    pivots = [m for m in mounts if m is not None]
+    _set_line(cache.pivots, np.array(pivots) if pivots else None)
 
     prediction = None
     if env.gate_index < cfg.n_gates:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hympc_env.traversal import find_crossings
+from hympc_env.traversal import GATE_NORMAL, find_crossings
 
 
 @dataclass(frozen=True)
@@ -41,12 +41,14 @@ def trajectory_reward(
     passing_time_s: np.ndarray,
     dt: float,
     params: TrajectoryRewardParams,
+    normals: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``R(Gamma)`` for a batch of predicted trajectories.
 
     drone_traj: (B, H+1, >=3) predicted drone states at ``0, d, ..., H d`` (positions first).
     gate_traj: (H+1, >=3) or (B, H+1, >=3) predicted gate states on the same times.
     passing_time_s: (B,) the candidates' ``t_p``.
+    normals: the gate plane's normal at each time, (H+1, 3), or one (3,); default +x.
     Returns ``(reward (B,), crossed (B,), predicted traversal error (B,) in m, NaN if not crossed)``.
     """
     drone_pos = np.asarray(drone_traj, dtype=np.float64)[..., :3]
@@ -54,7 +56,7 @@ def trajectory_reward(
     gate_pos = np.broadcast_to(gate_pos, drone_pos.shape)
     t_p = np.asarray(passing_time_s, dtype=np.float64).reshape(-1)
     horizon = drone_pos.shape[1] - 1
-    crossing = find_crossings(drone_pos, gate_pos, dt)
+    crossing = find_crossings(drone_pos, gate_pos, dt, GATE_NORMAL if normals is None else normals)
     times = dt * np.arange(1, horizon + 1)  # t_1 .. t_H
     centre = np.where(crossing.crossed, t_p, horizon * dt)
     psi = np.exp(-params.spread_per_s2 * (times[None, :] - centre[:, None]) ** 2)

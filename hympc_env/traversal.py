@@ -1,8 +1,9 @@
-"""Gate-plane crossing, traversal error and success (SPEC section 3, paper eq. 14).
+"""Gate-plane crossing, traversal error and success (SPEC sections 3 and 10, paper eq. 14).
 
 A trajectory crosses the gate plane between samples ``k-1`` and ``k`` when the signed
-distance ``s_k = (p^q_k - p^g_k) . alpha`` goes from negative to non-negative (``alpha`` is
-the gate normal). The crossing instant is interpolated linearly,
+distance ``s_k = (p^q_k - p^g_k) . n_k`` goes from negative to non-negative (``n_k`` is the
+gate's normal at sample ``k``: +x for the paper's gate, moving and tilting for the levels'
+gates). The crossing instant is interpolated linearly in ``s``,
 ``t* = t_{k-1} + d * s_{k-1} / (s_{k-1} - s_k)``, and the **traversal error** is the distance
 between the drone and the gate centre, both interpolated to ``t*``. The same code serves the
 simulated flight (two samples at a time) and predicted MPC trajectories (batched).
@@ -14,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hympc_env.gate import GATE_NORMAL
+GATE_NORMAL = np.array([1.0, 0.0, 0.0])
+"""The normal of the paper's gate (SPEC section 3: ``alpha = [1, 0, 0]``)."""
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,7 @@ def find_crossings(
 
     drone_pos: (B, T, 3) or (T, 3) drone positions at ``0, dt, ..., (T-1) dt`` (m).
     gate_pos: gate centre positions broadcastable to ``drone_pos`` (m).
+    normal: the plane's normal, (3,) or per sample, broadcastable to ``drone_pos``.
     Only a crossing from behind (negative side) to the front counts.
     """
     drone_pos = np.asarray(drone_pos, dtype=np.float64)
@@ -56,7 +59,8 @@ def find_crossings(
     if squeeze:
         drone_pos = drone_pos[None]
     gate_pos = np.broadcast_to(np.asarray(gate_pos, dtype=np.float64), drone_pos.shape)
-    signed = (drone_pos - gate_pos) @ np.asarray(normal, dtype=np.float64)  # (B, T)
+    normal = np.broadcast_to(np.asarray(normal, dtype=np.float64), drone_pos.shape)
+    signed = np.sum((drone_pos - gate_pos) * normal, axis=-1)  # (B, T)
     before, after = signed[:, :-1], signed[:, 1:]
     is_cross = (before < 0.0) & (after >= 0.0)
     crossed = is_cross.any(axis=1)

@@ -385,9 +385,10 @@ def _predictor_experiment(cfg: TrainConfig, run_dir: Path) -> tuple[list[dict[st
     from hympc_env.prediction_accuracy import draw_swings, learning_curve
 
     ex = cfg.experiments
-    swings = draw_swings(
-        ex.predictor_eval_swings, cfg.eval.seed, cfg.env.gate_theta_max_rad, cfg.env.gate_theta_dot_max_radps
-    )
+    from hympc_env.gate_models import make_gate_model
+
+    model = make_gate_model(cfg.env.gate_models[0], cfg.env, cfg.env.gate_pivot_m)
+    swings = draw_swings(model, ex.predictor_eval_swings, cfg.eval.seed)
     rows: list[dict[str, Any]] = []
     with progress_bar(cfg.run.progress) as bar:
         for predictor in ex.predictor_names:

@@ -138,15 +138,15 @@ def test_prediction_rmse_leaves_the_predictor_unchanged():
     env = gym.make("SwingingGate-v0", predictor="mlp", predictor_hidden=16)
     core = env.unwrapped
     before = core.predictors[0].state_dict()
-    swings = draw_swings(2, 0, core.cfg.gate_theta_max_rad, core.cfg.gate_theta_dot_max_radps)
-    rmse = prediction_rmse(core.predictors[0], core.pendulums[0], swings, 0.02, 4, (0.5, 1.0), 2.0)
+    swings = draw_swings(core.gates[0].model, 2, 0)
+    rmse = prediction_rmse(core.predictors[0], core.gates[0].model, swings, 0.02, 4, (0.5, 1.0), 2.0)
     after = core.predictors[0].state_dict()
     assert set(rmse) == {0.5, 1.0} and all(np.isfinite(v) for v in rmse.values())
     assert after["updates"] == before["updates"]
     for key in before["net"]:
         assert np.array_equal(before["net"][key].numpy(), after["net"][key].numpy())
     with pytest.raises(ValueError, match="swing_s"):
-        prediction_rmse(core.predictors[0], core.pendulums[0], swings, 0.02, 4, (0.5, 1.0), 0.5)
+        prediction_rmse(core.predictors[0], core.gates[0].model, swings, 0.02, 4, (0.5, 1.0), 0.5)
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,5 @@
-"""Swinging gate (SPEC section 3) and gate-plane crossing detection (paper eq. 14)."""
+"""The paper's swinging gate (SPEC section 3, the ``planar`` gate model) and gate-plane
+crossing detection (paper eq. 14). The other gate models are tested in test_gate_models.py."""
 
 from __future__ import annotations
 
@@ -8,21 +9,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hympc_env.config import EnvConfig
-from hympc_env.gate import (
-    GATE_NORMAL,
-    Pendulum,
-    gate_state,
-    opening_corners,
-    point_in_opening,
-    rest_state,
-)
-from hympc_env.traversal import find_crossings
+from hympc_env.gate_models import PlanarGate, opening_corners, point_in_opening
+from hympc_env.traversal import GATE_NORMAL, find_crossings
 
 CFG = EnvConfig()
 
 
-def make_pendulum(damping: float = CFG.gate_damping_per_s) -> Pendulum:
-    return Pendulum(CFG.gate_pivot_m, CFG.gate_arm_length_m, damping, CFG.gravity_mps2)
+def make_pendulum(damping: float = CFG.gate_damping_per_s) -> PlanarGate:
+    return PlanarGate(CFG.gate_pivot_m, CFG.gate_arm_length_m, damping, CFG.gravity_mps2)
+
+
+def gate_state(pend: PlanarGate, theta, theta_dot) -> np.ndarray:
+    return pend.pose(np.stack(np.broadcast_arrays(np.float64(theta), np.float64(theta_dot)), axis=-1))
 
 
 def rotate_x(v: np.ndarray, theta: float) -> np.ndarray:
@@ -41,10 +39,10 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 def test_small_angle_matches_harmonic_oscillator():
     pend = make_pendulum(damping=0.0)
     theta0, dt, n = 0.01, CFG.dt_s, 100  # 2 s
-    states = pend.rollout(theta0, 0.0, dt, n, CFG.sim_substeps)
+    states = pend.rollout(np.array([theta0, 0.0]), dt, n, CFG.sim_substeps)
     assert states.shape == (n + 1, 10)
     t = dt * np.arange(n + 1)
-    thetas = np.array([pend.angle_from_state(s)[0] for s in states])
+    thetas = np.array([pend.state_from_pose(s)[0] for s in states])
     omega = np.sqrt(CFG.gravity_mps2 / CFG.gate_arm_length_m)
     expected = theta0 * np.cos(omega * t)
     # nonlinearity shifts the frequency by ~theta0^2/16 -> < 1e-6 rad over 2 s
@@ -64,7 +62,7 @@ def test_pendulum_conserves_energy_without_damping_and_loses_it_with():
         th, om = np.float64(0.7), np.float64(0.2)
         energies = [energy(pend, th, om)]
         for _ in range(250):
-            th, om = pend.step(th, om, CFG.dt_s, CFG.sim_substeps)
+            th, om = pend.step(np.array([th, om]), CFG.dt_s, CFG.sim_substeps)
             energies.append(energy(pend, th, om))
         energies = np.array(energies)
         if damping == 0.0:
@@ -76,21 +74,19 @@ def test_pendulum_conserves_energy_without_damping_and_loses_it_with():
             assert energies[-1] > energies[0] * np.exp(-2 * damping * 5.0) * 0.95
 
 
-def test_pendulum_step_is_batched():
+def test_compiled_rollout_repeats_the_step_exactly():
     pend = make_pendulum()
-    th = np.array([0.1, -0.5, 0.7])
-    om = np.array([0.0, 0.3, -0.1])
-    bth, bom = pend.step(th, om, CFG.dt_s, 4)
-    for i in range(3):
-        sth, som = pend.step(th[i], om[i], CFG.dt_s, 4)
-        assert bth[i] == pytest.approx(float(sth), abs=1e-15)
-        assert bom[i] == pytest.approx(float(som), abs=1e-15)
+    rolled = pend.rollout_states(np.array([0.7, -0.3]), CFG.dt_s, 30, CFG.sim_substeps)
+    state = np.array([0.7, -0.3])
+    for k in range(1, 31):
+        state = pend.step(state, CFG.dt_s, CFG.sim_substeps)
+        np.testing.assert_allclose(rolled[k], state, rtol=0, atol=1e-14)
 
 
 def test_gate_velocity_is_derivative_of_position():
     pend = make_pendulum()
     dt = 1e-3
-    states = pend.rollout(0.6, -0.2, dt, 400, 4)
+    states = pend.rollout(np.array([0.6, -0.2]), dt, 400, 4)
     fd = (states[2:, :3] - states[:-2, :3]) / (2 * dt)
     np.testing.assert_allclose(states[1:-1, 3:6], fd, atol=1e-5)
     assert np.max(np.abs(states[:, 4])) > 0.5  # the gate actually moves
@@ -100,10 +96,10 @@ def test_gate_velocity_is_derivative_of_position():
 
 @settings(max_examples=50, deadline=None)
 @given(theta=st.floats(-3.0, 3.0), theta_dot=st.floats(-3.0, 3.0))
-def test_angle_from_state_inverts_gate_state(theta, theta_dot):
+def test_state_from_pose_inverts_pose(theta, theta_dot):
     pend = make_pendulum()
     state = gate_state(pend, np.float64(theta), np.float64(theta_dot))
-    th, om = pend.angle_from_state(state)
+    th, om = pend.state_from_pose(state)
     assert th == pytest.approx(theta, abs=1e-12)
     assert om == pytest.approx(theta_dot, abs=1e-12)
 
@@ -134,16 +130,17 @@ def test_gate_state_batched_shape_and_rest_state():
     th = np.zeros((2, 3))
     out = gate_state(pend, th, th)
     assert out.shape == (2, 3, 10)
-    rest = rest_state(pend)
+    rest = pend.rest_pose()
     np.testing.assert_allclose(rest, [2.0, 0.0, 1.0, 0, 0, 0, 1, 0, 0, 0])
+    np.testing.assert_array_equal(pend.normals(out), np.broadcast_to(GATE_NORMAL, (2, 3, 3)))
     np.testing.assert_array_equal(GATE_NORMAL, [1.0, 0.0, 0.0])
 
 
 def test_rollout_starts_at_initial_condition():
     pend = make_pendulum()
-    states = pend.rollout(0.3, 0.1, CFG.dt_s, 5, 4)
+    states = pend.rollout(np.array([0.3, 0.1]), CFG.dt_s, 5, 4)
     np.testing.assert_allclose(states[0], gate_state(pend, np.float64(0.3), np.float64(0.1)))
-    th, om = pend.step(np.float64(0.3), np.float64(0.1), CFG.dt_s, 4)
+    th, om = pend.step(np.array([0.3, 0.1]), CFG.dt_s, 4)
     np.testing.assert_allclose(states[1], gate_state(pend, th, om))
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hympc_env.config import EnvConfig, make_config
-from hympc_env.gate import Pendulum, gate_state
+from hympc_env.gate_models import PlanarGate
 from hympc_env.mpc_cost import (
     hybrid_cost_terms,
     interpolate_states,
@@ -134,9 +134,9 @@ def test_trajectory_reward_prefers_the_accurate_trajectory():
 
 @pytest.fixture(scope="module")
 def gates():
-    pend = Pendulum(CFG.gate_pivot_m, CFG.gate_arm_length_m, CFG.gate_damping_per_s, CFG.gravity_mps2)
-    prediction = pend.rollout(0.5, 0.2, DT, CFG.prediction_steps, CFG.sim_substeps)  # (P+1, 10)
-    gate_now = gate_state(pend, np.float64(-0.3), np.float64(0.4))  # differs from prediction[0]
+    pend = PlanarGate(CFG.gate_pivot_m, CFG.gate_arm_length_m, CFG.gate_damping_per_s, CFG.gravity_mps2)
+    prediction = pend.rollout(np.array([0.5, 0.2]), DT, CFG.prediction_steps, CFG.sim_substeps)  # (P+1, 10)
+    gate_now = pend.pose(np.array([-0.3, 0.4]))  # differs from prediction[0]
     return gate_now, prediction
 
 

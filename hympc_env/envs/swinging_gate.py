@@ -10,7 +10,8 @@ import gymnasium as gym
 import numpy as np
 
 from hympc_env.config import EnvConfig, make_config
-from hympc_env.gate import GATE_NORMAL, Pendulum, gate_state, point_in_opening, rest_state
+from hympc_env.disturbances import Wind, noisy_poses
+from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
 from hympc_env.mpc import MPCSolution, MPCSolver
 from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
 from hympc_env.predictors import (
@@ -197,11 +198,22 @@ class SwingingGateEnv(gym.Env):
             cfg.body_rate_max_radps,
             cfg.thrust_factor,
         )
-        self.pendulums = [
-            Pendulum(pivot, cfg.gate_arm_length_m, cfg.gate_damping_per_s, cfg.gravity_mps2)
-            for pivot in cfg.gate_pivots()
+        self.gates: list[Gate] = [
+            Gate(make_gate_model(cfg.gate_models[0], cfg, pivot), np.zeros(0)) for pivot in cfg.gate_pivots()
         ]
+        """The gates (model and true internal state); their models and pivots change per
+        episode on a course (``cfg.randomizes_layout``)."""
+        self._set_layout([g.model for g in self.gates])
         self.mpc = make_solver(cfg)
+        self.wind = Wind(cfg.wind_mean_mps2, cfg.wind_gust_mps2, cfg.wind_gust_time_s, cfg.dt_s)
+        self.thrust_factor = cfg.thrust_factor
+        """Simulated maximum-thrust factor k of this episode."""
+        self._has_wind = cfg.wind_mean_mps2 > 0 or cfg.wind_gust_mps2 > 0
+        self._has_noise = cfg.gate_noise_position_m > 0 or cfg.gate_noise_velocity_mps > 0
+        self._has_stressors = (
+            self._has_wind or self._has_noise or cfg.thrust_factor_range is not None or cfg.randomizes_layout
+        )
+        self._streams: dict[str, np.random.Generator] = {}
         self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
         self._predictor_initial = [
             copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
@@ -219,7 +231,7 @@ class SwingingGateEnv(gym.Env):
     def _make_predictor(self, index: int) -> GatePredictor:
         cfg = self.cfg
         if cfg.predictor == "oracle":
-            return OraclePredictor(self.pendulums[index], cfg.dt_s, cfg.sim_substeps)
+            return OraclePredictor(self.gates[index].model, cfg.dt_s, cfg.sim_substeps)
         if cfg.predictor == "constant_velocity":
             return ConstantVelocityPredictor(cfg.dt_s)
         if cfg.torch_threads is not None:
@@ -253,15 +265,18 @@ class SwingingGateEnv(gym.Env):
         if self._drone is None:
             self.reset(seed=0)
         self._drone = other._drone.copy()
-        self._theta = np.array(other._theta, dtype=np.float64)
-        self._theta_dot = np.array(other._theta_dot, dtype=np.float64)
+        for mine, theirs in zip(self.gates, other.gates, strict=True):
+            mine.model, mine.state = theirs.model, theirs.state.copy()
+        self._observed = other._observed.copy()
+        self._set_layout([g.model for g in self.gates])
+        self.wind.mean, self.wind.acceleration = other.wind.mean.copy(), other.wind.acceleration.copy()
+        self._set_thrust_factor(other.thrust_factor)
         self.steps, self.time_s, self.gate_index = other.steps, other.time_s, other.gate_index
         self._plan = None if other._plan is None else (other._plan[0].copy(), other._plan[1].copy())
         self._prediction_cache = None
         self._planned = None
         self._memory = self._memory_previous = None
-        for predictor, gate in zip(self.predictors, self.gate_states(), strict=True):
-            predictor.reset(gate)
+        self._reset_predictors_at_current_gates()
 
     def reset_predictors(self) -> None:
         """Return learned predictors to their state at construction (initial or loaded)."""
@@ -278,23 +293,27 @@ class SwingingGateEnv(gym.Env):
         to. Returns the number of gate states observed per gate.
         """
         cfg = self.cfg
+        if cfg.cold_predictor:
+            raise ValueError(
+                "cold_predictor=True: the predictor starts every episode untrained, watching is moot"
+            )
         rng = np.random.default_rng(seed)
         n_total = int(round(seconds / cfg.dt_s))
         per_swing = max(1, int(round(swing_s / cfg.dt_s)))
-        saved = (getattr(self, "_theta", None), getattr(self, "_theta_dot", None))
+        saved = self._save_world()
+        if self._has_stressors:
+            self._streams = self._spawn_streams(rng)
         done = 0
         while done < n_total:
-            self._theta = rng.uniform(-cfg.gate_theta_max_rad, cfg.gate_theta_max_rad, cfg.n_gates)
-            self._theta_dot = rng.uniform(
-                -cfg.gate_theta_dot_max_radps, cfg.gate_theta_dot_max_radps, cfg.n_gates
-            )
-            for predictor, g in zip(self.predictors, self.gate_states(), strict=True):
-                predictor.reset(g)
+            if cfg.randomizes_layout:
+                self._draw_layout(self._streams["course"])
+            self._draw_gate_states(rng)
+            self._observed = self._observe(self.gate_states())
+            self._reset_predictors_at_current_gates()
             for _ in range(min(per_swing, n_total - done)):
                 self._advance_gates()
                 done += 1
-        if saved[0] is not None:
-            self._theta, self._theta_dot = saved
+        self._restore_world(saved)
         self._prediction_cache = None
         self._predictor_initial = [
             copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
@@ -344,28 +363,39 @@ class SwingingGateEnv(gym.Env):
         unknown = sorted(set(options) - known)
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}; known: {sorted(known)}")
-        if seed is not None and not options.get("keep_predictor", False):
+        if cfg.cold_predictor or (seed is not None and not options.get("keep_predictor", False)):
             self.reset_predictors()
         n = cfg.n_gates
-        theta = self.np_random.uniform(-cfg.gate_theta_max_rad, cfg.gate_theta_max_rad, size=n)
-        rate = self.np_random.uniform(-cfg.gate_theta_dot_max_radps, cfg.gate_theta_dot_max_radps, size=n)
-        if "gate_theta_rad" in options:
-            theta = _per_gate(options["gate_theta_rad"], n, "gate_theta_rad")
-        if "gate_theta_dot_radps" in options:
-            rate = _per_gate(options["gate_theta_dot_radps"], n, "gate_theta_dot_radps")
-        self._theta, self._theta_dot = theta, rate
-        gates = self.gate_states()
-        for predictor, g in zip(self.predictors, gates, strict=True):
-            predictor.reset(g)
+        if self._has_stressors:  # level 0 draws nothing here: its episodes stay those of v0
+            self._streams = self._spawn_streams(self.np_random)
+            if cfg.randomizes_layout:
+                self._draw_layout(self._streams["course"])
+        self._draw_gate_states(self.np_random)
+        angles = {
+            k: _per_gate(options[k], n, k) for k in ("gate_theta_rad", "gate_theta_dot_radps") if k in options
+        }
+        for i, gate in enumerate(self.gates):
+            if angles:
+                gate.state = gate.model.apply_reset_options(gate.state, {k: v[i] for k, v in angles.items()})
+        self._set_thrust_factor(
+            self._streams["thrust"].uniform(*cfg.thrust_factor_range)
+            if cfg.thrust_factor_range is not None
+            else cfg.thrust_factor
+        )
+        if self._has_wind:
+            self.wind.reset(self._streams["wind"])
+        self._observed = self._observe(self.gate_states())
+        self._reset_predictors_at_current_gates()
         for _ in range(int(round(cfg.predictor_warmup_s / cfg.dt_s))):
             self._advance_gates()
+        gates = self.gate_states()
 
         start = np.asarray(cfg.drone_start_m, dtype=np.float64)
         if "start_position_m" in options:
             start = np.asarray(options["start_position_m"], dtype=np.float64).reshape(3)
         if "axial_distance_m" in options:
             start = start.copy()
-            start[0] = cfg.gate_pivots()[0][0] - float(options["axial_distance_m"])
+            start[0] = self.gates[0].model.anchor_m[0] - float(options["axial_distance_m"])
         if not np.all(np.isfinite(start)):
             raise ValueError(f"start position must be finite, got {start}")
         self._start = start
@@ -433,31 +463,126 @@ class SwingingGateEnv(gym.Env):
         return getattr(self, "_done", False)
 
     def gate_states(self) -> np.ndarray:
-        """Current states (n_gates, 10) of all gates."""
-        return np.stack(
-            [
-                gate_state(p, t, w)
-                for p, t, w in zip(self.pendulums, self._theta, self._theta_dot, strict=True)
-            ]
+        """True poses (n_gates, 10) of all gates (what traversal and rendering use)."""
+        return np.stack([gate.pose() for gate in self.gates])
+
+    def observed_gate_states(self) -> np.ndarray:
+        """Poses (n_gates, 10) the controller sees: the truth plus sensing noise (SPEC section 10)."""
+        return self._observed.copy()
+
+    def _seen_pose(self, index: int) -> np.ndarray:
+        """The pose gate ``index``'s predictor and the MPC references start from."""
+        return self.gate_states()[index] if self.predictors[index].knows_truth else self._observed[index]
+
+    def _observe(self, poses: np.ndarray) -> np.ndarray:
+        if not self._has_noise:
+            return poses
+        cfg = self.cfg
+        return noisy_poses(
+            poses, self._streams["noise"], cfg.gate_noise_position_m, cfg.gate_noise_velocity_mps
         )
 
     def _advance_gates(self) -> np.ndarray:
+        """Step every gate; the predictors observe the new poses. Returns the true poses."""
         cfg = self.cfg
-        for i, pendulum in enumerate(self.pendulums):
-            self._theta[i], self._theta_dot[i] = pendulum.step(
-                self._theta[i], self._theta_dot[i], cfg.dt_s, cfg.sim_substeps
-            )
+        for gate in self.gates:
+            gate.advance(cfg.dt_s, cfg.sim_substeps)
         gates = self.gate_states()
-        for predictor, g in zip(self.predictors, gates, strict=True):
-            predictor.observe(g)
+        self._observed = self._observe(gates)
+        for predictor, gate, true_pose, seen in zip(
+            self.predictors, self.gates, gates, self._observed, strict=True
+        ):
+            if predictor.knows_truth:
+                predictor.observe(true_pose, gate.state)
+            else:
+                predictor.observe(seen)
         self._prediction_cache = None
         return gates
 
+    def _reset_predictors_at_current_gates(self) -> None:
+        poses = self.gate_states()
+        for predictor, gate, true_pose, seen in zip(
+            self.predictors, self.gates, poses, self._observed, strict=True
+        ):
+            if predictor.knows_truth:
+                predictor.model = gate.model
+                predictor.reset(true_pose, gate.state)
+            else:
+                predictor.reset(seen)
+
+    # --- the world of the episode: layout, gate states, stressors ---------------------------------------
+    @staticmethod
+    def _spawn_streams(rng: np.random.Generator) -> dict[str, np.random.Generator]:
+        """Independent generators of the stressors, seeded from ``rng`` (one draw)."""
+        root = np.random.SeedSequence(int(rng.integers(0, 2**63 - 1)))
+        names = ("course", "wind", "noise", "thrust")
+        return {
+            name: np.random.default_rng(child)
+            for name, child in zip(names, root.spawn(len(names)), strict=True)
+        }
+
+    def _draw_layout(self, rng: np.random.Generator) -> None:
+        """A course: pivots spaced ``course_spacing_m`` apart with y/z offsets, models drawn."""
+        cfg = self.cfg
+        px, py, pz = cfg.gate_pivot_m
+        n = cfg.n_gates
+        if cfg.course_spacing_m is None:
+            xs = px + cfg.gate_spacing_m * np.arange(n)
+        else:
+            xs = px + np.concatenate([[0.0], np.cumsum(rng.uniform(*cfg.course_spacing_m, size=n - 1))])
+        ys = py + rng.uniform(-cfg.course_offset_y_m, cfg.course_offset_y_m, size=n)
+        zs = pz + rng.uniform(-cfg.course_offset_z_m, cfg.course_offset_z_m, size=n)
+        names = [cfg.gate_models[k] for k in rng.integers(0, len(cfg.gate_models), size=n)]
+        self._set_layout(
+            [
+                make_gate_model(m, cfg, (float(x), float(y), float(z)))
+                for m, x, y, z in zip(names, xs, ys, zs, strict=True)
+            ]
+        )
+
+    def _set_layout(self, models) -> None:
+        for gate, model in zip(self.gates, models, strict=True):
+            gate.model = model
+        self._last_anchor_x = float(self.gates[-1].model.anchor_m[0])
+
+    def _draw_gate_states(self, rng: np.random.Generator) -> None:
+        """Initial states of every gate from ``rng``. Gates that all have the same model are
+        drawn in one call of its sampler (angles of every gate first, then rates: the draws of v0)."""
+        models = [gate.model for gate in self.gates]
+        if all(m.name == models[0].name for m in models):
+            states = list(models[0].sample_initial(rng, len(models)))
+        else:
+            states = [m.sample_initial(rng, 1)[0] for m in models]
+        for gate, state in zip(self.gates, states, strict=True):
+            gate.state = np.asarray(state, dtype=np.float64)
+
+    def _set_thrust_factor(self, k: float) -> None:
+        cfg = self.cfg
+        self.thrust_factor = float(k)
+        if self.thrust_factor != self.sim.u_high[0] / cfg.thrust_max_mps2:
+            self.sim.set_thrust_factor(self.thrust_factor, cfg.thrust_max_mps2)
+
+    def _save_world(self):
+        return (
+            [(g.model, g.state.copy()) for g in self.gates],
+            getattr(self, "_observed", None),
+            dict(self._streams),
+        )
+
+    def _restore_world(self, saved) -> None:
+        gates, observed, streams = saved
+        for gate, (model, state) in zip(self.gates, gates, strict=True):
+            gate.model, gate.state = model, state
+        self._set_layout([g.model for g in self.gates])
+        self._observed, self._streams = observed, streams
+
     def target_state(self, index: int | None = None) -> np.ndarray:
-        """x_target: ``target_behind_gate_m`` behind gate ``index`` at its rest height, at rest, level."""
+        """x_target: ``target_behind_gate_m`` behind gate ``index`` along its normal at rest,
+        at its rest height, at rest, level."""
         i = min(self.gate_index if index is None else index, self.cfg.n_gates - 1)
-        rest = rest_state(self.pendulums[i])
-        return hover_state(rest[:3] + self.cfg.target_behind_gate_m * GATE_NORMAL)
+        model = self.gates[i].model
+        rest = model.rest_pose()
+        return hover_state(rest[:3] + self.cfg.target_behind_gate_m * model.normals(rest))
 
     def gate_prediction(self) -> np.ndarray:
         """Predicted states (max(H, P)+1, 10) of the next gate from now (cached per step)."""
@@ -473,7 +598,7 @@ class SwingingGateEnv(gym.Env):
         prediction = self.gate_prediction()
         if self.cfg.cost_mode == "standard":
             return standard_cost_terms(self.cfg, prediction, batch=lambdas.size)
-        gate_now = self.gate_states()[min(self.gate_index, self.cfg.n_gates - 1)]
+        gate_now = self._seen_pose(min(self.gate_index, self.cfg.n_gates - 1))
         return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, gate_now, prediction)
 
     def _solve(self, terms: CostTerms, index: int, guess) -> MPCSolution:
@@ -601,13 +726,25 @@ class SwingingGateEnv(gym.Env):
         self._planned = (self.steps, lam.copy(), t_p.copy(), states, inputs, ok)
         self._remember(lam, t_p, inputs, ok)
         prediction = self.gate_prediction()[: horizon + 1]
-        reward, crossed, error = trajectory_reward(states, prediction, t_p, self.cfg.dt_s, self.reward_params)
+        normals = self.gates[min(self.gate_index, self.cfg.n_gates - 1)].model.normals(prediction)
+        reward, crossed, error = trajectory_reward(
+            states, prediction, t_p, self.cfg.dt_s, self.reward_params, normals=normals
+        )
         return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
+
+    def _tell_mpc(self) -> None:
+        """A privileged MPC is told the current wind and the thrust factor (SPEC section 10)."""
+        if self.cfg.privileged:
+            self.mpc.set_model(
+                self.wind.acceleration if self._has_wind else None,
+                self.thrust_factor * self.cfg.thrust_max_mps2,
+            )
 
     def _step_decision(
         self, lam: float, t_p: float, clipped: bool
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         cfg = self.cfg
+        self._tell_mpc()
         terms = self.cost_terms(np.array([lam]), np.array([t_p]))
         warm = self._warm_pool(np.array([lam]), np.array([t_p]))
         if warm is None:
@@ -638,8 +775,11 @@ class SwingingGateEnv(gym.Env):
 
         drone_before = self._drone
         gates_before = self.gate_states()
-        drone_after = self.sim.step(drone_before, u)
+        wind = self.wind.acceleration
+        drone_after = self.sim.step(drone_before, u, wind if self._has_wind else None)
         gates_after = self._advance_gates()
+        if self._has_wind:
+            self.wind.step(self._streams["wind"])
         self.steps += 1
         self.time_s = self.steps * cfg.dt_s
         self.history["drone"].append(drone_after.copy())
@@ -651,14 +791,16 @@ class SwingingGateEnv(gym.Env):
         terminated = False
         if finite and self.gate_index < cfg.n_gates:
             i = self.gate_index
-            s_before = float((drone_before[:3] - gates_before[i, :3]) @ GATE_NORMAL)
-            s_after = float((drone_after[:3] - gates_after[i, :3]) @ GATE_NORMAL)
+            normals = self.gates[i].model.normals(np.stack([gates_before[i], gates_after[i]]))
+            s_before = float((drone_before[:3] - gates_before[i, :3]) @ normals[0])
+            s_after = float((drone_after[:3] - gates_after[i, :3]) @ normals[1])
             crossing = None
             if s_before < 0.0 <= s_after:  # the plane is crossed: interpolate (find_crossings)
                 crossing = find_crossings(
                     np.stack([drone_before[:3], drone_after[:3]]),
                     np.stack([gates_before[i, :3], gates_after[i, :3]]),
                     cfg.dt_s,
+                    normals,
                 )
             if crossing is not None and bool(crossing.crossed):
                 crossed_gate, error = i, float(crossing.error_m)
@@ -705,7 +847,7 @@ class SwingingGateEnv(gym.Env):
 
     def _out_of_box(self, x: np.ndarray) -> bool:
         cfg = self.cfg
-        last_gate_x = cfg.gate_pivots()[-1][0]
+        last_gate_x = self._last_anchor_x
         return bool(
             x[2] < cfg.box_z_min_m
             or x[2] > cfg.box_z_max_m
@@ -715,7 +857,7 @@ class SwingingGateEnv(gym.Env):
         )
 
     def _observation(self) -> np.ndarray:
-        gate = self.gate_states()[min(self.gate_index, self.cfg.n_gates - 1)]
+        gate = self._observed[min(self.gate_index, self.cfg.n_gates - 1)]
         return np.concatenate([gate - self._drone, self._drone]).astype(np.float32)
 
     def _info_base(self) -> dict[str, Any]:
@@ -726,6 +868,8 @@ class SwingingGateEnv(gym.Env):
             "gate_errors_m": self.gate_errors_m.copy(),
             "gate_times_s": self.gate_times_s.copy(),
             "mpc_failures": self.mpc_failures,
+            "wind_mps2": self.wind.acceleration.copy(),
+            "thrust_factor": self.thrust_factor,
         }
 
     # --- rendering ---------------------------------------------------------------------------------
