@@ -1,8 +1,9 @@
 """hympc_env: the swinging-gate environments of hyMPC, with a CasADi MPC in the loop.
 
 Importing the package registers ``SwingingGate-v0`` (one gate) and ``SwingingGates-v0``
-(three gates). ``gym.make("hympc_env:SwingingGate-v0")`` imports it on demand, which is what
-spawned worker processes need.
+(three gates), level 0, and the ids of the levels 1-4 of SPEC section 10
+(:mod:`hympc_env.levels`). ``gym.make("hympc_env:SwingingGate-v0")`` imports it on demand,
+which is what spawned worker processes need.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from hympc_env.envs.swinging_gate import (
     action_to_decision,
     decision_to_action,
 )
+from hympc_env.levels import LEVELS, Level, get_level
 
 __version__ = "0.1.0"
 
@@ -29,15 +31,26 @@ for _env_id, _entry in (
 ):
     if _env_id not in registry:
         register(id=_env_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS)
+for _level in LEVELS[1:]:
+    if _level.env_id not in registry:
+        register(
+            id=_level.env_id,
+            entry_point="hympc_env.envs.swinging_gate:SwingingGateEnv",
+            max_episode_steps=_level.max_episode_steps,
+            kwargs=dict(_level.env_kwargs),
+        )
 
 __all__ = [
     "ConfigError",
     "EnvConfig",
+    "LEVELS",
+    "Level",
     "MAX_EPISODE_STEPS",
     "PlanResult",
     "SwingingGateEnv",
     "SwingingGatesEnv",
     "action_to_decision",
     "decision_to_action",
+    "get_level",
     "make_config",
 ]

@@ -134,6 +134,9 @@ class EnvConfig:
     """Course: every pivot's y is shifted by U[-max, max] per episode (m)."""
     course_offset_z_m: float = 0.0
     """Course: every pivot's z is shifted by U[-max, max] per episode (m)."""
+    start_distance_m: tuple[float, float] | None = None
+    """Short starts: the drone starts U[min, max] m in front of the first gate's rest centre
+    along x, at drone_start_m's y and z, drawn per episode (None: at drone_start_m)."""
     privileged: bool = False
     """The controller is told what the level hides (SPEC section 10, the privileged
     reference): the MPC's model includes the current wind acceleration (constant over its
@@ -289,6 +292,10 @@ def coerce_value(hint: Any, value: Any) -> Any:
     """Convert YAML/CLI-friendly values (lists, ints or numpy scalars for floats) to the
     type ``hint``; anything else is left for validation to reject."""
     origin = typing.get_origin(hint)
+    if origin in _UNION_TYPES and isinstance(value, list | tuple | np.ndarray):
+        tuples = [a for a in typing.get_args(hint) if typing.get_origin(a) is tuple]
+        if tuples:
+            return coerce_value(tuples[0], value)
     if origin is tuple and isinstance(value, list | tuple | np.ndarray):
         args = typing.get_args(hint)
         return tuple(_to_number(v, float in args) for v in value)
@@ -402,6 +409,7 @@ def _validate_levels(cfg: EnvConfig) -> None:
         "gate_sliding_frequency_hz": cfg.gate_sliding_frequency_hz,
         "thrust_factor_range": cfg.thrust_factor_range,
         "course_spacing_m": cfg.course_spacing_m,
+        "start_distance_m": cfg.start_distance_m,
     }
     for name, pair in ranges.items():
         if pair is None:

@@ -10,8 +10,9 @@ the inputs. The objective is the diagonal quadratic of :mod:`hympc_env.mpc_cost`
             + (x_H - x_target)^T diag(w_H) (x_H - x_target) )
 
 with the scale ``s = mpc_objective_scale``. Parameters: ``x0`` (10), ``r`` (H x 10),
-``W`` (H x 10), ``x_target`` (10), ``w_H`` (10). One solver is built per env and reused for
-every policy, every candidate and every step.
+``W`` (H x 10), ``x_target`` (10), ``w_H`` (10) and a known extra acceleration ``a`` (3,
+m/s^2, zero unless a privileged policy is told the wind, :meth:`MPCSolver.set_model`). One
+solver is built per env and reused for every policy, every candidate and every step.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ class MPCSolver:
         self.kind = solver or cfg.mpc_solver
         self.horizon = cfg.horizon_steps
         nx, nu, horizon = STATE_DIM, INPUT_DIM, self.horizon
-        _, step = casadi_dynamics(cfg.gravity_mps2, cfg.dt_s, substeps=1)
+        _, step = casadi_dynamics(cfg.gravity_mps2, cfg.dt_s, substeps=1, with_accel=True)
         self.u_hover = hover_input(cfg.gravity_mps2)
         self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
         self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
@@ -66,6 +67,7 @@ class MPCSolver:
         p_w = ca.MX.sym("w", nx, horizon)
         p_target = ca.MX.sym("target", nx)
         p_wt = ca.MX.sym("w_target", nx)
+        p_acc = ca.MX.sym("accel", 3)
         q_u = ca.DM(np.asarray(cfg.q_input))
 
         objective = 0
@@ -73,7 +75,7 @@ class MPCSolver:
         for k in range(horizon):
             du = us[k] - ca.DM(self.u_hover)
             objective += ca.dot(q_u * du, du)
-            constraints.append(xs[k + 1] - step(xs[k], us[k]))
+            constraints.append(xs[k + 1] - step(xs[k], us[k], p_acc))
             dx = xs[k + 1] - p_ref[:, k]
             objective += ca.dot(p_w[:, k] * dx, dx)
         dx_t = xs[horizon] - p_target
@@ -86,7 +88,7 @@ class MPCSolver:
         variables.append(xs[horizon])
         nlp = {
             "x": ca.vertcat(*variables),
-            "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_w), p_target, p_wt),
+            "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_w), p_target, p_wt, p_acc),
             "f": objective,
             "g": ca.vertcat(*constraints),
         }
@@ -104,6 +106,18 @@ class MPCSolver:
         self._lbx, self._ubx = lbx, ubx
         self._zeros_g = np.zeros(self.n_eq)
         self._stride = stride
+        self._accel = np.zeros(3)
+
+    def set_model(
+        self, extra_acceleration: np.ndarray | None = None, thrust_max: float | None = None
+    ) -> None:
+        """Plan with a known constant extra acceleration (m/s^2, world frame; None: none)
+        and maximum thrust (m/s^2; None: ``cfg.thrust_max_mps2``)."""
+        self._accel = np.zeros(3) if extra_acceleration is None else np.asarray(extra_acceleration, float)
+        self.u_high = self.u_high.copy()
+        self.u_high[0] = self.cfg.thrust_max_mps2 if thrust_max is None else float(thrust_max)
+        for k in range(self.horizon):
+            self._ubx[k * self._stride + STATE_DIM] = self.u_high[0]
 
     def _options(self, overrides: dict) -> dict:
         cfg = self.cfg
@@ -213,6 +227,7 @@ class MPCSolver:
                 np.asarray(weight, dtype=np.float64).reshape(-1),
                 np.asarray(target, dtype=np.float64),
                 np.asarray(terminal_weight, dtype=np.float64),
+                self._accel,
             ]
         )
         start = time.perf_counter()

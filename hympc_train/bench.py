@@ -111,7 +111,7 @@ def train_agent(
     monitor_dir = run_dir / "monitor"
     start = time.perf_counter()
     venv = make_vec_env(
-        env_id_for(cfg.env.n_gates),
+        env_id_for(cfg),
         n_envs=n_envs,
         seed=cfg.seed,
         env_kwargs=env_kwargs,
@@ -140,14 +140,14 @@ def train_agent(
         "n_envs": n_envs,
         "train_wall_s": wall,
         "gate_predictor": predictor_path,
-        "env_id": env_id_for(cfg.env.n_gates),
+        "env_id": env_id_for(cfg),
     }
     (run_dir / "agent.json").write_text(json.dumps(summary, indent=2))
     plot_learning_curve(
         monitor_dir,
         run_dir / "learning_curve.png",
         cfg.env.n_gates,
-        f"{algo} on {env_id_for(cfg.env.n_gates)}",
+        f"{algo} on {env_id_for(cfg)}",
     )
     return model_path, summary
 

@@ -3,7 +3,7 @@
     hympc-train search  [--config F] [--set k.sub=v]... [--workers K] [--resume RUN_DIR]
     hympc-train distill --data RUN_DIR [--config F] [--set ...]
     hympc-train eval    --policy NAME|CHECKPOINT [--config F] [--set ...] [--episodes E]
-    hympc-train eval    --experiment policies|distance|thrust|multigate|predictor
+    hympc-train eval    --experiment policies|distance|thrust|multigate|predictor|levels
                         [--checkpoint policy.pt] [--methods a,b] [--workers K] [--video]
     hympc-train bench   --agent ppo|sac|td3|model.zip|module:callable [--timesteps N] [--n-envs K]
     hympc-train eval    --agent model.zip|module:callable|file.py:callable
@@ -176,10 +176,14 @@ def distill(
 @app.command("eval")
 def eval_(
     policy: str | None = typer.Option(
-        None, help="hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc, or a policy.pt checkpoint."
+        None,
+        help="hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc, privileged, random, "
+        "constant, or a policy.pt checkpoint.",
     ),
     experiment: str | None = typer.Option(
-        None, help="Run a paper experiment instead: policies, distance, thrust, multigate, predictor."
+        None,
+        help="Run an experiment instead: policies, distance, thrust, multigate, predictor (the "
+        "paper's), levels (SPEC section 10).",
     ),
     agent: str | None = typer.Option(
         None, help="Evaluate an outside agent: SB3 model.zip, module:callable or file.py:callable."
@@ -204,7 +208,7 @@ def eval_(
     address: str | None = AddressOpt,
 ) -> None:
     """Fly seeded episodes with a policy, or run one of the paper's experiments; save the metrics."""
-    from hympc_train.config import EXPERIMENT_NAMES, POLICY_NAMES
+    from hympc_train.config import EXPERIMENT_NAMES, LEVEL_METHODS, POLICY_NAMES
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
 
@@ -227,12 +231,13 @@ def eval_(
             console.print(f"[red]error:[/red] unknown experiment {experiment!r}; choose one of {valid}")
             raise typer.Exit(2)
         method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
-        bad = [m for m in method_list or [] if m not in POLICY_NAMES]
+        valid = (*POLICY_NAMES, *LEVEL_METHODS) if experiment == "levels" else POLICY_NAMES
+        bad = [m for m in method_list or [] if m not in valid and experiment != "levels"]
         if bad:
             console.print(f"[red]error:[/red] unknown method(s) {bad}; choose from {', '.join(POLICY_NAMES)}")
             raise typer.Exit(2)
         if (
-            experiment != "predictor"
+            experiment not in ("predictor", "levels")
             and "hympc-nn" in (method_list or getattr(cfg.experiments, f"{experiment}_methods"))
             and checkpoint is None
         ):
@@ -241,6 +246,14 @@ def eval_(
                 "PATH/policy.pt (from hympc-train distill) or other --methods"
             )
             raise typer.Exit(2)
+        if experiment == "levels":
+            from hympc_train.levels_experiment import check_inputs
+
+            try:
+                check_inputs(cfg, method_list)
+            except (ConfigError, FileNotFoundError, ValueError) as exc:
+                console.print(f"[red]error:[/red] {escape(str(exc))}")
+                raise typer.Exit(2) from None
         _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, method_list, video)
         return
     if agent is not None:

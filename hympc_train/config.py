@@ -1,10 +1,11 @@
 """Typed configuration of ``hympc-train``: one YAML file, validated on load.
 
-A file has the top-level keys ``seed``, ``env`` (fields of :class:`hympc_env.EnvConfig`),
-``search``, ``distill``, ``eval``, ``experiments``, ``bench`` and ``run``; every key is
-optional and defaults to the SPEC's numbers. ``--set key.sub=value`` overrides (values parsed
-as YAML) apply after the file. An unknown key or a value of the wrong type is a
-:class:`ConfigError` naming the key and the file.
+A file has the top-level keys ``seed``, ``level`` (a level of SPEC section 10: its number or
+registered id; the ``env`` section then starts from that level's preset), ``env`` (fields of
+:class:`hympc_env.EnvConfig`), ``search``, ``distill``, ``eval``, ``experiments``, ``bench``
+and ``run``; every key is optional and defaults to the SPEC's numbers (level 0).
+``--set key.sub=value`` overrides (values parsed as YAML) apply after the file. An unknown
+key or a value of the wrong type is a :class:`ConfigError` naming the key and the file.
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ import yaml
 from hympc_env.config import ConfigError, EnvConfig, check_type, coerce_value, make_config
 from hympc_train.distill import DistillConfig
 
-POLICY_NAMES = ("hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc")
+PAPER_POLICY_NAMES = ("hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc")
+"""The five policies of the paper (SPEC section 7)."""
+POLICY_NAMES = (*PAPER_POLICY_NAMES, "privileged", "random", "constant")
+"""Every policy a config or ``--policy`` may name (``hympc_train.policies.POLICIES``; tested)."""
 PREDICTOR_NAMES = ("mlp", "oracle", "constant_velocity")
 
 
@@ -64,12 +68,23 @@ class EvalConfig:
     seed: int = 100_000
     """Seed of the evaluation episodes (kept apart from the search's)."""
     tp_grid_step_s: float = 0.02
-    """t_p grid of the grid-search baselines (high-mpc, manual-mpc)."""
+    """t_p grid of the grid-search baselines (high-mpc, manual-mpc, privileged)."""
+    constant_decision: tuple[float, float] = (0.0, 0.6)
+    """``(lambda, t_p in s)`` of the ``constant`` policy."""
     workers: int = 1
     """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
 
 
-EXPERIMENT_NAMES = ("policies", "distance", "thrust", "multigate", "predictor")
+EXPERIMENT_NAMES = ("policies", "distance", "thrust", "multigate", "predictor", "levels")
+LEVEL_METHODS = (
+    "random",
+    "best-constant",
+    "standard-mpc",
+    "privileged",
+    "hympc-gaussian",
+    "hympc-nn",
+    "ppo",
+)
 
 
 @dataclass(frozen=True)
@@ -81,7 +96,7 @@ class ExperimentConfig:
     to a ``*_methods`` list to fly Algorithm 1 online as well.
     """
 
-    policies_methods: tuple[str, ...] = POLICY_NAMES
+    policies_methods: tuple[str, ...] = PAPER_POLICY_NAMES
     """Methods of the ``policies`` table (single gate)."""
     distance_methods: tuple[str, ...] = ("hympc-nn", "high-mpc")
     """Methods of the initial-distance sweep."""
@@ -107,6 +122,24 @@ class ExperimentConfig:
     """Length of one evaluation swing (s)."""
     video_fps: int = 25
     """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
+    levels: tuple[str | int, ...] = (
+        "SwingingGateUnknown-v0",
+        "SwingingGateAgile-v0",
+        "SwingingGateWindy-v0",
+        "SwingingGateCourse-v0",
+    )
+    """Levels of the ``levels`` experiment (ids or numbers; ``hympc_env.levels``)."""
+    levels_methods: tuple[str, ...] = LEVEL_METHODS
+    """Methods of the ``levels`` experiment: policy names, ``best-constant``, or keys of
+    ``levels_artifacts`` (outside agents such as ``ppo``)."""
+    levels_train_episodes: int = 20
+    """Training-seed episodes per constant decision when choosing the best constant."""
+    levels_train_seed: int = 200_000
+    """Seed of those training episodes (disjoint from ``eval.seed``'s episodes; checked)."""
+    levels_gaussian_episodes: int = 20
+    """Evaluation episodes of ``hympc-gaussian`` per level (Algorithm 1 online is slow)."""
+    levels_artifacts: str | None = None
+    """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip)."""
 
     def __post_init__(self) -> None:
         for key in ("policies_methods", "distance_methods", "thrust_methods", "multigate_methods"):
@@ -124,6 +157,16 @@ class ExperimentConfig:
             raise ConfigError(f"key 'multigate_gates' must be >= 2, got {self.multigate_gates}")
         if self.video_fps < 1:
             raise ConfigError(f"key 'video_fps' must be >= 1, got {self.video_fps}")
+        from hympc_env.levels import get_level
+
+        for name in self.levels:
+            try:
+                get_level(name)
+            except ValueError as exc:
+                raise ConfigError(f"key 'levels': {exc}") from None
+        for key in ("levels_train_episodes", "levels_gaussian_episodes"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"key {key!r} must be >= 1, got {getattr(self, key)}")
 
 
 @dataclass(frozen=True)
@@ -183,6 +226,9 @@ class TrainConfig:
 
     seed: int = 0
     """One seed for env resets, the search's random numbers and torch."""
+    level: str | None = None
+    """Registered id of the level flown (``hympc_env.levels``), or None for level 0 (the id
+    then follows ``env.n_gates``). ``env`` holds the level's preset with the file's changes."""
     env: EnvConfig = field(default_factory=EnvConfig)
     search: SearchConfig = field(default_factory=SearchConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
@@ -267,19 +313,32 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
             if not isinstance(node, dict):
                 raise ConfigError(f"--set {text!r}: {part!r} is not a section")
         node[parts[-1]] = value
-    unknown = sorted(set(data) - set(_SECTIONS) - {"seed"})
+    unknown = sorted(set(data) - set(_SECTIONS) - {"seed", "level"})
     if unknown:
-        raise ConfigError(f"{where}: unknown top-level key(s) {unknown}; valid: seed, {', '.join(_SECTIONS)}")
+        raise ConfigError(
+            f"{where}: unknown top-level key(s) {unknown}; valid: seed, level, {', '.join(_SECTIONS)}"
+        )
     seed = data.get("seed", 0)
     if not check_type(seed, int):
         raise ConfigError(f"{where}: key 'seed' must be an integer, got {seed!r}")
+    level = data.get("level")
+    if level is not None:
+        from hympc_env.levels import get_level
+
+        try:
+            level = get_level(level)
+        except ValueError as exc:
+            raise ConfigError(f"{where}: key 'level': {exc}") from None
     sections = {}
     for name, cls in _SECTIONS.items():
         values = data.get(name) or {}
         if not isinstance(values, dict):
             raise ConfigError(f"{where}: {name!r} must be a mapping")
+        if name == "env" and level is not None:
+            values = {**level.env_kwargs, **values}
         sections[name] = _build_section(cls, values, f"{where}: {name}")
-    return TrainConfig(seed=seed, **sections)
+    level_id = None if level is None or level.number == 0 else level.env_id
+    return TrainConfig(seed=seed, level=level_id, **sections)
 
 
 def save_config(cfg: TrainConfig, path: str | Path) -> None:

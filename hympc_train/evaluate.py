@@ -84,6 +84,7 @@ def episode_job(
     reset_options: dict[str, Any] | None = None,
     record_trace: bool = False,
     agent: str | None = None,
+    constant: tuple[float, float] | None = None,
 ) -> EpisodeJob:
     """The job of flying ``policy`` in the env of ``cfg`` (plus the policy's and the caller's
     env overrides), loading the pre-trained mlp gate predictor from ``predictor_path``."""
@@ -92,10 +93,14 @@ def episode_job(
     if env_kwargs["predictor"] != "mlp":
         env_kwargs["predictor_path"] = None
     spec = PolicySpec(
-        policy, search=cfg.search, checkpoint=checkpoint, tp_grid_step_s=cfg.eval.tp_grid_step_s, agent=agent
+        policy,
+        search=cfg.search,
+        checkpoint=checkpoint,
+        tp_grid_step_s=cfg.eval.tp_grid_step_s,
+        agent=agent,
+        constant=constant if constant is not None else cfg.eval.constant_decision,
     )
-    n_gates = int(env_kwargs.get("n_gates", cfg.env.n_gates))
-    env_id = env_id_for(n_gates)
+    env_id = env_id_for(cfg, int(env_kwargs.get("n_gates", cfg.env.n_gates)))
     return EpisodeJob(
         env_id, env_kwargs, spec, record_trace=record_trace, reset_options=dict(reset_options or {})
     )
@@ -145,7 +150,7 @@ def evaluate(
     check_backend(backend)
     overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
     predictor_path = None
-    if overrides.get("predictor", cfg.env.predictor) == "mlp":
+    if overrides.get("predictor", cfg.env.predictor) == "mlp" and not cfg.env.cold_predictor:
         predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
     job = episode_job(
         cfg, policy, predictor_path, checkpoint, env_overrides, record_trace=record_trace, agent=agent

@@ -7,6 +7,7 @@
 | ``thrust`` | hyMPC, simulated max thrust scaled by k = 0.6..1.0 (the MPC plans with full thrust) |
 | ``multigate`` | hyMPC through three gates 4 m apart, the single-gate networks unchanged |
 | ``predictor`` | gate-prediction RMSE at 0.5 s and 1 s: mlp (as it learns), oracle, constant velocity |
+| ``levels`` | every level of SPEC section 10 x every method, 95 % intervals (``levels_experiment``) |
 
 Every cell flies the same ``eval.episodes`` seeded episodes (seeds from ``eval.seed``); all
 episodes of an experiment go through one pool of ``--workers`` processes and come back in
@@ -152,6 +153,14 @@ def run_experiment(
     address = cfg.run.ray_address if address is None else address
     check_backend(backend)
     start = time.perf_counter()
+    if name == "levels":
+        from hympc_train.levels_experiment import run_levels
+
+        rows, files = run_levels(cfg, run_dir, None, methods, episodes, workers, backend, address)
+        wall = time.perf_counter() - start
+        return _finish(
+            cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor
+        )
     if name == "predictor":
         rows, files = _predictor_experiment(cfg, run_dir)
     else:
@@ -169,8 +178,14 @@ def run_experiment(
             address,
         )
     wall = time.perf_counter() - start
-    files.append(_write_csv(rows, run_dir / f"{name}.csv"))
+    files.append(write_csv(rows, run_dir / f"{name}.csv"))
     files.append(_write_markdown(name, rows, run_dir / f"{name}.md"))
+    return _finish(
+        cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor
+    )
+
+
+def _finish(cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor):
     summary = {
         "experiment": name,
         "wall_s": wall,
@@ -430,7 +445,7 @@ def _predictor_experiment(cfg: TrainConfig, run_dir: Path) -> tuple[list[dict[st
 
 
 # --- tables ----------------------------------------------------------------------------------------------
-def _write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
+def write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=keys)

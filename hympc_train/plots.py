@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from hympc_env.gate_models import body_axes
 from hympc_env.traversal import find_crossings
 
 
@@ -57,7 +58,7 @@ def plot_paths(traces: dict[str, dict[str, np.ndarray]], path: Path, title: str 
                     alpha=0.8,
                     label="gate centre" if g == 0 else None,
                 )
-                cross = find_crossings(drone, gates[:, g], 1.0)
+                cross = find_crossings(drone, gates[:, g], 1.0, body_axes(trace["gates"][:, g])[0])
                 if bool(cross.crossed):
                     ax.plot(*cross.gate_point_m[[0, j]], "s", color="tab:orange", ms=6)
                     ax.plot(
@@ -180,3 +181,29 @@ def write_gif(frames: Sequence[np.ndarray], path: Path, fps: int) -> Path:
         path, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0, optimize=False
     )
     return path
+
+
+def plot_level_success(rows: Sequence[dict[str, Any]], path: Path, title: str = "") -> Path:
+    """Success rate with its 95 % interval per method, one panel per level (``levels`` rows)."""
+    plt = pyplot_agg()
+    levels = list(dict.fromkeys(r["level"] for r in rows))
+    fig, axes = plt.subplots(1, len(levels), figsize=(3.4 * len(levels), 3.6), squeeze=False, sharex=True)
+    for ax, level in zip(axes[0], levels, strict=True):
+        mine = [r for r in rows if r["level"] == level]
+        y = np.arange(len(mine))[::-1]
+        rate = np.array([100 * r["success_rate"] for r in mine])
+        err = np.array(
+            [
+                [100 * (r["success_rate"] - r["success_lo"]), 100 * (r["success_hi"] - r["success_rate"])]
+                for r in mine
+            ]
+        ).T
+        colours = ["tab:green" if r["method"] == "privileged" else "tab:blue" for r in mine]
+        ax.barh(y, rate, xerr=err, color=colours, alpha=0.8, capsize=3)
+        ax.set_yticks(y, [r["method"] for r in mine], fontsize=8)
+        ax.set_xlim(0, 100)
+        ax.set_xlabel("success (%) with 95 % CI")
+        ax.axvline(40, color="grey", lw=0.8, ls=":")
+        ax.set_title(f"level {level}", fontsize=10)
+        ax.grid(alpha=0.3, axis="x")
+    return save_figure(fig, path, title)

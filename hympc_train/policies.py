@@ -7,11 +7,15 @@
 | ``high-mpc`` | 0 | best on the grid | oracle |
 | ``manual-mpc`` | ``||p^q_t - p^g_t|| / ||p^q_0 - p^g_0||`` clipped to [0, 1] | best on the grid | mlp |
 | ``standard-mpc`` | - (the env's ``cost_mode="standard"`` ignores the action) | - | mlp |
+| ``privileged`` | 0 | best on the grid | oracle; the MPC told wind and thrust factor (SPEC sec. 10) |
+| ``random`` | uniform in [0, 1] at every step | uniform in [0, T_p] | the env's |
+| ``constant`` | a fixed ``lambda`` | a fixed ``t_p`` | the env's |
 | ``agent`` | an outside agent's ``predict(obs) -> action`` (:mod:`hympc_train.agents`) | same | the env's |
 
 A policy is built from a picklable :class:`PolicySpec` (so worker processes can rebuild it),
 says which env settings it needs (:attr:`Policy.env_overrides`), is reset with the episode's
-seed, and returns a decision for the current state of the unwrapped env.
+seed, and returns a decision for the current state of the unwrapped env. :data:`POLICIES`
+maps every name to its class; :meth:`Policy.from_spec` builds it.
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ class PolicySpec:
     tp_grid_step_s: float = 0.02
     agent: str | None = None
     """Agent spec of the ``agent`` policy: ``model.zip``, ``module:callable`` or ``file.py:callable``."""
+    constant: tuple[float, float] | None = None
+    """``(lambda, t_p in s)`` of the ``constant`` policy."""
 
 
 class Policy:
@@ -42,6 +48,11 @@ class Policy:
 
     name = "policy"
     env_overrides: dict[str, Any] = {}
+
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        """Build the policy from its picklable spec."""
+        return cls()
 
     def reset(self, core, seed: int) -> None:
         """Called after ``env.reset(seed=seed)``."""
@@ -59,6 +70,10 @@ class GaussianSearchPolicy(Policy):
     def __init__(self, search: SearchConfig) -> None:
         self.search = search
         self.rng = np.random.default_rng(0)
+
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        return cls(spec.search)
 
     def reset(self, core, seed: int) -> None:
         self.rng = np.random.default_rng([seed, 0xA1])
@@ -78,6 +93,12 @@ class NetworkPolicy(Policy):
         from hympc_train.nn_policy import load
 
         self.net = load(checkpoint)
+
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        if spec.checkpoint is None:
+            raise ValueError("policy 'hympc-nn' needs a checkpoint (--policy PATH/policy.pt)")
+        return cls(spec.checkpoint)
 
     def decide(self, core, obs):
         lam, t_p = self.net.predict(obs)
@@ -100,6 +121,10 @@ class HighMPCPolicy(Policy):
     def __init__(self, grid_step_s: float) -> None:
         self.grid_step_s = grid_step_s
 
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        return cls(spec.tp_grid_step_s)
+
     def decide(self, core, obs):
         t_p, reward = best_passing_time(core, 0.0, self.grid_step_s)
         return 0.0, t_p, {"reward": reward}
@@ -114,6 +139,10 @@ class ManualMPCPolicy(Policy):
     def __init__(self, grid_step_s: float) -> None:
         self.grid_step_s = grid_step_s
         self.initial_distance: float | None = None
+
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        return cls(spec.tp_grid_step_s)
 
     def reset(self, core, seed: int) -> None:
         self.initial_distance = None
@@ -137,6 +166,53 @@ class StandardMPCPolicy(Policy):
         return 0.0, 0.0, {}
 
 
+class PrivilegedPolicy(HighMPCPolicy):
+    """The privileged reference of a level (SPEC section 10): high-MPC (lambda = 0, best t_p
+    by R(Gamma)) told everything the level hides: the oracle gate model and true gate state,
+    the current wind as a constant acceleration in the MPC's model, the thrust factor."""
+
+    name = "privileged"
+    env_overrides = {"predictor": "oracle", "privileged": True}
+
+
+class RandomPolicy(Policy):
+    """Uniform random actions in [-1, 1]^2 at every step (seeded by the episode)."""
+
+    name = "random"
+
+    def __init__(self) -> None:
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, core, seed: int) -> None:
+        self.rng = np.random.default_rng([seed, 0x5EED])
+
+    def decide(self, core, obs):
+        lam, t_p = core.action_to_decision(self.rng.uniform(-1.0, 1.0, size=2))
+        return lam, t_p, {}
+
+
+class ConstantPolicy(Policy):
+    """The same ``(lambda, t_p)`` at every step."""
+
+    name = "constant"
+
+    def __init__(self, lam: float, passing_time_s: float) -> None:
+        if not (0.0 <= lam <= 1.0 and passing_time_s >= 0.0):
+            raise ValueError(
+                f"constant decision needs lambda in [0, 1] and t_p >= 0, got {lam}, {passing_time_s}"
+            )
+        self.decision = (float(lam), float(passing_time_s))
+
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        if spec.constant is None:
+            raise ValueError("policy 'constant' needs a decision (lambda, t_p) (eval.constant_decision)")
+        return cls(*spec.constant)
+
+    def decide(self, core, obs):
+        return self.decision[0], self.decision[1], {}
+
+
 class AgentPolicy(Policy):
     """An outside agent (SB3 model or entry point) acting on the env's observation and action."""
 
@@ -149,6 +225,12 @@ class AgentPolicy(Policy):
         self.agent = load_agent(agent)
         self.name = agent_label(agent)
 
+    @classmethod
+    def from_spec(cls, spec: PolicySpec) -> Policy:
+        if spec.agent is None:
+            raise ValueError("policy 'agent' needs an agent spec (model.zip or module:callable)")
+        return cls(spec.agent)
+
     def decide(self, core, obs):
         from hympc_train.agents import checked_action
 
@@ -157,37 +239,31 @@ class AgentPolicy(Policy):
         return float(lam), float(t_p), {}
 
 
+POLICIES: dict[str, type[Policy]] = {
+    "hympc-gaussian": GaussianSearchPolicy,
+    "hympc-nn": NetworkPolicy,
+    "high-mpc": HighMPCPolicy,
+    "manual-mpc": ManualMPCPolicy,
+    "standard-mpc": StandardMPCPolicy,
+    "privileged": PrivilegedPolicy,
+    "random": RandomPolicy,
+    "constant": ConstantPolicy,
+    "agent": AgentPolicy,
+}
+"""Every policy by name (``hympc_train.config.POLICY_NAMES`` lists the ones a config may name)."""
+
+
 def make_policy(spec: PolicySpec) -> Policy:
     """Build the policy named in ``spec``."""
-    if spec.name == "hympc-gaussian":
-        return GaussianSearchPolicy(spec.search)
-    if spec.name == "hympc-nn":
-        if spec.checkpoint is None:
-            raise ValueError("policy 'hympc-nn' needs a checkpoint (--policy PATH/policy.pt)")
-        return NetworkPolicy(spec.checkpoint)
-    if spec.name == "high-mpc":
-        return HighMPCPolicy(spec.tp_grid_step_s)
-    if spec.name == "manual-mpc":
-        return ManualMPCPolicy(spec.tp_grid_step_s)
-    if spec.name == "standard-mpc":
-        return StandardMPCPolicy()
-    if spec.name == "agent":
-        if spec.agent is None:
-            raise ValueError("policy 'agent' needs an agent spec (model.zip or module:callable)")
-        return AgentPolicy(spec.agent)
-    raise ValueError(f"unknown policy {spec.name!r}; choose one of {', '.join(POLICY_NAMES)} or a checkpoint")
+    if spec.name not in POLICIES:
+        raise ValueError(
+            f"unknown policy {spec.name!r}; choose one of {', '.join(POLICY_NAMES)} or a checkpoint"
+        )
+    return POLICIES[spec.name].from_spec(spec)
 
 
 def policy_env_overrides(name: str) -> dict[str, Any]:
     """Env settings the named policy needs (without building it)."""
-    table = {
-        "hympc-gaussian": GaussianSearchPolicy,
-        "hympc-nn": NetworkPolicy,
-        "high-mpc": HighMPCPolicy,
-        "manual-mpc": ManualMPCPolicy,
-        "standard-mpc": StandardMPCPolicy,
-        "agent": AgentPolicy,
-    }
-    if name not in table:
+    if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
-    return dict(table[name].env_overrides)
+    return dict(POLICIES[name].env_overrides)

@@ -211,7 +211,10 @@ class SwingingGateEnv(gym.Env):
         self._has_wind = cfg.wind_mean_mps2 > 0 or cfg.wind_gust_mps2 > 0
         self._has_noise = cfg.gate_noise_position_m > 0 or cfg.gate_noise_velocity_mps > 0
         self._has_stressors = (
-            self._has_wind or self._has_noise or cfg.thrust_factor_range is not None or cfg.randomizes_layout
+            self._has_wind
+            or self._has_noise
+            or cfg.thrust_factor_range is not None
+            or cfg.start_distance_m is not None
         )
         self._streams: dict[str, np.random.Generator] = {}
         self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
@@ -301,12 +304,13 @@ class SwingingGateEnv(gym.Env):
         n_total = int(round(seconds / cfg.dt_s))
         per_swing = max(1, int(round(swing_s / cfg.dt_s)))
         saved = self._save_world()
+        course = self._spawn_stream(rng) if cfg.randomizes_layout else None
         if self._has_stressors:
             self._streams = self._spawn_streams(rng)
         done = 0
         while done < n_total:
-            if cfg.randomizes_layout:
-                self._draw_layout(self._streams["course"])
+            if course is not None:
+                self._draw_layout(course)
             self._draw_gate_states(rng)
             self._observed = self._observe(self.gate_states())
             self._reset_predictors_at_current_gates()
@@ -366,11 +370,14 @@ class SwingingGateEnv(gym.Env):
         if cfg.cold_predictor or (seed is not None and not options.get("keep_predictor", False)):
             self.reset_predictors()
         n = cfg.n_gates
-        if self._has_stressors:  # level 0 draws nothing here: its episodes stay those of v0
-            self._streams = self._spawn_streams(self.np_random)
-            if cfg.randomizes_layout:
-                self._draw_layout(self._streams["course"])
+        # Level 0 draws only the gate states from np_random: its episodes stay those of v0. A
+        # course draws its layout first; the other stressors draw after the gate states, so a
+        # seed gives the same gates with or without them.
+        if cfg.randomizes_layout:
+            self._draw_layout(self._spawn_stream(self.np_random))
         self._draw_gate_states(self.np_random)
+        if self._has_stressors:
+            self._streams = self._spawn_streams(self.np_random)
         angles = {
             k: _per_gate(options[k], n, k) for k in ("gate_theta_rad", "gate_theta_dot_radps") if k in options
         }
@@ -391,6 +398,9 @@ class SwingingGateEnv(gym.Env):
         gates = self.gate_states()
 
         start = np.asarray(cfg.drone_start_m, dtype=np.float64)
+        if cfg.start_distance_m is not None:
+            start = start.copy()
+            start[0] = self.gates[0].model.anchor_m[0] - self._streams["start"].uniform(*cfg.start_distance_m)
         if "start_position_m" in options:
             start = np.asarray(options["start_position_m"], dtype=np.float64).reshape(3)
         if "axial_distance_m" in options:
@@ -512,10 +522,15 @@ class SwingingGateEnv(gym.Env):
 
     # --- the world of the episode: layout, gate states, stressors ---------------------------------------
     @staticmethod
+    def _spawn_stream(rng: np.random.Generator) -> np.random.Generator:
+        """A generator of its own, seeded from ``rng`` (one draw)."""
+        return np.random.default_rng(np.random.SeedSequence(int(rng.integers(0, 2**63 - 1))))
+
+    @staticmethod
     def _spawn_streams(rng: np.random.Generator) -> dict[str, np.random.Generator]:
         """Independent generators of the stressors, seeded from ``rng`` (one draw)."""
         root = np.random.SeedSequence(int(rng.integers(0, 2**63 - 1)))
-        names = ("course", "wind", "noise", "thrust")
+        names = ("wind", "noise", "thrust", "start")
         return {
             name: np.random.default_rng(child)
             for name, child in zip(names, root.spawn(len(names)), strict=True)

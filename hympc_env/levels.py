@@ -1,0 +1,103 @@
+"""Levels (SPEC section 10): presets of the world's stressors, one registered id each.
+
+Level 0 is the paper's task (``SwingingGate-v0``, ``SwingingGates-v0``), unchanged. Each
+level above it changes only the world and what the controller is not told; the MPC, its
+solver and the baselines are the same everywhere. ``gym.make(level_id, **kwargs)`` starts
+from the preset and applies ``kwargs`` on top (any :class:`~hympc_env.EnvConfig` field).
+
+The presets were calibrated (docs/BENCHMARK.md, "Levels") until the privileged reference
+passes at least 95 %, random actions at most 40 %, the best constant decision at least 20
+points below the privileged reference, and the best constant falls from level to level.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hympc_env.config import EnvConfig, make_config
+
+
+@dataclass(frozen=True)
+class Level:
+    """One level: its number, registered id, a one-line summary and the preset."""
+
+    number: int
+    env_id: str
+    summary: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """``EnvConfig`` fields that differ from the defaults (level 0)."""
+    max_episode_steps: int = 250
+    """Time limit of the registered id (steps of ``dt_s``)."""
+
+    def config(self, **overrides: Any) -> EnvConfig:
+        """The level's :class:`EnvConfig`, with ``overrides`` applied on top."""
+        return make_config(**{**self.env_kwargs, **overrides})
+
+
+LEVELS: tuple[Level, ...] = (
+    Level(0, "SwingingGate-v0", "the paper's task: one planar pendulum gate, pre-trained predictor"),
+    Level(
+        1,
+        "SwingingGateUnknown-v0",
+        "unknown gate: the predictor starts every episode untrained and the gate is seen with noise",
+        {"cold_predictor": True, "gate_noise_position_m": 0.05, "gate_noise_velocity_mps": 0.2},
+    ),
+    Level(
+        2,
+        "SwingingGateAgile-v0",
+        "gates too fast to follow (spring pendulum, driven slide) and a weaker motor",
+        {
+            "gate_models": ("spring", "sliding"),
+            "gate_sliding_frequency_hz": (0.8, 1.4),
+            "thrust_factor_range": (0.75, 1.0),
+        },
+    ),
+    Level(
+        3,
+        "SwingingGateWindy-v0",
+        "gates that come, go and tilt (axial, spherical), short starts, wind",
+        {
+            "gate_models": ("axial", "spherical"),
+            "start_distance_m": (2.0, 4.0),
+            "wind_mean_mps2": 3.0,
+            "wind_gust_mps2": 2.0,
+        },
+    ),
+    Level(
+        4,
+        "SwingingGateCourse-v0",
+        "a 5-gate course of every model, random spacing and offsets, wind, noise, cold predictor",
+        {
+            "n_gates": 5,
+            "gate_models": ("planar", "axial", "spring", "spherical", "sliding"),
+            "course_spacing_m": (3.5, 5.0),
+            "course_offset_y_m": 0.5,
+            "course_offset_z_m": 0.3,
+            "wind_mean_mps2": 2.0,
+            "wind_gust_mps2": 1.0,
+            "gate_noise_position_m": 0.03,
+            "gate_noise_velocity_mps": 0.1,
+            "cold_predictor": True,
+        },
+        max_episode_steps=500,
+    ),
+)
+"""Every level, by number."""
+
+LEVEL_IDS = {level.env_id: level for level in LEVELS}
+
+
+def get_level(name: str | int) -> Level:
+    """The level with this number or id (``3``, ``"3"``, ``"SwingingGateWindy-v0"``, or with
+    the ``hympc_env:`` prefix)."""
+    key = str(name).removeprefix("hympc_env:")
+    if key.isdigit() and int(key) < len(LEVELS):
+        return LEVELS[int(key)]
+    if key in LEVEL_IDS:
+        return LEVEL_IDS[key]
+    valid = ", ".join(f"{lv.number} ({lv.env_id})" for lv in LEVELS)
+    raise ValueError(f"unknown level {name!r}; choose one of {valid}")
+
+
+__all__ = ["LEVELS", "LEVEL_IDS", "Level", "get_level"]

@@ -1,0 +1,383 @@
+"""``hympc-train eval --experiment levels``: every level x every method (SPEC section 10).
+
+Protocol (docs/BENCHMARK.md, "Levels"):
+
+- Each level flies with its registered id and preset (:mod:`hympc_env.levels`); the config's
+  own ``env`` changes (e.g. a smaller predictor in ``configs/smoke.yaml``) apply on top of
+  every preset. A level whose predictor is not cold gets an mlp gate predictor pre-trained by
+  watching that level's gates for ``search.predictor_pretrain_s`` (once per level, in the run
+  folder), which every method with the mlp predictor loads.
+- Evaluation: ``eval.episodes`` episodes per cell on the seeds of ``eval.seed`` (100 at full
+  size); ``hympc-gaussian`` (Algorithm 1 online, slow) flies the first
+  ``experiments.levels_gaussian_episodes`` of them.
+- ``best-constant``: the 25 decisions ``lambda in {0, .25, .5, .75, 1} x t_p in {.2, .4, .6,
+  .8, 1} s`` fly ``experiments.levels_train_episodes`` episodes each on training seeds (from
+  ``experiments.levels_train_seed``, checked disjoint from the evaluation seeds); the one with
+  the highest success (ties: the lower mean error, then grid order) is reported on the
+  evaluation seeds. All 25 are written to ``levels_constants.csv``.
+- Methods that need a trained artefact per level (``hympc-nn``, any outside agent such as
+  ``ppo``) read it from the YAML file ``experiments.levels_artifacts``::
+
+      SwingingGateUnknown-v0:
+        hympc-nn: runs/distill/<run>/policy.pt
+        ppo: runs/bench/<run>/model.zip
+
+  (an entry that is not a policy name is flown as an outside agent, labelled by its key).
+- Every rate and mean carries a 95 % interval: Wilson for success rates, the percentile
+  bootstrap for the mean traversal error (over crossed gates) and the mean time to pass the
+  last gate (over successful episodes) (:mod:`hympc_train.stats`).
+
+Files: ``levels.csv``, ``levels.md`` (one table per level and the calibration targets),
+``levels_constants.csv``, ``levels_episodes.jsonl``, ``levels_success.png`` (success with its
+interval per method, one panel per level), ``levels_paths_L<n>.png`` (top and side views of
+episode 0 of every method on level n), ``levels_summary.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hympc_env.levels import LEVELS, Level, get_level
+from hympc_train.collect import prepare_gate_predictor
+from hympc_train.config import POLICY_NAMES, ConfigError, TrainConfig
+from hympc_train.evaluate import episode_job, evaluation_seeds
+from hympc_train.parallel import EpisodeJob, run_tasks
+from hympc_train.plots import plot_level_success, plot_paths
+from hympc_train.progress import progress_bar
+from hympc_train.rollout import EpisodeResult, episode_seed
+from hympc_train.stats import bootstrap_mean_interval, wilson_interval
+
+CONSTANT_GRID: tuple[tuple[float, float], ...] = tuple(
+    (lam, t_p) for lam in (0.0, 0.25, 0.5, 0.75, 1.0) for t_p in (0.2, 0.4, 0.6, 0.8, 1.0)
+)
+"""The fixed decisions ``(lambda, t_p in s)`` the best constant is chosen from (SPEC section 10)."""
+BEST_CONSTANT = "best-constant"
+TARGETS = {
+    "privileged_min": 0.95,
+    "random_max": 0.40,
+    "constant_gap_min": 0.20,
+}
+"""SPEC section 10's design targets for every level above 0."""
+
+
+@dataclass(frozen=True)
+class LevelCell:
+    """One method flown on one level."""
+
+    level: Level
+    method: str
+    label: str
+    job: EpisodeJob
+    seeds: tuple[tuple[int, int], ...]
+
+
+def level_config(cfg: TrainConfig, level: Level) -> TrainConfig:
+    """``cfg`` moved to ``level``: the level's preset with ``cfg``'s own env changes on top."""
+    base = get_level(cfg.level).config() if cfg.level is not None else LEVELS[0].config()
+    changes = {
+        f.name: getattr(cfg.env, f.name)
+        for f in dataclasses.fields(cfg.env)
+        if getattr(cfg.env, f.name) != getattr(base, f.name)
+    }
+    return dataclasses.replace(
+        cfg, level=None if level.number == 0 else level.env_id, env=level.config(**changes)
+    )
+
+
+def training_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:
+    """``(episode, seed)`` of the constant search; disjoint from the evaluation seeds."""
+    seeds = [(k, episode_seed(cfg.experiments.levels_train_seed, k)) for k in range(episodes)]
+    overlap = {s for _, s in seeds} & {s for _, s in evaluation_seeds(cfg, cfg.eval.episodes)}
+    if overlap:
+        raise ConfigError(f"experiments.levels_train_seed gives evaluation seeds too: {sorted(overlap)[:3]}")
+    return seeds
+
+
+def load_artifacts(path: str | None) -> dict[str, dict[str, str]]:
+    """The per-level artefacts file (level id -> method -> path); {} without one."""
+    if path is None:
+        return {}
+    import yaml
+
+    file = Path(path)
+    if not file.is_file():
+        raise FileNotFoundError(f"experiments.levels_artifacts: file not found: {file}")
+    data = yaml.safe_load(file.read_text()) or {}
+    if not isinstance(data, dict) or not all(isinstance(v, dict) for v in data.values()):
+        raise ConfigError(f"{file}: expected a mapping level id -> {{method: path}}")
+    out = {}
+    for key, entries in data.items():
+        level = get_level(key)
+        for method, artefact in entries.items():
+            if not Path(artefact).exists():
+                raise FileNotFoundError(f"{file}: {key}: {method}: not found: {artefact}")
+        out[level.env_id] = {str(m): str(a) for m, a in entries.items()}
+    return out
+
+
+def _check_methods(methods: list[str], levels: list[Level], artifacts: dict) -> None:
+    if not methods:
+        raise ConfigError("experiments.levels_methods: no methods")
+    for method in methods:
+        if method == BEST_CONSTANT or (method in POLICY_NAMES and method not in ("hympc-nn", "constant")):
+            continue
+        missing = [lv.env_id for lv in levels if method not in artifacts.get(lv.env_id, {})]
+        if missing:
+            raise ConfigError(
+                f"method {method!r} needs a trained artefact per level in experiments.levels_artifacts; "
+                f"missing for {missing}"
+            )
+
+
+def check_inputs(cfg: TrainConfig, methods: list[str] | None = None) -> None:
+    """Raise a clear error for unknown levels, missing artefacts or overlapping seeds, before
+    anything is flown."""
+    ex = cfg.experiments
+    levels = [get_level(name) for name in ex.levels]
+    _check_methods(list(methods or ex.levels_methods), levels, load_artifacts(ex.levels_artifacts))
+    training_seeds(cfg, ex.levels_train_episodes)
+
+
+def _job(cfg, method, predictor_path, artifacts, constant=None) -> EpisodeJob:
+    artefact = artifacts.get(method)
+    if method == "hympc-nn":
+        return episode_job(cfg, "hympc-nn", predictor_path, checkpoint=artefact, record_trace=True)
+    if method in POLICY_NAMES:
+        return episode_job(cfg, method, predictor_path, record_trace=True, constant=constant)
+    return episode_job(cfg, "agent", predictor_path, record_trace=True, agent=artefact)
+
+
+def _predictor_for(cfg: TrainConfig, run_dir: Path) -> str | None:
+    folder = run_dir / f"level{_number(cfg)}"
+    folder.mkdir(parents=True, exist_ok=True)
+    return prepare_gate_predictor(cfg, folder, {"predictor": "mlp"})
+
+
+def _number(cfg: TrainConfig) -> int:
+    return 0 if cfg.level is None else get_level(cfg.level).number
+
+
+def run_levels(
+    cfg: TrainConfig,
+    run_dir: Path,
+    levels: list[str] | None = None,
+    methods: list[str] | None = None,
+    episodes: int | None = None,
+    workers: int | None = None,
+    backend: str | None = None,
+    address: str | None = None,
+) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Fly the levels experiment; returns its table rows and the files written."""
+    ex = cfg.experiments
+    chosen = [get_level(name) for name in (levels or ex.levels)]
+    methods = list(methods or ex.levels_methods)
+    n_eval = cfg.eval.episodes if episodes is None else episodes
+    cfg = dataclasses.replace(cfg, eval=dataclasses.replace(cfg.eval, episodes=n_eval))
+    workers = cfg.eval.workers if workers is None else workers
+    backend = cfg.run.backend if backend is None else backend
+    address = cfg.run.ray_address if address is None else address
+    artifacts = load_artifacts(ex.levels_artifacts)
+    _check_methods(methods, chosen, artifacts)
+    eval_seeds = tuple(evaluation_seeds(cfg, n_eval))
+    train_seeds = tuple(training_seeds(cfg, ex.levels_train_episodes))
+    level_cfgs = {lv.number: level_config(cfg, lv) for lv in chosen}
+    predictors = {lv.number: _predictor_for(level_cfgs[lv.number], run_dir) for lv in chosen}
+    log = run_dir / "levels_episodes.jsonl"
+    files: list[Path] = [log]
+    with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
+        # 1. the best constant of each level, chosen on training seeds
+        best: dict[int, tuple[float, float]] = {}
+        constant_rows: list[dict[str, Any]] = []
+        if BEST_CONSTANT in methods:
+            cells = [
+                LevelCell(
+                    lv,
+                    "constant",
+                    _constant_label(c),
+                    _job(level_cfgs[lv.number], "constant", predictors[lv.number], {}, c),
+                    train_seeds,
+                )
+                for lv in chosen
+                for c in CONSTANT_GRID
+            ]
+            results = _fly(cells, workers, backend, address, bar, f, "levels: constants on training seeds")
+            for lv in chosen:
+                scored = []
+                for i, c in enumerate(CONSTANT_GRID):
+                    res = results[chosen.index(lv) * len(CONSTANT_GRID) + i]
+                    row = {"level": lv.number, "env_id": lv.env_id, "lambda": c[0], "t_p_s": c[1]}
+                    row.update(_metrics(res, seed=0))
+                    constant_rows.append(row)
+                    error = row["error_mean_m"] if math.isfinite(row["error_mean_m"]) else math.inf
+                    scored.append((-row["success_rate"], error, i))
+                best[lv.number] = CONSTANT_GRID[min(scored)[2]]
+            files.append(_write_csv(constant_rows, run_dir / "levels_constants.csv"))
+        # 2. every method on the evaluation seeds
+        cells = []
+        for lv in chosen:
+            lcfg = level_cfgs[lv.number]
+            for method in methods:
+                seeds = (
+                    eval_seeds[: ex.levels_gaussian_episodes] if method == "hympc-gaussian" else eval_seeds
+                )
+                if method == BEST_CONSTANT:
+                    c = best[lv.number]
+                    job = _job(lcfg, "constant", predictors[lv.number], {}, c)
+                    label = f"best constant {_constant_label(c)}"
+                else:
+                    job = _job(lcfg, method, predictors[lv.number], artifacts.get(lv.env_id, {}))
+                    label = method
+                cells.append(LevelCell(lv, method, label, job, seeds))
+        results = _fly(cells, workers, backend, address, bar, f, "levels: evaluation")
+    rows = []
+    for cell, res in zip(cells, results, strict=True):
+        row = {
+            "level": cell.level.number,
+            "env_id": cell.level.env_id,
+            "method": cell.method,
+            "label": cell.label,
+        }
+        row.update(_metrics(res, seed=cell.level.number))
+        rows.append(row)
+    files.append(_write_csv(rows, run_dir / "levels.csv"))
+    files.append(_write_markdown(rows, chosen, run_dir / "levels.md"))
+    files.append(plot_level_success(rows, run_dir / "levels_success.png"))
+    for lv in chosen:
+        traces = {c.label: r[0].trace for c, r in zip(cells, results, strict=True) if c.level is lv}
+        files.append(
+            plot_paths(traces, run_dir / f"levels_paths_L{lv.number}.png", f"level {lv.number}: episode 0")
+        )
+    return rows, files
+
+
+def _fly(cells, workers, backend, address, bar, log, title) -> list[list[EpisodeResult]]:
+    tasks = [(cell.job, k, seed) for cell in cells for k, seed in cell.seeds]
+    owner = [i for i, cell in enumerate(cells) for _ in cell.seeds]
+    results: list[list[EpisodeResult]] = [[] for _ in cells]
+    task = bar.add_task(f"{title} ({len(cells)} cells)", total=len(tasks))
+    start = time.perf_counter()
+    for n, result in enumerate(run_tasks(tasks, workers, backend, address)):
+        cell = cells[owner[n]]
+        results[owner[n]].append(result)
+        log.write(json.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n")
+        log.flush()
+        bar.update(task, completed=n + 1)
+    bar.update(task, description=f"{title}: {time.perf_counter() - start:.0f} s")
+    return results
+
+
+def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:
+    """Success, error and time with 95 % intervals, failures, crashes, decision time."""
+    success = np.array([r.success for r in results], dtype=bool)
+    errors = np.array([e for r in results for e in r.gate_errors_m if math.isfinite(e)])
+    finish = np.array([r.gate_times_s[-1] for r in results if r.success])
+    lo, hi = wilson_interval(int(success.sum()), len(results))
+    err_lo, err_hi = bootstrap_mean_interval(errors, seed=seed)
+    time_lo, time_hi = bootstrap_mean_interval(finish, seed=seed)
+    return {
+        "episodes": len(results),
+        "success_rate": float(success.mean()) if results else math.nan,
+        "success_lo": lo,
+        "success_hi": hi,
+        "error_mean_m": float(errors.mean()) if errors.size else math.nan,
+        "error_lo_m": err_lo,
+        "error_hi_m": err_hi,
+        "time_mean_s": float(finish.mean()) if finish.size else math.nan,
+        "time_lo_s": time_lo,
+        "time_hi_s": time_hi,
+        "mpc_failures": int(sum(r.mpc_failures for r in results)),
+        "crashes": int(sum(r.crash for r in results)),
+        "decision_ms": 1e3 * float(np.mean([r.decision_wall_s for r in results])) if results else math.nan,
+    }
+
+
+def _constant_label(c: tuple[float, float]) -> str:
+    return f"(lambda {c[0]:g}, t_p {c[1]:g} s)"
+
+
+def _write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
+    from hympc_train.experiments import write_csv
+
+    return write_csv(rows, path)
+
+
+def _ci(value: float, lo: float, hi: float, digits: int, pct: bool = False) -> str:
+    if not math.isfinite(value):
+        return "-"
+    scale, unit = (100.0, " %") if pct else (1.0, "")
+    return f"{scale * value:.{digits}f}{unit} [{scale * lo:.{digits}f}, {scale * hi:.{digits}f}]"
+
+
+def target_checks(rows: list[dict[str, Any]], level: int) -> dict[str, Any]:
+    """SPEC section 10's targets for one level, from its rows (None where a method is missing)."""
+    by = {r["method"]: r for r in rows if r["level"] == level}
+    priv = by.get("privileged", {}).get("success_rate")
+    rand = by.get("random", {}).get("success_rate")
+    const = by.get(BEST_CONSTANT, {}).get("success_rate")
+    return {
+        "privileged": priv,
+        "random": rand,
+        "best_constant": const,
+        "privileged_ok": None if priv is None else priv >= TARGETS["privileged_min"],
+        "random_ok": None if rand is None else rand <= TARGETS["random_max"],
+        "gap_ok": None
+        if priv is None or const is None
+        else priv - const >= TARGETS["constant_gap_min"] - 1e-9,
+    }
+
+
+def _write_markdown(rows: list[dict[str, Any]], levels: list[Level], path: Path) -> Path:
+    lines = []
+    for lv in levels:
+        lines += [
+            f"### Level {lv.number}: `{lv.env_id}`",
+            "",
+            lv.summary + ".",
+            "",
+            "| method | episodes | success [95 % CI] | traversal error (m) [95 % CI] "
+            "| time to pass (s) [95 % CI] | MPC failures | crashes | ms per decision |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in (r for r in rows if r["level"] == lv.number):
+            success = _ci(r["success_rate"], r["success_lo"], r["success_hi"], 0, True)
+            lines.append(
+                f"| {r['label']} | {r['episodes']} | {success} "
+                f"| {_ci(r['error_mean_m'], r['error_lo_m'], r['error_hi_m'], 3)} "
+                f"| {_ci(r['time_mean_s'], r['time_lo_s'], r['time_hi_s'], 2)} | {r['mpc_failures']} "
+                f"| {r['crashes']} | {r['decision_ms']:.1f} |"
+            )
+        lines.append("")
+    lines += [
+        "### Calibration targets (SPEC section 10)",
+        "",
+        "| level | privileged >= 95 % | random <= 40 % | best constant >= 20 points below privileged "
+        "| best constant below the previous level's |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    previous = None
+    for lv in levels:
+        t = target_checks(rows, lv.number)
+
+        def mark(ok, value):
+            return "-" if ok is None else f"{'yes' if ok else 'NO'} ({100 * value:.0f} %)"
+
+        falling = "-"
+        if previous is not None and t["best_constant"] is not None and lv.number > 1:
+            falling = f"{'yes' if t['best_constant'] < previous else 'NO'}"
+        if lv.number > 0:
+            lines.append(
+                f"| {lv.number} | {mark(t['privileged_ok'], t['privileged'] or 0)} "
+                f"| {mark(t['random_ok'], t['random'] or 0)} "
+                f"| {mark(t['gap_ok'], t['best_constant'] or 0)} | {falling} |"
+            )
+        previous = t["best_constant"]
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,343 @@
+"""Stressors and levels of SPEC section 10: wind, sensing noise, thrust loss, cold predictor,
+courses; every level id against Gymnasium's and SB3's checkers and in subprocess vector envs."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import hympc_env
+from hympc_env import LEVELS, ConfigError, get_level
+from hympc_env.disturbances import OrnsteinUhlenbeck, Wind, uniform_in_disc
+
+LEVEL_IDS = [lv.env_id for lv in LEVELS[1:]]
+SMALL = {"predictor_hidden": 16, "predictor_replay": 2, "mpc_threads": 1}
+
+
+# --- wind ----------------------------------------------------------------------------------------
+
+
+def test_ornstein_uhlenbeck_stationary_mean_variance_and_autocorrelation():
+    sigma, tau, dt = 2.0, 0.5, 0.02
+    ou = OrnsteinUhlenbeck(sigma, tau, dt, size=3)
+    rng = np.random.default_rng(0)
+    ou.reset(rng)
+    samples = np.array([ou.step(rng) for _ in range(200_000)])  # 4000 s, 8000 correlation times
+    # the mean's standard error is about sigma sqrt(2 tau / T) = 0.03
+    np.testing.assert_allclose(samples.mean(axis=0), 0.0, atol=0.1)
+    np.testing.assert_allclose(samples.std(axis=0), sigma, rtol=0.03)
+    for lag_s in (0.1, 0.5, 1.0):
+        lag = int(round(lag_s / dt))
+        x = samples[:-lag, 0]
+        y = samples[lag:, 0]
+        assert np.corrcoef(x, y)[0, 1] == pytest.approx(math.exp(-lag_s / tau), abs=0.03)
+
+
+def test_ou_starts_from_its_stationary_distribution():
+    ou = OrnsteinUhlenbeck(1.5, 1.0, 0.02, size=1)
+    starts = np.array([ou.reset(np.random.default_rng(k))[0] for k in range(4000)])
+    assert starts.std() == pytest.approx(1.5, rel=0.05)
+
+
+def test_wind_mean_is_uniform_in_the_horizontal_disc():
+    rng = np.random.default_rng(1)
+    points = np.array([uniform_in_disc(rng, 3.0) for _ in range(20_000)])
+    radius = np.linalg.norm(points[:, :2], axis=1)
+    assert np.all(points[:, 2] == 0.0) and radius.max() <= 3.0
+    # uniform in area: P(r < R/2) = 1/4
+    assert np.mean(radius < 1.5) == pytest.approx(0.25, abs=0.015)
+    wind = Wind(3.0, 0.0, 1.0, 0.02)
+    a0 = wind.reset(rng)
+    np.testing.assert_array_equal(wind.step(rng), a0)  # no gusts: constant
+
+
+def test_wind_pushes_the_drone_but_the_mpc_model_does_not_know_it():
+    calm = gym.make("SwingingGate-v0", predictor="oracle", mpc_threads=1).unwrapped
+    windy = gym.make("SwingingGate-v0", predictor="oracle", wind_mean_mps2=4.0, mpc_threads=1).unwrapped
+    calm.reset(seed=3)
+    windy.reset(seed=3)
+    windy.copy_flight_state(calm)  # same drone and gates, wind kept (the copy sets the wind)
+    windy.wind.mean = windy.wind.acceleration = np.array([4.0, 0.0, 0.0])
+    assert windy.mpc.extra_acceleration is None
+    action = np.array([-1.0, 0.2], np.float32)
+    _, _, _, _, info_calm = calm.step(action)
+    _, _, _, _, info_windy = windy.step(action)
+    assert windy.mpc.extra_acceleration is None  # unprivileged: the model stays the SPEC's
+    np.testing.assert_allclose(windy.planned_states, calm.planned_states, rtol=0, atol=1e-12)
+    dv = windy.drone_state[3:6] - calm.drone_state[3:6]
+    np.testing.assert_allclose(dv, [4.0 * 0.02, 0.0, 0.0], atol=1e-9)  # a = 4 m/s^2 for one step
+    np.testing.assert_allclose(info_windy["wind_mps2"], [4.0, 0.0, 0.0])
+
+
+def test_privileged_mpc_is_told_the_wind_and_the_thrust_factor():
+    env = gym.make(
+        "SwingingGate-v0",
+        predictor="oracle",
+        privileged=True,
+        wind_mean_mps2=3.0,
+        wind_gust_mps2=1.0,
+        thrust_factor_range=(0.7, 0.8),
+        mpc_threads=1,
+    ).unwrapped
+    env.reset(seed=0)
+    wind_now = env.wind.acceleration.copy()
+    env.step(np.zeros(2, np.float32))
+    np.testing.assert_array_equal(env.mpc.extra_acceleration, wind_now)
+    assert 0.7 <= env.thrust_factor <= 0.8
+    assert env.mpc.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)
+    assert env.sim.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)
+    # the iLQR's model with the known wind is the simulator's with that wind
+    from hympc_env.fast_mpc import rk4_step
+    from hympc_env.quadrotor import QuadrotorSimulator
+
+    x = env.drone_state
+    u = np.array([11.0, 0.3, -0.2, 0.1])
+    sim = QuadrotorSimulator(9.81, 0.02, 1, 2.0, 20.0, 6.0)
+    np.testing.assert_allclose(rk4_step(x, u, 9.81, 0.02, wind_now), sim.step(x, u, wind_now), atol=1e-6)
+
+
+# --- sensing noise -----------------------------------------------------------------------------------
+
+
+def test_noise_reaches_the_observation_and_the_predictor_but_not_traversal():
+    kw = {**SMALL, "predictor": "constant_velocity"}
+    clean = gym.make("SwingingGate-v0", **kw).unwrapped
+    noisy = gym.make(
+        "SwingingGate-v0", gate_noise_position_m=0.2, gate_noise_velocity_mps=0.5, **kw
+    ).unwrapped
+    obs_c, _ = clean.reset(seed=4)
+    obs_n, _ = noisy.reset(seed=4)
+    np.testing.assert_array_equal(noisy.gate_states(), clean.gate_states())  # the truth is the same
+    seen = noisy.observed_gate_states()[0]
+    truth = noisy.gate_states()[0]
+    assert np.linalg.norm(seen[:3] - truth[:3]) > 1e-3 and np.linalg.norm(seen[3:6] - truth[3:6]) > 1e-3
+    np.testing.assert_array_equal(seen[6:], truth[6:])  # orientation is not perturbed
+    np.testing.assert_allclose(obs_n[:10], (seen - noisy.drone_state).astype(np.float32))
+    np.testing.assert_allclose(noisy.gate_prediction()[0], seen)  # the predictor starts from what it sees
+    residuals = []
+    for _ in range(60):
+        noisy.step(np.zeros(2, np.float32))
+        residuals.append(noisy.observed_gate_states()[0, :3] - noisy.gate_states()[0, :3])
+    assert np.std(residuals) == pytest.approx(0.2, rel=0.15)
+    # traversal on the truth: judging the flown path against the true gate gives the env's error
+    env = gym.make("SwingingGate-v0", gate_noise_position_m=0.3, **kw)
+    env.reset(seed=5)
+    core = env.unwrapped
+    path, gates = [core.drone_state], [core.gate_states()[0]]
+    while True:
+        _, _, term, trunc, info = env.step(np.array([-1.0, 0.0], np.float32))
+        path.append(core.drone_state)
+        gates.append(core.gate_states()[0])
+        if term or trunc:
+            break
+    from hympc_env.traversal import find_crossings
+
+    crossing = find_crossings(np.array(path)[:, :3], np.array(gates)[:, :3], 0.02)
+    assert info["gate_errors_m"][0] == pytest.approx(float(crossing.error_m), abs=1e-12)
+
+
+def test_the_oracle_reads_the_true_gate_through_the_noise():
+    env = gym.make("SwingingGate-v0", predictor="oracle", gate_noise_position_m=0.5).unwrapped
+    env.reset(seed=1)
+    np.testing.assert_array_equal(env.gate_prediction()[0], env.gate_states()[0])
+
+
+# --- thrust, cold predictor, course, starts ---------------------------------------------------------
+
+
+def test_thrust_factor_is_drawn_per_episode_in_its_range():
+    env = gym.make("SwingingGate-v0", predictor="oracle", thrust_factor_range=(0.6, 0.9)).unwrapped
+    factors = []
+    for seed in range(30):
+        env.reset(seed=seed)
+        factors.append(env.thrust_factor)
+        assert env.sim.u_high[0] == pytest.approx(env.thrust_factor * 20.0)
+        assert env.mpc.u_high[0] == 20.0  # the MPC still plans with full thrust
+    assert min(factors) >= 0.6 and max(factors) <= 0.9 and np.std(factors) > 0.05
+
+
+def test_cold_predictor_starts_every_episode_untrained():
+    env = gym.make("SwingingGate-v0", cold_predictor=True, **SMALL).unwrapped
+    initial = env.predictors[0].state_dict()["updates"]
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(np.zeros(2, np.float32))
+    assert env.predictors[0].updates > initial
+    env.reset()  # no seed: a warm predictor would keep learning, a cold one forgets
+    assert env.predictors[0].updates == initial
+    with pytest.raises(ValueError, match="cold_predictor"):
+        env.watch_gates(1.0, seed=0)
+
+
+def test_course_draws_spacing_offsets_and_models_per_episode():
+    models = ("planar", "axial", "spring", "spherical", "sliding")
+    env = gym.make(
+        "SwingingGate-v0",
+        n_gates=5,
+        gate_models=models,
+        course_spacing_m=(3.0, 5.0),
+        course_offset_y_m=0.5,
+        course_offset_z_m=0.3,
+        predictor="oracle",
+    ).unwrapped
+    seen = set()
+    layouts = []
+    for seed in range(6):
+        env.reset(seed=seed)
+        anchors = np.array([g.model.anchor_m for g in env.gates])
+        gaps = np.diff(anchors[:, 0])
+        assert np.all((gaps >= 3.0) & (gaps <= 5.0))
+        assert np.all(np.abs(anchors[:, 1]) <= 0.5) and np.all(np.abs(anchors[:, 2] - 1.0) <= 0.3)
+        assert anchors[0, 0] == 2.0
+        seen |= {g.model.name for g in env.gates}
+        layouts.append(anchors)
+        target = env.target_state(0)
+        assert target[0] == pytest.approx(anchors[0, 0] + 2.0)
+    assert seen == set(models)
+    assert not np.allclose(layouts[0], layouts[1])
+    env.reset(seed=2)
+    again = np.array([g.model.anchor_m for g in env.gates])
+    np.testing.assert_array_equal(again, layouts[2])  # same seed, same course
+
+
+def test_short_starts_are_drawn_in_front_of_the_first_gate():
+    env = gym.make("SwingingGate-v0", predictor="oracle", start_distance_m=(2.0, 4.0)).unwrapped
+    xs = []
+    for seed in range(20):
+        env.reset(seed=seed)
+        xs.append(env.drone_state[0])
+    distances = 2.0 - np.array(xs)
+    assert distances.min() >= 2.0 and distances.max() <= 4.0 and np.std(distances) > 0.3
+
+
+def test_stressors_leave_level_0_draws_alone():
+    """A stressor-free env draws exactly what v0 drew (the reference test checks whole episodes)."""
+    a = gym.make("SwingingGate-v0", predictor="oracle").unwrapped
+    b = gym.make(
+        "SwingingGate-v0", predictor="oracle", wind_gust_mps2=0.0, gate_noise_position_m=0.0
+    ).unwrapped
+    a.reset(seed=9)
+    b.reset(seed=9)
+    np.testing.assert_array_equal(a.gates[0].state, b.gates[0].state)
+    assert a.np_random.uniform() == b.np_random.uniform()
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"wind_gust_mps2": -1.0}, "wind_gust_mps2"),
+        ({"gate_noise_position_m": -0.1}, "gate_noise_position_m"),
+        ({"thrust_factor_range": (0.9, 0.7)}, "thrust_factor_range"),
+        ({"thrust_factor_range": (0.05, 0.7)}, "thrust_factor_range"),
+        ({"gate_models": ("planar", "hoop")}, "gate_models"),
+        ({"gate_models": ()}, "gate_models"),
+        ({"course_spacing_m": (5.0, 3.0)}, "course_spacing_m"),
+        ({"wind_gust_time_s": 0.0}, "wind_gust_time_s"),
+        ({"gate_sliding_frequency_hz": (0.0, 1.0)}, "gate_sliding_frequency_hz"),
+        ({"start_distance_m": (-1.0, 2.0)}, "start_distance_m"),
+        ({"cold_predictor": True, "predictor_warmup_s": 1.0}, "cold_predictor"),
+    ],
+)
+def test_bad_level_parameter_is_a_one_line_error_naming_the_field(kwargs, field):
+    with pytest.raises(ConfigError) as err:
+        gym.make("SwingingGate-v0", **kwargs)
+    message = str(err.value)
+    assert f"'{field}'" in message and "\n" not in message
+
+
+def test_gate_options_of_reset_need_a_pendulum():
+    env = gym.make("SwingingGate-v0", gate_models=("sliding",), predictor="oracle")
+    with pytest.raises(ValueError, match="sliding"):
+        env.reset(seed=0, options={"gate_theta_rad": 0.1})
+    env = gym.make("SwingingGate-v0", gate_models=("axial",), predictor="oracle")
+    env.reset(seed=0, options={"gate_theta_rad": 0.3, "gate_theta_dot_radps": 0.0})
+    assert env.unwrapped.gates[0].state[0] == 0.3
+
+
+# --- the registered levels ----------------------------------------------------------------------------
+
+
+def test_levels_are_registered_with_their_presets():
+    assert [lv.number for lv in LEVELS] == list(range(len(LEVELS)))
+    assert LEVELS[0].env_id == "SwingingGate-v0" and LEVELS[0].env_kwargs == {}
+    for level in LEVELS[1:]:
+        env = gym.make(level.env_id)
+        assert env.spec.max_episode_steps == level.max_episode_steps
+        assert env.unwrapped.cfg == level.config()
+        assert get_level(level.number) is level and get_level(f"hympc_env:{level.env_id}") is level
+        assert gym.make(level.env_id, **SMALL).unwrapped.cfg.predictor_hidden == 16  # kwargs on top
+    with pytest.raises(ValueError, match="unknown level"):
+        get_level("SwingingGateHard-v9")
+
+
+@pytest.mark.parametrize("env_id", LEVEL_IDS)
+def test_level_passes_gymnasium_check_env_without_warnings(env_id):
+    env = gym.make(env_id, **SMALL)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.parametrize("env_id", LEVEL_IDS)
+def test_level_passes_sb3_check_env_without_warnings(env_id):
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make(env_id, **SMALL)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sb3_checker.check_env(env, warn=True)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_levels_are_deterministic():
+    for env_id in LEVEL_IDS:
+        env = gym.make(env_id, **SMALL)
+        runs = []
+        for _ in range(2):
+            obs, _ = env.reset(seed=11)
+            trace = [obs]
+            for _ in range(15):
+                obs, reward, term, trunc, _ = env.step(np.array([0.2, -0.4], np.float32))
+                trace.append(np.append(obs, reward))
+                if term or trunc:
+                    break
+            runs.append(np.concatenate(trace))
+        np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_level_ids_work_in_async_vector_envs():
+    envs = gym.make_vec(
+        "hympc_env:SwingingGateWindy-v0",
+        num_envs=2,
+        vectorization_mode="async",
+        vector_kwargs={"context": "spawn"},
+        **SMALL,
+    )
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 20)
+    obs, reward, term, trunc, info = envs.step(np.zeros((2, 2), np.float32))
+    assert reward.shape == (2,) and np.all(np.isfinite(obs))
+    envs.close()
+
+
+def test_level_ids_work_in_sb3_subproc_vec_env():
+    vec = pytest.importorskip("stable_baselines3.common.vec_env")
+    venv = vec.SubprocVecEnv(
+        [lambda: gym.make("hympc_env:SwingingGateCourse-v0", **SMALL) for _ in range(2)], start_method="spawn"
+    )
+    obs = venv.reset()
+    assert obs.shape == (2, 20)
+    obs, reward, done, info = venv.step(np.zeros((2, 2), np.float32))
+    assert reward.shape == (2,) and np.all(np.isfinite(obs))
+    venv.close()
+
+
+def test_package_registers_every_level():
+    for level in LEVELS:
+        assert level.env_id in gym.registry
+    assert hympc_env.MAX_EPISODE_STEPS == 250
