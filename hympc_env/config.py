@@ -75,6 +75,9 @@ class EnvConfig:
     """Initial angle theta ~ U[-max, max] (rad)."""
     gate_theta_dot_max_radps: float = math.pi / 20
     """Initial rate theta' ~ U[-max, max] (rad/s)."""
+    gate_theta_min_rad: float = 0.0
+    """Pendulum gates: draw the initial |theta| ~ U[min, gate_theta_max_rad] with a random sign
+    instead (0: theta ~ U[-max, max], the paper's draw)."""
     gate_models: tuple[str, ...] = ("planar",)
     """Gate model of every gate (SPEC section 10; :mod:`hympc_env.gate_models`): ``planar``
     (the paper's), ``axial``, ``spring``, ``spherical``, ``sliding``. With several names,
@@ -386,6 +389,11 @@ def _validate_levels(cfg: EnvConfig) -> None:
         raise ConfigError(
             f"environment argument 'gate_models': unknown or no gate model(s) {unknown}; "
             f"choose from {list(GATE_MODELS)}"
+        )
+    if not 0 <= cfg.gate_theta_min_rad <= cfg.gate_theta_max_rad:
+        raise ConfigError(
+            "environment argument 'gate_theta_min_rad' must be in [0, gate_theta_max_rad], "
+            f"got {cfg.gate_theta_min_rad!r}"
         )
     for name in (
         "gate_spring_per_s2",

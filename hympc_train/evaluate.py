@@ -106,15 +106,16 @@ def episode_job(
     )
 
 
-def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str:
-    """The given pre-trained gate predictor (checked to exist), or one trained in ``run_dir``."""
+def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str | None:
+    """The given pre-trained gate predictor (checked to exist), or one trained in ``run_dir``;
+    None for a cold predictor (it starts every episode untrained)."""
+    if cfg.env.cold_predictor:
+        return None
     if gate_predictor is not None:
         if not Path(gate_predictor).exists():
             raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
         return gate_predictor
-    path = prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})
-    assert path is not None
-    return path
+    return prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})
 
 
 def evaluation_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:
@@ -150,7 +151,7 @@ def evaluate(
     check_backend(backend)
     overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
     predictor_path = None
-    if overrides.get("predictor", cfg.env.predictor) == "mlp" and not cfg.env.cold_predictor:
+    if overrides.get("predictor", cfg.env.predictor) == "mlp":
         predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
     job = episode_job(
         cfg, policy, predictor_path, checkpoint, env_overrides, record_trace=record_trace, agent=agent

@@ -127,9 +127,15 @@ class SwingingGateEnv(gym.Env):
     ``theta ~ U[-pi/4, pi/4]`` rad and rate ``theta' ~ U[-pi/20, pi/20]`` rad/s from the
     env's ``np_random``. ``reset(options=...)`` accepts ``start_position_m`` ([x, y, z]),
     ``axial_distance_m`` (start this far in front of the first gate plane, at the default y, z),
-    ``gate_theta_rad`` and ``gate_theta_dot_radps`` (a number, or one per gate). With
-    ``predictor_warmup_s > 0`` the gates swing that long from the drawn initial condition
-    while the predictor watches, then the drone starts.
+    ``gate_theta_rad`` and ``gate_theta_dot_radps`` (a number, or one per gate; pendulum gates
+    only). With ``predictor_warmup_s > 0`` the gates swing that long from the drawn initial
+    condition while the predictor watches, then the drone starts.
+
+    On the levels (below) the gate models draw their own initial states
+    (:mod:`hympc_env.gate_models`) and the stressors draw theirs from generators spawned from
+    ``np_random`` (after the gate states, so a seed gives the same gates with or without them;
+    a course draws its layout first): the wind's mean and gust, the thrust factor, the start
+    distance, the sensing noise of every step.
 
     The mlp predictor learns online and keeps what it learned across episodes when
     ``reset()`` is called without a seed (or with ``options={"keep_predictor": True}``);
@@ -155,7 +161,32 @@ class SwingingGateEnv(gym.Env):
     (natural units), ``action_clipped``, ``crash``, ``reward_terms`` (``time``, ``pass``,
     ``miss``, ``crash``) and ``time_s``. On the step a gate is crossed, also
     ``traversal_error_m``, ``success``, ``traversal_time_s`` (from the episode start) and
-    ``crossed_inside_opening``.
+    ``crossed_inside_opening``. Also every step: ``wind_mps2`` (the wind acceleration of the
+    step, zero without wind) and ``thrust_factor`` (this episode's ``k``).
+
+    ## Levels (SPEC section 10)
+
+    ``SwingingGate-v0`` is level 0. Levels 1-4 are presets of :class:`~hympc_env.EnvConfig`
+    fields registered as ids of this class (:mod:`hympc_env.levels`; their table, with what
+    each changes, is in the README and docs/BENCHMARK.md). They change only the world:
+
+    * gate models (``gate_models``): ``planar``, ``axial`` (swings along x, the plane pitches),
+      ``spherical`` (2-DOF), ``spring`` (same swing, shorter period), ``sliding`` (driven,
+      amplitude/frequency/phase drawn per episode). A gate crossing is judged against the
+      gate's own moving, tilted plane (normal = its body x axis), interpolated linearly in
+      the signed distance;
+    * wind (``wind_*``): a per-episode mean plus Ornstein-Uhlenbeck gusts, an acceleration
+      on the drone that the MPC's model does not include;
+    * sensing noise (``gate_noise_*``): the observation, the predictor and the MPC references
+      see the gate with Gaussian noise; traversal is judged on the truth;
+    * ``thrust_factor_range``: the simulated maximum thrust drawn per episode (the MPC plans
+      with the full thrust); ``cold_predictor``: the mlp predictor starts every episode
+      untrained; ``course_*``: gates at random spacing and offsets, models drawn per gate;
+      ``start_distance_m``: short starts.
+
+    ``privileged=True`` (with ``predictor="oracle"``, the ``privileged`` policy of
+    ``hympc-train``) tells the MPC the current wind (held constant over its horizon) and the
+    thrust factor; the oracle predictor is always told the true gate model and state.
 
     ## Arguments
 
@@ -173,7 +204,9 @@ class SwingingGateEnv(gym.Env):
 
     Any change to the dynamics, observation, reward or episode end bumps the id (``-v1``).
 
-    * v0: initial version.
+    * v0: initial version. The levels (SPEC section 10) are new ids; ``SwingingGate-v0`` and
+      ``SwingingGates-v0`` reproduce their recorded episodes bit for bit
+      (``tests/test_level0_reference.py``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}

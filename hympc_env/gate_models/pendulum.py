@@ -39,7 +39,8 @@ class PlanarGate(GateModel):
 
     pivot_m: pivot P (m, world); arm_length_m: L (m); damping_per_s: b (1/s);
     gravity_mps2: g (m/s^2); theta_max_rad, theta_dot_max_radps: initial
-    ``theta ~ U[-max, max]``, ``theta' ~ U[-max, max]``; spring_per_s2: kappa (1/s^2).
+    ``theta ~ U[-max, max]``, ``theta' ~ U[-max, max]``; spring_per_s2: kappa (1/s^2);
+    theta_min_rad: with it > 0, ``|theta| ~ U[min, max]`` with a random sign instead.
     """
 
     pivot_m: tuple[float, float, float]
@@ -49,6 +50,7 @@ class PlanarGate(GateModel):
     theta_max_rad: float = math.pi / 4
     theta_dot_max_radps: float = math.pi / 20
     spring_per_s2: float = 0.0
+    theta_min_rad: float = 0.0
 
     name: ClassVar[str] = "planar"
     state_dim: ClassVar[int] = 2
@@ -64,6 +66,7 @@ class PlanarGate(GateModel):
             cfg.gate_theta_max_rad,
             cfg.gate_theta_dot_max_radps,
             cfg.gate_spring_per_s2 if cls.name == "spring" else 0.0,
+            cfg.gate_theta_min_rad,
         )
 
     # --- geometry --------------------------------------------------------------------------------
@@ -122,7 +125,11 @@ class PlanarGate(GateModel):
 
     def sample_initial(self, rng: np.random.Generator, count: int = 1) -> np.ndarray:
         """All angles first, then all rates (one draw each of ``count`` values)."""
-        theta = rng.uniform(-self.theta_max_rad, self.theta_max_rad, size=count)
+        if self.theta_min_rad > 0:
+            magnitude = rng.uniform(self.theta_min_rad, self.theta_max_rad, size=count)
+            theta = np.where(rng.integers(0, 2, size=count) == 1, magnitude, -magnitude)
+        else:
+            theta = rng.uniform(-self.theta_max_rad, self.theta_max_rad, size=count)
         rate = rng.uniform(-self.theta_dot_max_radps, self.theta_dot_max_radps, size=count)
         return np.stack([theta, rate], axis=1)
 

@@ -1,0 +1,203 @@
+"""``eval --experiment levels``, its confidence intervals, the new policies and ``level`` configs."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import SMOKE, run_dir_of
+from typer.testing import CliRunner
+
+from hympc_env import LEVELS, ConfigError
+from hympc_train.cli import app
+from hympc_train.config import PAPER_POLICY_NAMES, POLICY_NAMES, load_config
+from hympc_train.levels_experiment import (
+    CONSTANT_GRID,
+    level_config,
+    target_checks,
+    training_seeds,
+)
+from hympc_train.policies import POLICIES, PolicySpec, make_policy
+from hympc_train.stats import bootstrap_mean_interval, wilson_interval
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# --- intervals -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "k, n, expected",
+    [(0, 10, (0.0, 0.2775)), (10, 10, (0.7225, 1.0)), (5, 10, (0.2366, 0.7634)), (95, 100, (0.8882, 0.9785))],
+)
+def test_wilson_interval_matches_published_values(k, n, expected):
+    lo, hi = wilson_interval(k, n)
+    assert lo == pytest.approx(expected[0], abs=1e-4) and hi == pytest.approx(expected[1], abs=1e-4)
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_bootstrap_interval_is_deterministic_and_covers_the_mean():
+    values = np.random.default_rng(0).normal(1.0, 0.2, size=200)
+    lo, hi = bootstrap_mean_interval(values, seed=3)
+    assert (lo, hi) == bootstrap_mean_interval(values, seed=3)
+    assert lo < values.mean() < hi
+    # close to the normal interval +-1.96 s / sqrt(n) for a sample this size
+    half = 1.96 * values.std(ddof=1) / math.sqrt(values.size)
+    assert hi - lo == pytest.approx(2 * half, rel=0.15)
+    assert bootstrap_mean_interval([0.3]) == (0.3, 0.3)
+    assert all(math.isnan(v) for v in bootstrap_mean_interval([np.inf, np.nan]))
+
+
+# --- policies and configs ----------------------------------------------------------------------------
+
+
+def test_policy_registry_matches_the_config_names():
+    assert set(POLICIES) - {"agent"} == set(POLICY_NAMES)
+    assert set(PAPER_POLICY_NAMES) <= set(POLICY_NAMES)
+    assert POLICIES["privileged"].env_overrides == {"predictor": "oracle", "privileged": True}
+
+
+def test_constant_and_random_policies():
+    class Core:
+        def action_to_decision(self, action):
+            return float((action[0] + 1) / 2), float((action[1] + 1) / 2)
+
+    constant = make_policy(PolicySpec("constant", constant=(0.25, 0.4)))
+    assert constant.decide(Core(), None)[:2] == (0.25, 0.4)
+    with pytest.raises(ValueError, match="decision"):
+        make_policy(PolicySpec("constant"))
+    rand = make_policy(PolicySpec("random"))
+    rand.reset(Core(), seed=5)
+    first = [rand.decide(Core(), None)[:2] for _ in range(50)]
+    rand.reset(Core(), seed=5)
+    assert first == [rand.decide(Core(), None)[:2] for _ in range(50)]
+    lams = np.array([d[0] for d in first])
+    assert lams.min() >= 0 and lams.max() <= 1 and lams.std() > 0.2
+
+
+def test_level_key_starts_the_env_from_the_preset(tmp_path):
+    level = LEVELS[3]
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump({"level": level.env_id, "env": {"predictor_hidden": 16}}))
+    cfg = load_config(path)
+    assert cfg.level == level.env_id
+    assert cfg.env == level.config(predictor_hidden=16)
+    assert load_config(None, ["level=2"]).level == LEVELS[2].env_id
+    assert load_config(None, ["level=0"]).level is None
+    with pytest.raises(ConfigError, match="unknown level"):
+        load_config(None, ["level=SwingingGateNope-v0"])
+
+
+@pytest.mark.parametrize("level", LEVELS[1:], ids=lambda lv: lv.env_id)
+def test_level_config_files_match_the_registered_presets(level):
+    path = ROOT / "configs" / "levels" / f"level{level.number}.yaml"
+    cfg = load_config(path)
+    assert cfg.level == level.env_id
+    assert yaml.safe_load(path.read_text())["env"] == _plain(level.env_kwargs)
+    assert cfg.env == level.config()
+
+
+def _plain(kwargs):
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items()}
+
+
+def test_level_config_keeps_the_smoke_changes_on_every_level():
+    smoke = load_config(SMOKE)
+    moved = level_config(smoke, LEVELS[2])
+    assert moved.level == LEVELS[2].env_id
+    assert moved.env.predictor_hidden == smoke.env.predictor_hidden == 32
+    assert moved.env.gate_models == LEVELS[2].env_kwargs["gate_models"]
+    back = level_config(moved, LEVELS[0])
+    assert back.level is None and back.env == smoke.env
+
+
+def test_training_seeds_are_disjoint_from_evaluation_seeds():
+    cfg = load_config(None, ["eval.episodes=100"])
+    train = {s for _, s in training_seeds(cfg, 200)}
+    from hympc_train.evaluate import evaluation_seeds
+
+    assert len(train) == 200 and not train & {s for _, s in evaluation_seeds(cfg, 100)}
+    clash = load_config(None, ["eval.episodes=5", "experiments.levels_train_seed=100000"])
+    with pytest.raises(ConfigError, match="evaluation seeds"):
+        training_seeds(clash, 5)
+
+
+def test_target_checks():
+    rows = [
+        {"level": 1, "method": "privileged", "success_rate": 0.97},
+        {"level": 1, "method": "random", "success_rate": 0.30},
+        {"level": 1, "method": "best-constant", "success_rate": 0.80},
+    ]
+    t = target_checks(rows, 1)
+    assert t["privileged_ok"] and t["random_ok"] and not t["gap_ok"]
+    assert target_checks(rows, 2)["privileged_ok"] is None
+
+
+# --- the experiment end to end (smoke config) --------------------------------------------------------
+
+
+def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
+    args = [
+        "eval",
+        "--experiment",
+        "levels",
+        "--config",
+        str(SMOKE),
+        "--methods",
+        "random,best-constant,privileged",
+        "--episodes",
+        "2",
+        "--set",
+        "experiments.levels=[1, 3]",
+        "--set",
+        "experiments.levels_train_episodes=1",
+        "--set",
+        f"run.root={tmp_path}",
+        "--workers",
+        "2",
+    ]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    run = run_dir_of(result.output)
+    rows = list(csv.DictReader((run / "levels.csv").open()))
+    assert [(r["level"], r["method"]) for r in rows] == [
+        (str(n), m) for n in (1, 3) for m in ("random", "best-constant", "privileged")
+    ]
+    for r in rows:
+        assert r["episodes"] == "2"
+        lo, rate, hi = float(r["success_lo"]), float(r["success_rate"]), float(r["success_hi"])
+        assert 0 <= lo <= rate <= hi <= 1
+    constants = list(csv.DictReader((run / "levels_constants.csv").open()))
+    assert len(constants) == 2 * len(CONSTANT_GRID)
+    best = [r for r in rows if r["method"] == "best-constant"]
+    for r in best:
+        grid = [c for c in constants if c["level"] == r["level"]]
+        assert float(r["success_rate"]) >= 0
+        top = max(float(c["success_rate"]) for c in grid)
+        label = r["label"]
+        chosen = [c for c in grid if f"(lambda {float(c['lambda']):g}, t_p {float(c['t_p_s']):g} s)" in label]
+        assert chosen and float(chosen[0]["success_rate"]) == top
+    text = (run / "levels.md").read_text()
+    assert "Calibration targets" in text and "[95 % CI]" in text and "SwingingGateWindy-v0" in text
+    for name in ("levels_success.png", "levels_paths_L1.png", "levels_paths_L3.png", "levels_summary.json"):
+        assert (run / name).stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--methods", "random,hympc-nn"], "needs a trained artefact"),
+        (["--set", "experiments.levels=[7]"], "unknown level"),
+        (["--set", "experiments.levels_artifacts=missing.yaml"], "not found"),
+    ],
+)
+def test_levels_experiment_errors_before_any_run(tmp_path, extra, message):
+    args = ["eval", "--experiment", "levels", "--config", str(SMOKE), "--set", f"run.root={tmp_path}", *extra]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2
+    assert message in result.output
+    assert not (tmp_path / "eval").exists()
