@@ -35,50 +35,64 @@ class Level:
         return make_config(**{**self.env_kwargs, **overrides})
 
 
+_FAST_GATES = {
+    "gate_models": ("spring", "sliding"),
+    "gate_theta_min_rad": 0.6,
+    "gate_sliding_amplitude_m": (1.0, 1.5),
+    "gate_sliding_frequency_hz": (0.8, 1.5),
+    "start_distance_m": (2.0, 6.0),
+}
+_UNKNOWN = {"cold_predictor": True, "gate_noise_position_m": 0.05, "gate_noise_velocity_mps": 0.2}
+_WINDY = {
+    "gate_models": ("spring", "sliding", "axial", "spherical"),
+    "wind_mean_mps2": 2.0,
+    "wind_gust_mps2": 1.5,
+    "thrust_factor_range": (0.75, 0.95),
+    "gate_noise_position_m": 0.1,
+    "gate_noise_velocity_mps": 0.4,
+}
+
 LEVELS: tuple[Level, ...] = (
     Level(0, "SwingingGate-v0", "the paper's task: one planar pendulum gate, pre-trained predictor"),
     Level(
         1,
-        "SwingingGateUnknown-v0",
-        "unknown gate: the predictor starts every episode untrained and the gate is seen with noise",
-        {"cold_predictor": True, "gate_noise_position_m": 0.05, "gate_noise_velocity_mps": 0.2},
+        "SwingingGateAgile-v0",
+        "gates too fast to follow (a spring pendulum at 1.4 Hz, a driven slide) and short starts",
+        dict(_FAST_GATES),
     ),
     Level(
         2,
-        "SwingingGateAgile-v0",
-        "gates too fast to follow (spring pendulum, driven slide) and a weaker motor",
-        {
-            "gate_models": ("spring", "sliding"),
-            "gate_sliding_frequency_hz": (0.8, 1.4),
-            "thrust_factor_range": (0.75, 1.0),
-        },
+        "SwingingGateUnknown-v0",
+        "level 1 with an unknown gate: the predictor starts every episode untrained, the gate is "
+        "seen with noise",
+        {**_FAST_GATES, **_UNKNOWN},
     ),
     Level(
         3,
         "SwingingGateWindy-v0",
-        "gates that come, go and tilt (axial, spherical), short starts, wind",
-        {
-            "gate_models": ("axial", "spherical"),
-            "start_distance_m": (2.0, 4.0),
-            "wind_mean_mps2": 3.0,
-            "wind_gust_mps2": 2.0,
-        },
+        "level 2 with gates that come, go and tilt (axial, spherical) among the fast ones, wind, "
+        "a weaker motor and more noise",
+        {**_FAST_GATES, **_UNKNOWN, **_WINDY},
     ),
     Level(
         4,
         "SwingingGateCourse-v0",
-        "a 5-gate course of every model, random spacing and offsets, wind, noise, cold predictor",
+        "a 5-gate course of every model at random spacing and offsets, the fast gates somewhat "
+        "slower, level 3's wind, noise and untrained predictor, full thrust",
         {
+            **_FAST_GATES,
+            **_UNKNOWN,
+            **_WINDY,
             "n_gates": 5,
             "gate_models": ("planar", "axial", "spring", "spherical", "sliding"),
-            "course_spacing_m": (3.5, 5.0),
+            "gate_theta_min_rad": 0.3,
+            "gate_spring_per_s2": 35.0,
+            "gate_sliding_amplitude_m": (0.8, 1.2),
+            "gate_sliding_frequency_hz": (0.5, 1.0),
+            "thrust_factor_range": None,
+            "course_spacing_m": (5.0, 6.5),
             "course_offset_y_m": 0.5,
             "course_offset_z_m": 0.3,
-            "wind_mean_mps2": 2.0,
-            "wind_gust_mps2": 1.0,
-            "gate_noise_position_m": 0.03,
-            "gate_noise_velocity_mps": 0.1,
-            "cold_predictor": True,
         },
         max_episode_steps=500,
     ),

@@ -86,8 +86,13 @@ def test_privileged_mpc_is_told_the_wind_and_the_thrust_factor():
     ).unwrapped
     env.reset(seed=0)
     wind_now = env.wind.acceleration.copy()
+    env.plan(0.0, [0.2, 0.4])  # planning is told the wind of this step too
+    np.testing.assert_array_equal(env.mpc.extra_acceleration, wind_now)
     env.step(np.zeros(2, np.float32))
     np.testing.assert_array_equal(env.mpc.extra_acceleration, wind_now)
+    env.plan(0.0, [0.2, 0.4])
+    np.testing.assert_array_equal(env.mpc.extra_acceleration, env.wind.acceleration)
+    assert not np.array_equal(env.wind.acceleration, wind_now)  # the gust moved on
     assert 0.7 <= env.thrust_factor <= 0.8
     assert env.mpc.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)
     assert env.sim.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)

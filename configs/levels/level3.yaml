@@ -1,14 +1,22 @@
 # Level 3, SwingingGateWindy-v0:
-# gates that come, go and tilt (axial, spherical), short starts, wind.
+# level 2 with gates that come, go and tilt (axial, spherical) among the fast ones, wind, a
+# weaker motor and more noise.
 # `level` starts the env from the registered preset (hympc_env/levels.py); the env section
 # repeats it for reading (tests/test_levels_experiment.py checks that both agree).
 # Budgets and networks are the paper's (configs/paper.yaml); runs are named after the level.
 seed: 0
 level: SwingingGateWindy-v0
 env:
-  gate_models: [axial, spherical]
-  start_distance_m: [2.0, 4.0]
-  wind_mean_mps2: 3.0
-  wind_gust_mps2: 2.0
+  gate_models: [spring, sliding, axial, spherical]
+  gate_theta_min_rad: 0.6
+  gate_sliding_amplitude_m: [1.0, 1.5]
+  gate_sliding_frequency_hz: [0.8, 1.5]
+  start_distance_m: [2.0, 6.0]
+  cold_predictor: true
+  gate_noise_position_m: 0.1
+  gate_noise_velocity_mps: 0.4
+  wind_mean_mps2: 2.0
+  wind_gust_mps2: 1.5
+  thrust_factor_range: [0.75, 0.95]
 run:
   name: level3

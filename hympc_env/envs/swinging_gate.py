@@ -750,6 +750,7 @@ class SwingingGateEnv(gym.Env):
         if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(t_p))):
             raise ValueError("plan() needs finite lambdas and passing times")
         batch = lam.size
+        self._tell_mpc()
         terms = self.cost_terms(lam, t_p)
         horizon = self.cfg.horizon_steps
         states = np.empty((batch, horizon + 1, 10))

@@ -147,6 +147,23 @@ class GateModel(ABC):
         return np.asarray(state, dtype=np.float64)
 
 
+class HangingGate(GateModel):
+    """A gate on an arm of ``arm_length_m`` from a pivot ``pivot_m`` (subclasses define both):
+    it rests straight below the pivot."""
+
+    pivot_m: tuple[float, float, float]
+    arm_length_m: float
+
+    @property
+    def anchor_m(self) -> tuple[float, float, float]:
+        px, py, pz = self.pivot_m
+        return (px, py, pz - self.arm_length_m)
+
+    @property
+    def mount_m(self) -> tuple[float, float, float]:
+        return self.pivot_m
+
+
 @dataclass
 class Gate:
     """A gate in the world: its model and its current internal state (mutable)."""

@@ -30,11 +30,11 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from hympc_env.gate_models.base import GateModel
+from hympc_env.gate_models.base import HangingGate
 
 
 @dataclass(frozen=True)
-class PlanarGate(GateModel):
+class PlanarGate(HangingGate):
     """The paper's swinging gate: a damped pendulum in the world y-z plane (SPEC section 3).
 
     pivot_m: pivot P (m, world); arm_length_m: L (m); damping_per_s: b (1/s);
@@ -70,15 +70,6 @@ class PlanarGate(GateModel):
         )
 
     # --- geometry --------------------------------------------------------------------------------
-    @property
-    def anchor_m(self) -> tuple[float, float, float]:
-        px, py, pz = self.pivot_m
-        return (px, py, pz - self.arm_length_m)
-
-    @property
-    def mount_m(self) -> tuple[float, float, float]:
-        return self.pivot_m
-
     def pose(self, state: np.ndarray) -> np.ndarray:
         state = np.asarray(state, dtype=np.float64)
         return self._pose(state[..., 0], state[..., 1])

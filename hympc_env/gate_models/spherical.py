@@ -30,11 +30,11 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from hympc_env.gate_models.base import GateModel
+from hympc_env.gate_models.base import HangingGate
 
 
 @dataclass(frozen=True)
-class SphericalGate(GateModel):
+class SphericalGate(HangingGate):
     """pivot_m: P (m); arm_length_m: L (m); damping_per_s: b (1/s); gravity_mps2: g;
     theta_max_rad: initial tilts; rate_max_radps: initial angular-velocity components."""
 
@@ -59,15 +59,6 @@ class SphericalGate(GateModel):
             cfg.gate_spherical_rate_max_radps,
         )
 
-    @property
-    def anchor_m(self) -> tuple[float, float, float]:
-        px, py, pz = self.pivot_m
-        return (px, py, pz - self.arm_length_m)
-
-    @property
-    def mount_m(self) -> tuple[float, float, float]:
-        return self.pivot_m
-
     def sample_initial(self, rng: np.random.Generator, count: int = 1) -> np.ndarray:
         alpha = rng.uniform(-self.theta_max_rad, self.theta_max_rad, size=count)
         beta = rng.uniform(-self.theta_max_rad, self.theta_max_rad, size=count)
@@ -77,16 +68,7 @@ class SphericalGate(GateModel):
         return np.concatenate([r, np.cross(omega, r)], axis=1)
 
     def step(self, state: np.ndarray, dt: float, substeps: int) -> np.ndarray:
-        out = np.empty((2, 6))
-        _rollout(
-            np.asarray(state, dtype=np.float64),
-            self.gravity_mps2 / self.arm_length_m,
-            float(self.damping_per_s),
-            float(dt),
-            int(substeps),
-            out,
-        )
-        return out[1]
+        return self.rollout_states(state, dt, 1, substeps)[1]
 
     def rollout_states(self, state: np.ndarray, dt: float, n_steps: int, substeps: int) -> np.ndarray:
         out = np.empty((n_steps + 1, 6))
