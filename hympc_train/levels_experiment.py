@@ -156,6 +156,9 @@ def _job(cfg, method, predictor_path, artifacts, constant=None) -> EpisodeJob:
 
 
 def _predictor_for(cfg: TrainConfig, run_dir: Path) -> str | None:
+    """The level's pre-trained mlp gate predictor (in ``level<n>/``), None for a cold one."""
+    if cfg.env.cold_predictor:
+        return None
     folder = run_dir / f"level{_number(cfg)}"
     folder.mkdir(parents=True, exist_ok=True)
     return prepare_gate_predictor(cfg, folder, {"predictor": "mlp"})

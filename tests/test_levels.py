@@ -346,3 +346,24 @@ def test_package_registers_every_level():
     for level in LEVELS:
         assert level.env_id in gym.registry
     assert hympc_env.MAX_EPISODE_STEPS == 250
+
+
+def test_cold_predictors_of_crossed_gates_stop_learning_without_changing_the_episode():
+    kw = {**SMALL, "n_gates": 2, "cold_predictor": True, "gate_models": ("spring",), "gate_spacing_m": 3.0}
+
+    def fly(skip):
+        env = gym.make("SwingingGates-v0", **kw)
+        env.unwrapped._skip_crossed_predictors = skip
+        obs, _ = env.reset(seed=2)
+        trace = [obs]
+        while True:
+            obs, reward, term, trunc, info = env.step(np.array([-1.0, -0.2], np.float32))
+            trace.append(np.append(obs, reward))
+            if term or trunc:
+                return np.concatenate(trace), env.unwrapped, info
+
+    fast, core, info = fly(True)
+    slow, reference, _ = fly(False)
+    assert info["gate_index"] >= 1  # the first gate was crossed
+    assert core.predictors[0].updates < reference.predictors[0].updates  # it stopped learning there
+    np.testing.assert_array_equal(fast, slow)

@@ -167,8 +167,17 @@ class SwingingGateEnv(gym.Env):
     ## Levels (SPEC section 10)
 
     ``SwingingGate-v0`` is level 0. Levels 1-4 are presets of :class:`~hympc_env.EnvConfig`
-    fields registered as ids of this class (:mod:`hympc_env.levels`; their table, with what
-    each changes, is in the README and docs/BENCHMARK.md). They change only the world:
+    fields registered as ids of this class (:mod:`hympc_env.levels`; the README and
+    docs/BENCHMARK.md give every number). Each adds to the one above:
+
+    | level | id | the world | time limit |
+    | --- | --- | --- | --- |
+    | 1 | ``SwingingGateAgile-v0`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
+    | 2 | ``SwingingGateUnknown-v0`` | + cold predictor, gate seen with noise 0.05 m / 0.2 m/s | 250 |
+    | 3 | ``SwingingGateWindy-v0`` | + axial/spherical, wind 2 + 1.5 m/s^2, k 0.75-0.95, noise x2 | 250 |
+    | 4 | ``SwingingGateCourse-v0`` | 5 gates of every model, 5-6.5 m apart, full thrust | 500 |
+
+    They change only the world:
 
     * gate models (``gate_models``): ``planar``, ``axial`` (swings along x, the plane pitches),
       ``spherical`` (2-DOF), ``spring`` (same swing, shorter period), ``sliding`` (driven,
@@ -250,6 +259,7 @@ class SwingingGateEnv(gym.Env):
             or cfg.start_distance_m is not None
         )
         self._streams: dict[str, np.random.Generator] = {}
+        self._skip_crossed_predictors = cfg.cold_predictor
         self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
         self._predictor_initial = [
             copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
@@ -532,9 +542,14 @@ class SwingingGateEnv(gym.Env):
             gate.advance(cfg.dt_s, cfg.sim_substeps)
         gates = self.gate_states()
         self._observed = self._observe(gates)
-        for predictor, gate, true_pose, seen in zip(
-            self.predictors, self.gates, gates, self._observed, strict=True
+        # A cold predictor of a gate already crossed is never used again (it starts the next
+        # episode untrained): it stops learning, which saves time and changes nothing.
+        passed = getattr(self, "gate_index", 0) if self._skip_crossed_predictors else 0
+        for index, (predictor, gate, true_pose, seen) in enumerate(
+            zip(self.predictors, self.gates, gates, self._observed, strict=True)
         ):
+            if index < passed:
+                continue
             if predictor.knows_truth:
                 predictor.observe(true_pose, gate.state)
             else:
