@@ -8,10 +8,12 @@
 #       bash examples/levels_leaderboard.sh      # a quick try (minutes)
 #
 # Every step writes its own run folder under runs/; the artefacts of each level are listed in
-# runs/levels_artifacts.yaml, which the last command reads. Rerunning repeats everything.
+# runs/levels_artifacts.yaml, which the last command reads. Rerunning repeats everything; an
+# interrupted last step continues with
+#   hympc-train eval --experiment levels --resume runs/eval/<its run> --episodes "$EPISODES" ...
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUDGET=${BUDGET:-3000}          # Algorithm-1 samples per level (the paper's budget)
+BUDGET=${BUDGET:-1500}          # Algorithm-1 samples per level (half the paper's 3000, for compute)
 PPO_STEPS=${PPO_STEPS:-100000}  # PPO training steps per level
 EPISODES=${EPISODES:-100}       # evaluation episodes per cell
 TRAIN_EPISODES=${TRAIN_EPISODES:-20}  # training-seed episodes per constant (best constant)

@@ -44,12 +44,23 @@ _FAST_GATES = {
 }
 _UNKNOWN = {"cold_predictor": True, "gate_noise_position_m": 0.05, "gate_noise_velocity_mps": 0.2}
 _WINDY = {
-    "gate_models": ("spring", "sliding", "axial", "spherical"),
     "wind_mean_mps2": 2.0,
     "wind_gust_mps2": 1.5,
     "thrust_factor_range": (0.75, 0.95),
     "gate_noise_position_m": 0.1,
     "gate_noise_velocity_mps": 0.4,
+}
+_COURSE = {
+    "n_gates": 5,
+    "gate_models": ("planar", "axial", "spring", "spherical", "sliding"),
+    "gate_theta_min_rad": 0.3,
+    "gate_spring_per_s2": 35.0,
+    "gate_sliding_amplitude_m": (0.8, 1.2),
+    "gate_sliding_frequency_hz": (0.5, 1.0),
+    "thrust_factor_range": None,
+    "course_spacing_m": (5.0, 6.5),
+    "course_offset_y_m": 0.5,
+    "course_offset_z_m": 0.3,
 }
 
 LEVELS: tuple[Level, ...] = (
@@ -69,32 +80,19 @@ LEVELS: tuple[Level, ...] = (
     ),
     Level(
         3,
-        "SwingingGateWindy-v0",
-        "level 2 with gates that come, go and tilt (axial, spherical) among the fast ones, wind, "
-        "a weaker motor and more noise",
-        {**_FAST_GATES, **_UNKNOWN, **_WINDY},
+        "SwingingGateCourse-v0",
+        "a 5-gate course of every gate model (planar, axial, spring, spherical, sliding; the fast "
+        "ones somewhat slower) at random spacing and offsets, with level 2's untrained predictor, "
+        "level 4's wind and noise, full thrust",
+        {**_FAST_GATES, **_UNKNOWN, **_WINDY, **_COURSE},
+        max_episode_steps=500,
     ),
     Level(
         4,
-        "SwingingGateCourse-v0",
-        "a 5-gate course of every model at random spacing and offsets, the fast gates somewhat "
-        "slower, level 3's wind, noise and untrained predictor, full thrust",
-        {
-            **_FAST_GATES,
-            **_UNKNOWN,
-            **_WINDY,
-            "n_gates": 5,
-            "gate_models": ("planar", "axial", "spring", "spherical", "sliding"),
-            "gate_theta_min_rad": 0.3,
-            "gate_spring_per_s2": 35.0,
-            "gate_sliding_amplitude_m": (0.8, 1.2),
-            "gate_sliding_frequency_hz": (0.5, 1.0),
-            "thrust_factor_range": None,
-            "course_spacing_m": (5.0, 6.5),
-            "course_offset_y_m": 0.5,
-            "course_offset_z_m": 0.3,
-        },
-        max_episode_steps=500,
+        "SwingingGateWindy-v0",
+        "level 2 with wind (a mean of 2 m/s^2 and 1.5 m/s^2 gusts), a weaker motor (thrust "
+        "factor 0.75-0.95) and twice the sensing noise",
+        {**_FAST_GATES, **_UNKNOWN, **_WINDY},
     ),
 )
 """Every level, by number."""

@@ -204,6 +204,12 @@ def eval_(
     video: bool = typer.Option(
         False, help="With --experiment: also write a GIF of episode 0 of the first cell."
     ),
+    resume: Path | None = typer.Option(
+        None,
+        help="With --experiment levels: continue the run in this folder (its config.yaml; --set "
+        "may change only experiments.levels_*, eval.workers and run.*), flying only the "
+        "episodes its levels_episodes.jsonl does not hold yet; --methods may add methods.",
+    ),
     backend: str | None = BackendOpt,
     address: str | None = AddressOpt,
 ) -> None:
@@ -224,7 +230,10 @@ def eval_(
     if gate_predictor is not None and not Path(gate_predictor).exists():
         console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
         raise typer.Exit(2)
-    cfg = _with_backend(_load(config, set_), backend, address)
+    if resume is not None:
+        cfg = _with_backend(_resume_levels_config(resume, experiment, config, set_), backend, address)
+    else:
+        cfg = _with_backend(_load(config, set_), backend, address)
     if experiment is not None:
         if experiment not in EXPERIMENT_NAMES:
             valid = ", ".join(EXPERIMENT_NAMES)
@@ -254,7 +263,9 @@ def eval_(
             except (ConfigError, FileNotFoundError, ValueError) as exc:
                 console.print(f"[red]error:[/red] {escape(str(exc))}")
                 raise typer.Exit(2) from None
-        _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, method_list, video)
+        _run_experiment(
+            cfg, experiment, checkpoint, gate_predictor, episodes, workers, method_list, video, resume
+        )
         return
     if agent is not None:
         _check_agent(agent)
@@ -386,14 +397,45 @@ def bench_(
     typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {run_dir}")
 
 
-def _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, workers, methods, video) -> None:
+_RESUMABLE_KEYS = ("experiments.levels_", "eval.workers", "run.")
+
+
+def _resume_levels_config(resume: Path, experiment: str | None, config: Path | None, sets):
+    """The config of the levels run in ``resume``, with the few ``--set`` changes a resume allows."""
+    if experiment != "levels":
+        console.print("[red]error:[/red] --resume works with --experiment levels only")
+        raise typer.Exit(2)
+    if not (resume / "config.yaml").is_file() or not (resume / "levels_episodes.jsonl").is_file():
+        console.print(
+            f"[red]error:[/red] {resume} is not a levels run folder (no config.yaml or levels_episodes.jsonl)"
+        )
+        raise typer.Exit(2)
+    if config is not None:
+        console.print("[yellow]--resume uses the run's own config.yaml; --config is ignored[/yellow]")
+    bad = [s for s in sets or [] if not s.split("=", 1)[0].strip().startswith(_RESUMABLE_KEYS)]
+    if bad:
+        console.print(
+            f"[red]error:[/red] --resume may not change {bad}: the episodes already flown would no "
+            "longer match (allowed: experiments.levels_*, eval.workers, run.*)"
+        )
+        raise typer.Exit(2)
+    return _load(resume / "config.yaml", sets)
+
+
+def _run_experiment(
+    cfg, experiment, checkpoint, gate_predictor, episodes, workers, methods, video, resume=None
+) -> None:
     import dataclasses
 
     from hympc_train.experiments import run_experiment
-    from hympc_train.runs import new_run_dir
+    from hympc_train.runs import new_run_dir, write_meta
 
-    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, name=f"{cfg.run.name}-{experiment}"))
-    run_dir = new_run_dir(cfg, "eval")
+    if resume is not None:
+        run_dir = resume
+        write_meta(run_dir, "eval --resume")
+    else:
+        cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, name=f"{cfg.run.name}-{experiment}"))
+        run_dir = new_run_dir(cfg, "eval")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
     out = run_experiment(
@@ -406,6 +448,7 @@ def _run_experiment(cfg, experiment, checkpoint, gate_predictor, episodes, worke
         workers=workers,
         methods=methods,
         video=video,
+        resume=resume is not None,
     )
     typer.echo((run_dir / f"{experiment}.md").read_text().rstrip())
     typer.echo(f"wall time {out.wall_s:.1f} s; files: {', '.join(p.name for p in out.files)}")

@@ -123,12 +123,13 @@ class ExperimentConfig:
     video_fps: int = 25
     """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
     levels: tuple[str | int, ...] = (
-        "SwingingGateUnknown-v0",
         "SwingingGateAgile-v0",
-        "SwingingGateWindy-v0",
+        "SwingingGateUnknown-v0",
         "SwingingGateCourse-v0",
+        "SwingingGateWindy-v0",
     )
-    """Levels of the ``levels`` experiment (ids or numbers; ``hympc_env.levels``)."""
+    """Levels of the ``levels`` experiment (ids or numbers; ``hympc_env.levels``); tables are in
+    level order."""
     levels_methods: tuple[str, ...] = LEVEL_METHODS
     """Methods of the ``levels`` experiment: policy names, ``best-constant``, or keys of
     ``levels_artifacts`` (outside agents such as ``ppo``)."""
@@ -138,6 +139,8 @@ class ExperimentConfig:
     """Seed of those training episodes (disjoint from ``eval.seed``'s episodes; checked)."""
     levels_gaussian_episodes: int = 20
     """Evaluation episodes of ``hympc-gaussian`` per level (Algorithm 1 online is slow)."""
+    levels_gaussian_levels: tuple[str | int, ...] | None = None
+    """Levels ``hympc-gaussian`` flies on (None: all of ``levels``); the table says where it did not."""
     levels_artifacts: str | None = None
     """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip)."""
 
@@ -159,11 +162,12 @@ class ExperimentConfig:
             raise ConfigError(f"key 'video_fps' must be >= 1, got {self.video_fps}")
         from hympc_env.levels import get_level
 
-        for name in self.levels:
-            try:
-                get_level(name)
-            except ValueError as exc:
-                raise ConfigError(f"key 'levels': {exc}") from None
+        for key in ("levels", "levels_gaussian_levels"):
+            for name in getattr(self, key) or ():
+                try:
+                    get_level(name)
+                except ValueError as exc:
+                    raise ConfigError(f"key {key!r}: {exc}") from None
         for key in ("levels_train_episodes", "levels_gaussian_episodes"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"key {key!r} must be >= 1, got {getattr(self, key)}")

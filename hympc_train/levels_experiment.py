@@ -22,7 +22,15 @@ Protocol (docs/BENCHMARK.md, "Levels"):
         hympc-nn: runs/distill/<run>/policy.pt
         ppo: runs/bench/<run>/model.zip
 
-  (an entry that is not a policy name is flown as an outside agent, labelled by its key).
+  (an entry that is not a policy name is flown as an outside agent, labelled by its key). A
+  trained method flies on the levels that list it; ``hympc-gaussian`` on
+  ``experiments.levels_gaussian_levels`` (all levels by default). ``levels.md`` names, per
+  level, what did not fly.
+- Every episode is appended to ``levels_episodes.jsonl`` as it lands. ``resume`` (``eval
+  --resume RUN_DIR``) flies only the episodes that log does not hold (and episode 0 of every
+  cell again, for the path plots; the same seed gives the same episode), so an interrupted run
+  continues and a finished one can be given more methods. ``levels_sessions.json`` lists the
+  wall time of every session.
 - Every rate and mean carries a 95 % interval: Wilson for success rates, the percentile
   bootstrap for the mean traversal error (over crossed gates) and the mean time to pass the
   last gate (over successful episodes) (:mod:`hympc_train.stats`).
@@ -123,17 +131,28 @@ def load_artifacts(path: str | None) -> dict[str, dict[str, str]]:
     return out
 
 
+def _needs_artefact(method: str) -> bool:
+    return method != BEST_CONSTANT and (method not in POLICY_NAMES or method in ("hympc-nn", "constant"))
+
+
+def flown_on(method: str, level: Level, artifacts: dict, gaussian_levels: list[Level] | None) -> bool:
+    """Whether ``method`` flies on ``level``: a trained method where it has an artefact, hyMPC-
+    Gaussian on ``experiments.levels_gaussian_levels``, every other method everywhere."""
+    if _needs_artefact(method):
+        return method in artifacts.get(level.env_id, {})
+    if method == "hympc-gaussian" and gaussian_levels is not None:
+        return level in gaussian_levels
+    return True
+
+
 def _check_methods(methods: list[str], levels: list[Level], artifacts: dict) -> None:
     if not methods:
         raise ConfigError("experiments.levels_methods: no methods")
     for method in methods:
-        if method == BEST_CONSTANT or (method in POLICY_NAMES and method not in ("hympc-nn", "constant")):
-            continue
-        missing = [lv.env_id for lv in levels if method not in artifacts.get(lv.env_id, {})]
-        if missing:
+        if _needs_artefact(method) and not any(method in artifacts.get(lv.env_id, {}) for lv in levels):
             raise ConfigError(
                 f"method {method!r} needs a trained artefact per level in experiments.levels_artifacts; "
-                f"missing for {missing}"
+                f"there is none for any of {[lv.env_id for lv in levels]}"
             )
 
 
@@ -177,10 +196,20 @@ def run_levels(
     workers: int | None = None,
     backend: str | None = None,
     address: str | None = None,
+    resume: bool = False,
 ) -> tuple[list[dict[str, Any]], list[Path]]:
-    """Fly the levels experiment; returns its table rows and the files written."""
+    """Fly the levels experiment; returns its table rows and the files written.
+
+    ``resume`` continues a run in ``run_dir``: the episodes already in its
+    ``levels_episodes.jsonl`` are not flown again, so an interrupted run, or one given more
+    methods later, picks up where it was."""
     ex = cfg.experiments
-    chosen = [get_level(name) for name in (levels or ex.levels)]
+    chosen = sorted(
+        {lv.number: lv for lv in map(get_level, levels or ex.levels)}.values(), key=lambda lv: lv.number
+    )
+    gaussian_levels = (
+        None if ex.levels_gaussian_levels is None else [get_level(n) for n in ex.levels_gaussian_levels]
+    )
     methods = list(methods or ex.levels_methods)
     n_eval = cfg.eval.episodes if episodes is None else episodes
     cfg = dataclasses.replace(cfg, eval=dataclasses.replace(cfg.eval, episodes=n_eval))
@@ -194,8 +223,11 @@ def run_levels(
     level_cfgs = {lv.number: level_config(cfg, lv) for lv in chosen}
     predictors = {lv.number: _predictor_for(level_cfgs[lv.number], run_dir) for lv in chosen}
     log = run_dir / "levels_episodes.jsonl"
+    done = read_log(log) if resume else {}
     files: list[Path] = [log]
-    with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
+    with progress_bar(cfg.run.progress) as bar, log.open("a" if resume else "w") as f:
+        if resume and log.stat().st_size and not log.read_bytes().endswith(b"\n"):
+            f.write("\n")  # after a torn last line
         # 1. the best constant of each level, chosen on training seeds
         best: dict[int, tuple[float, float]] = {}
         constant_rows: list[dict[str, Any]] = []
@@ -211,7 +243,9 @@ def run_levels(
                 for lv in chosen
                 for c in CONSTANT_GRID
             ]
-            results = _fly(cells, workers, backend, address, bar, f, "levels: constants on training seeds")
+            results = _fly(
+                cells, workers, backend, address, bar, f, "levels: constants on training seeds", done
+            )
             for lv in chosen:
                 scored = []
                 for i, c in enumerate(CONSTANT_GRID):
@@ -227,7 +261,7 @@ def run_levels(
         cells = []
         for lv in chosen:
             lcfg = level_cfgs[lv.number]
-            for method in methods:
+            for method in (m for m in methods if flown_on(m, lv, artifacts, gaussian_levels)):
                 seeds = (
                     eval_seeds[: ex.levels_gaussian_episodes] if method == "hympc-gaussian" else eval_seeds
                 )
@@ -239,7 +273,7 @@ def run_levels(
                     job = _job(lcfg, method, predictors[lv.number], artifacts.get(lv.env_id, {}))
                     label = method
                 cells.append(LevelCell(lv, method, label, job, seeds))
-        results = _fly(cells, workers, backend, address, bar, f, "levels: evaluation")
+        results = _fly(cells, workers, backend, address, bar, f, "levels: evaluation", done)
     rows = []
     for cell, res in zip(cells, results, strict=True):
         row = {
@@ -251,7 +285,10 @@ def run_levels(
         row.update(_metrics(res, seed=cell.level.number))
         rows.append(row)
     files.append(_write_csv(rows, run_dir / "levels.csv"))
-    files.append(_write_markdown(rows, chosen, run_dir / "levels.md"))
+    missing = {
+        lv.number: [m for m in methods if not flown_on(m, lv, artifacts, gaussian_levels)] for lv in chosen
+    }
+    files.append(_write_markdown(rows, chosen, run_dir / "levels.md", missing))
     files.append(plot_level_success(rows, run_dir / "levels_success.png"))
     for lv in chosen:
         traces = {c.label: r[0].trace for c, r in zip(cells, results, strict=True) if c.level is lv}
@@ -261,20 +298,48 @@ def run_levels(
     return rows, files
 
 
-def _fly(cells, workers, backend, address, bar, log, title) -> list[list[EpisodeResult]]:
-    tasks = [(cell.job, k, seed) for cell in cells for k, seed in cell.seeds]
-    owner = [i for i, cell in enumerate(cells) for _ in cell.seeds]
-    results: list[list[EpisodeResult]] = [[] for _ in cells]
+def _fly(cells, workers, backend, address, bar, log, title, done=None) -> list[list[EpisodeResult]]:
+    """Fly every cell's episodes; those in ``done`` (a resumed run's log, keyed by level, cell
+    label, episode and seed) are taken from it, except episode 0, which is flown again for its
+    trace (the same seed gives the same episode)."""
+    done = {} if done is None else done
+    results: list[dict[int, EpisodeResult]] = [{} for _ in cells]
+    tasks, owner = [], []
+    for i, cell in enumerate(cells):
+        for k, seed in cell.seeds:
+            old = done.get((cell.level.number, cell.label, k, seed))
+            if old is not None:
+                results[i][k] = old
+            if old is None or k == 0:
+                tasks.append((cell.job, k, seed))
+                owner.append(i)
     task = bar.add_task(f"{title} ({len(cells)} cells)", total=len(tasks))
     start = time.perf_counter()
     for n, result in enumerate(run_tasks(tasks, workers, backend, address)):
         cell = cells[owner[n]]
-        results[owner[n]].append(result)
-        log.write(json.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n")
-        log.flush()
+        key = (cell.level.number, cell.label, result.episode, result.seed)
+        if key not in done:
+            log.write(json.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n")
+            log.flush()
+        results[owner[n]][result.episode] = result
         bar.update(task, completed=n + 1)
     bar.update(task, description=f"{title}: {time.perf_counter() - start:.0f} s")
-    return results
+    return [[r[k] for k, _ in cell.seeds] for cell, r in zip(cells, results, strict=True)]
+
+
+def read_log(path: Path) -> dict[tuple[int, str, int, int], EpisodeResult]:
+    """The episodes of an interrupted run's ``levels_episodes.jsonl`` (a torn last line is skipped)."""
+    done = {}
+    if not path.is_file():
+        return done
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        result = EpisodeResult.from_summary(row)
+        done[(int(row["level"]), str(row["cell"]), result.episode, result.seed)] = result
+    return done
 
 
 def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:
@@ -337,7 +402,9 @@ def target_checks(rows: list[dict[str, Any]], level: int) -> dict[str, Any]:
     }
 
 
-def _write_markdown(rows: list[dict[str, Any]], levels: list[Level], path: Path) -> Path:
+def _write_markdown(
+    rows: list[dict[str, Any]], levels: list[Level], path: Path, missing: dict[int, list[str]] | None = None
+) -> Path:
     lines = []
     for lv in levels:
         lines += [
@@ -357,6 +424,12 @@ def _write_markdown(rows: list[dict[str, Any]], levels: list[Level], path: Path)
                 f"| {_ci(r['time_mean_s'], r['time_lo_s'], r['time_hi_s'], 2)} | {r['mpc_failures']} "
                 f"| {r['crashes']} | {r['decision_ms']:.1f} |"
             )
+        if (missing or {}).get(lv.number):
+            lines += [
+                "",
+                f"Not flown on this level: {', '.join(missing[lv.number])} (no trained artefact in "
+                "`experiments.levels_artifacts`, or not in `experiments.levels_gaussian_levels`).",
+            ]
         lines.append("")
     lines += [
         "### Calibration targets (SPEC section 10)",

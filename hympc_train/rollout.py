@@ -42,6 +42,24 @@ class EpisodeResult:
     samples: dict[str, np.ndarray] = field(default_factory=dict)
     trace: dict[str, np.ndarray] = field(default_factory=dict)
 
+    @classmethod
+    def from_summary(cls, row: dict[str, Any]) -> EpisodeResult:
+        """The result back from :meth:`summary` (no samples, no trace)."""
+        return cls(
+            episode=int(row["episode"]),
+            seed=int(row["seed"]),
+            policy=str(row["policy"]),
+            success=bool(row["success"]),
+            gate_errors_m=[float(e) for e in row["gate_errors_m"]],
+            gate_times_s=[float(t) for t in row["gate_times_s"]],
+            gate_success=[bool(g) for g in row["gate_success"]],
+            crash=bool(row["crash"]),
+            steps=int(row["steps"]),
+            mpc_failures=int(row["mpc_failures"]),
+            decision_wall_s=float(row["decision_wall_s"]),
+            wall_s=float(row["wall_s"]),
+        )
+
     def summary(self) -> dict[str, Any]:
         """JSON-friendly fields (no arrays)."""
         return {

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -16,7 +17,10 @@ from hympc_env import LEVELS, ConfigError
 from hympc_train.cli import app
 from hympc_train.config import PAPER_POLICY_NAMES, POLICY_NAMES, load_config
 from hympc_train.levels_experiment import (
+    BEST_CONSTANT,
     CONSTANT_GRID,
+    _write_markdown,
+    flown_on,
     level_config,
     target_checks,
     training_seeds,
@@ -38,6 +42,8 @@ def test_wilson_interval_matches_published_values(k, n, expected):
     lo, hi = wilson_interval(k, n)
     assert lo == pytest.approx(expected[0], abs=1e-4) and hi == pytest.approx(expected[1], abs=1e-4)
     assert all(math.isnan(v) for v in wilson_interval(0, 0))
+    for n in (1, 3, 20, 100):  # the interval always holds the rate itself
+        assert all(lo <= k / n <= hi for k in range(n + 1) for lo, hi in [wilson_interval(k, n)])
 
 
 def test_bootstrap_interval_is_deterministic_and_covers_the_mean():
@@ -152,7 +158,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         "--episodes",
         "2",
         "--set",
-        "experiments.levels=[1, 3]",
+        "experiments.levels=[1, 4]",
         "--set",
         "experiments.levels_train_episodes=1",
         "--set",
@@ -165,7 +171,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
     run = run_dir_of(result.output)
     rows = list(csv.DictReader((run / "levels.csv").open()))
     assert [(r["level"], r["method"]) for r in rows] == [
-        (str(n), m) for n in (1, 3) for m in ("random", "best-constant", "privileged")
+        (str(n), m) for n in (1, 4) for m in ("random", "best-constant", "privileged")
     ]
     for r in rows:
         assert r["episodes"] == "2"
@@ -183,7 +189,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         assert chosen and float(chosen[0]["success_rate"]) == top
     text = (run / "levels.md").read_text()
     assert "Calibration targets" in text and "[95 % CI]" in text and "SwingingGateWindy-v0" in text
-    for name in ("levels_success.png", "levels_paths_L1.png", "levels_paths_L3.png", "levels_summary.json"):
+    for name in ("levels_success.png", "levels_paths_L1.png", "levels_paths_L4.png", "levels_summary.json"):
         assert (run / name).stat().st_size > 0
 
 
@@ -201,3 +207,45 @@ def test_levels_experiment_errors_before_any_run(tmp_path, extra, message):
     assert result.exit_code == 2
     assert message in result.output
     assert not (tmp_path / "eval").exists()
+
+
+def test_levels_experiment_resumes_and_adds_methods(tmp_path):
+    base = ["eval", "--experiment", "levels", "--episodes", "3", "--workers", "1"]
+    sets = ["--set", "experiments.levels=[1]", "--set", f"run.root={tmp_path}"]
+    first = CliRunner().invoke(app, [*base, "--config", str(SMOKE), "--methods", "random", *sets])
+    assert first.exit_code == 0, first.output
+    run = run_dir_of(first.output)
+    full = (run / "levels_episodes.jsonl").read_text().splitlines()
+    before = list(csv.DictReader((run / "levels.csv").open()))
+    # an interruption: the last episode is lost and the line before it is torn
+    (run / "levels_episodes.jsonl").write_text("\n".join(full[:1]) + "\n" + full[1][:20])
+    again = CliRunner().invoke(
+        app, [*base, "--resume", str(run), "--methods", "random,standard-mpc", "--set", "eval.workers=1"]
+    )
+    assert again.exit_code == 0, again.output
+    rows = list(csv.DictReader((run / "levels.csv").open()))
+    assert [r["method"] for r in rows] == ["random", "standard-mpc"]
+    same = [k for k in before[0] if k != "decision_ms"]  # a wall time
+    assert [rows[0][k] for k in same] == [before[0][k] for k in same]  # same seeds, same episodes
+    log = (run / "levels_episodes.jsonl").read_text().splitlines()
+    assert log[0] == full[0] and log[1] == full[1][:20]  # kept as it was; the torn line is skipped
+    keys = [(r["cell"], r["episode"]) for r in map(json.loads, log[:1] + log[2:])]
+    assert len(keys) == len(set(keys)) == 6  # nothing flown twice is logged twice
+    assert len(json.loads((run / "levels_sessions.json").read_text())) == 2
+    bad = CliRunner().invoke(app, [*base, "--resume", str(run), "--set", "env.n_gates=2"])
+    assert bad.exit_code == 2 and "may not change" in bad.output
+
+
+def test_trained_methods_fly_only_where_they_have_an_artefact(tmp_path):
+    one, two = LEVELS[1], LEVELS[2]
+    artifacts = {one.env_id: {"hympc-nn": "p.pt", "ppo": "m.zip"}}
+    assert flown_on("hympc-nn", one, artifacts, None) and not flown_on("hympc-nn", two, artifacts, None)
+    assert flown_on("ppo", one, artifacts, None) and not flown_on("ppo", two, artifacts, None)
+    assert flown_on("random", two, artifacts, None) and flown_on(BEST_CONSTANT, two, {}, None)
+    assert flown_on("hympc-gaussian", two, {}, None) and not flown_on("hympc-gaussian", two, {}, [one])
+    row = {"level": 1, "method": "random", "label": "random", "episodes": 2, "success_rate": 0.5,
+           "success_lo": 0.1, "success_hi": 0.9, "error_mean_m": 0.2, "error_lo_m": 0.1,
+           "error_hi_m": 0.3, "time_mean_s": 1.0, "time_lo_s": 0.9, "time_hi_s": 1.1,
+           "mpc_failures": 0, "crashes": 0, "decision_ms": 0.1}  # fmt: skip
+    text = _write_markdown([row], [one], tmp_path / "levels.md", {1: ["ppo"]}).read_text()
+    assert "Not flown on this level: ppo" in text

@@ -1,27 +1,22 @@
-# Level 4, SwingingGateCourse-v0:
-# a 5-gate course of every model at random spacing and offsets, the fast gates somewhat
-# slower, level 3's wind, noise and untrained predictor, full thrust.
+# Level 4, SwingingGateWindy-v0:
+# level 2 with wind (a mean of 2 m/s^2 and 1.5 m/s^2 gusts), a weaker motor (thrust factor
+# 0.75-0.95) and twice the sensing noise.
 # `level` starts the env from the registered preset (hympc_env/levels.py); the env section
 # repeats it for reading (tests/test_levels_experiment.py checks that both agree).
 # Budgets and networks are the paper's (configs/paper.yaml); runs are named after the level.
 seed: 0
-level: SwingingGateCourse-v0
+level: SwingingGateWindy-v0
 env:
-  gate_models: [planar, axial, spring, spherical, sliding]
-  gate_theta_min_rad: 0.3
-  gate_sliding_amplitude_m: [0.8, 1.2]
-  gate_sliding_frequency_hz: [0.5, 1.0]
+  gate_models: [spring, sliding]
+  gate_theta_min_rad: 0.6
+  gate_sliding_amplitude_m: [1.0, 1.5]
+  gate_sliding_frequency_hz: [0.8, 1.5]
   start_distance_m: [2.0, 6.0]
   cold_predictor: true
   gate_noise_position_m: 0.1
   gate_noise_velocity_mps: 0.4
   wind_mean_mps2: 2.0
   wind_gust_mps2: 1.5
-  thrust_factor_range: null
-  n_gates: 5
-  gate_spring_per_s2: 35.0
-  course_spacing_m: [5.0, 6.5]
-  course_offset_y_m: 0.5
-  course_offset_z_m: 0.3
+  thrust_factor_range: [0.75, 0.95]
 run:
   name: level4

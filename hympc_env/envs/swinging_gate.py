@@ -168,14 +168,14 @@ class SwingingGateEnv(gym.Env):
 
     ``SwingingGate-v0`` is level 0. Levels 1-4 are presets of :class:`~hympc_env.EnvConfig`
     fields registered as ids of this class (:mod:`hympc_env.levels`; the README and
-    docs/BENCHMARK.md give every number). Each adds to the one above:
+    docs/BENCHMARK.md give every number), ordered by how well the best constant decision does:
 
     | level | id | the world | time limit |
     | --- | --- | --- | --- |
     | 1 | ``SwingingGateAgile-v0`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
     | 2 | ``SwingingGateUnknown-v0`` | + cold predictor, gate seen with noise 0.05 m / 0.2 m/s | 250 |
-    | 3 | ``SwingingGateWindy-v0`` | + axial/spherical, wind 2 + 1.5 m/s^2, k 0.75-0.95, noise x2 | 250 |
-    | 4 | ``SwingingGateCourse-v0`` | 5 gates of every model, 5-6.5 m apart, full thrust | 500 |
+    | 3 | ``SwingingGateCourse-v0`` | 5 gates of every model, 5-6.5 m apart, level 4's wind | 500 |
+    | 4 | ``SwingingGateWindy-v0`` | level 2 + wind 2 + 1.5 m/s^2, k 0.75-0.95, noise x2 | 250 |
 
     They change only the world:
 
