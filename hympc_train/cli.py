@@ -207,7 +207,7 @@ def eval_(
     resume: Path | None = typer.Option(
         None,
         help="With --experiment levels: continue the run in this folder (its config.yaml; --set "
-        "may change only experiments.levels_*, eval.workers and run.*), flying only the "
+        "may change only experiments.levels*, eval.workers and run.*), flying only the "
         "episodes its levels_episodes.jsonl does not hold yet; --methods may add methods.",
     ),
     backend: str | None = BackendOpt,
@@ -397,7 +397,7 @@ def bench_(
     typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {run_dir}")
 
 
-_RESUMABLE_KEYS = ("experiments.levels_", "eval.workers", "run.")
+_RESUMABLE_KEYS = ("experiments.levels", "eval.workers", "run.")
 
 
 def _resume_levels_config(resume: Path, experiment: str | None, config: Path | None, sets):
@@ -416,7 +416,7 @@ def _resume_levels_config(resume: Path, experiment: str | None, config: Path | N
     if bad:
         console.print(
             f"[red]error:[/red] --resume may not change {bad}: the episodes already flown would no "
-            "longer match (allowed: experiments.levels_*, eval.workers, run.*)"
+            "longer match (allowed: experiments.levels*, eval.workers, run.*)"
         )
         raise typer.Exit(2)
     return _load(resume / "config.yaml", sets)

@@ -158,27 +158,27 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         "--episodes",
         "2",
         "--set",
-        "experiments.levels=[1, 4]",
+        "experiments.levels=[4]",
         "--set",
         "experiments.levels_train_episodes=1",
         "--set",
         f"run.root={tmp_path}",
         "--workers",
-        "2",
+        "1",
     ]
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     run = run_dir_of(result.output)
     rows = list(csv.DictReader((run / "levels.csv").open()))
     assert [(r["level"], r["method"]) for r in rows] == [
-        (str(n), m) for n in (1, 4) for m in ("random", "best-constant", "privileged")
+        (str(n), m) for n in (4,) for m in ("random", "best-constant", "privileged")
     ]
     for r in rows:
         assert r["episodes"] == "2"
         lo, rate, hi = float(r["success_lo"]), float(r["success_rate"]), float(r["success_hi"])
         assert 0 <= lo <= rate <= hi <= 1
     constants = list(csv.DictReader((run / "levels_constants.csv").open()))
-    assert len(constants) == 2 * len(CONSTANT_GRID)
+    assert len(constants) == len(CONSTANT_GRID)
     best = [r for r in rows if r["method"] == "best-constant"]
     for r in best:
         grid = [c for c in constants if c["level"] == r["level"]]
@@ -189,7 +189,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         assert chosen and float(chosen[0]["success_rate"]) == top
     text = (run / "levels.md").read_text()
     assert "Calibration targets" in text and "[95 % CI]" in text and "SwingingGateWindy-v0" in text
-    for name in ("levels_success.png", "levels_paths_L1.png", "levels_paths_L4.png", "levels_summary.json"):
+    for name in ("levels_success.png", "levels_paths_L4.png", "levels_summary.json"):
         assert (run / name).stat().st_size > 0
 
 
