@@ -26,10 +26,11 @@ Protocol (docs/BENCHMARK.md, "Levels"):
   trained method flies on the levels that list it; ``hympc-gaussian`` on
   ``experiments.levels_gaussian_levels`` (all levels by default). ``levels.md`` names, per
   level, what did not fly.
-- Every episode is appended to ``levels_episodes.jsonl`` as it lands. ``resume`` (``eval
-  --resume RUN_DIR``) flies only the episodes that log does not hold (and episode 0 of every
-  cell again, for the path plots; the same seed gives the same episode), so an interrupted run
-  continues and a finished one can be given more methods. ``levels_sessions.json`` lists the
+- Every episode is appended to ``levels_episodes.jsonl`` as it lands, and episode 0's trace
+  of every evaluation cell to ``traces/``. ``resume`` (``eval --resume RUN_DIR``) flies only the
+  episodes that log does not hold (and an episode 0 whose trace is missing), so an interrupted
+  run continues and a finished one can be given more methods; the same seed gives the same
+  episode, so the split into sessions changes no number. ``levels_sessions.json`` lists the
   wall time of every session.
 - Every rate and mean carries a 95 % interval: Wilson for success rates, the percentile
   bootstrap for the mean traversal error (over crossed gates) and the mean time to pass the
@@ -245,7 +246,7 @@ def run_levels(
             ]
             results = _fly(
                 cells, workers, backend, address, bar, f, "levels: constants on training seeds", done
-            )
+            )  # no traces: the constants' paths are not plotted
             for lv in chosen:
                 scored = []
                 for i, c in enumerate(CONSTANT_GRID):
@@ -273,7 +274,9 @@ def run_levels(
                     job = _job(lcfg, method, predictors[lv.number], artifacts.get(lv.env_id, {}))
                     label = method
                 cells.append(LevelCell(lv, method, label, job, seeds))
-        results = _fly(cells, workers, backend, address, bar, f, "levels: evaluation", done)
+        results = _fly(
+            cells, workers, backend, address, bar, f, "levels: evaluation", done, run_dir / "traces"
+        )
     rows = []
     for cell, res in zip(cells, results, strict=True):
         row = {
@@ -298,19 +301,24 @@ def run_levels(
     return rows, files
 
 
-def _fly(cells, workers, backend, address, bar, log, title, done=None) -> list[list[EpisodeResult]]:
+def _fly(
+    cells, workers, backend, address, bar, log, title, done=None, traces=None
+) -> list[list[EpisodeResult]]:
     """Fly every cell's episodes; those in ``done`` (a resumed run's log, keyed by level, cell
-    label, episode and seed) are taken from it, except episode 0, which is flown again for its
-    trace (the same seed gives the same episode)."""
+    label, episode and seed) are taken from it. With a ``traces`` folder, episode 0's trace (for
+    the path plots) is saved there as ``L<n>_<label>.npz``; a cached episode 0 without a saved
+    trace is flown again (the same seed gives the same episode)."""
     done = {} if done is None else done
     results: list[dict[int, EpisodeResult]] = [{} for _ in cells]
     tasks, owner = [], []
     for i, cell in enumerate(cells):
         for k, seed in cell.seeds:
             old = done.get((cell.level.number, cell.label, k, seed))
+            if old is not None and k == 0 and traces is not None:
+                old = _with_saved_trace(old, traces / _trace_name(cell))
             if old is not None:
                 results[i][k] = old
-            if old is None or k == 0:
+            else:
                 tasks.append((cell.job, k, seed))
                 owner.append(i)
     task = bar.add_task(f"{title} ({len(cells)} cells)", total=len(tasks))
@@ -321,10 +329,26 @@ def _fly(cells, workers, backend, address, bar, log, title, done=None) -> list[l
         if key not in done:
             log.write(json.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n")
             log.flush()
+        if traces is not None and result.episode == 0 and result.trace:
+            traces.mkdir(exist_ok=True)
+            np.savez_compressed(traces / _trace_name(cell), **result.trace)
         results[owner[n]][result.episode] = result
         bar.update(task, completed=n + 1)
     bar.update(task, description=f"{title}: {time.perf_counter() - start:.0f} s")
     return [[r[k] for k, _ in cell.seeds] for cell, r in zip(cells, results, strict=True)]
+
+
+def _trace_name(cell: LevelCell) -> str:
+    slug = "".join(c if c.isalnum() or c in ".-" else "_" for c in cell.label)
+    return f"L{cell.level.number}_{slug}.npz"
+
+
+def _with_saved_trace(result: EpisodeResult, path: Path) -> EpisodeResult | None:
+    """``result`` with its saved trace, or None (fly it again) without one."""
+    if not path.is_file():
+        return None
+    with np.load(path) as data:
+        return dataclasses.replace(result, trace={k: data[k] for k in data.files})
 
 
 def read_log(path: Path) -> dict[tuple[int, str, int, int], EpisodeResult]:

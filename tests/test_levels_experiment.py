@@ -232,6 +232,7 @@ def test_levels_experiment_resumes_and_adds_methods(tmp_path):
     keys = [(r["cell"], r["episode"]) for r in map(json.loads, log[:1] + log[2:])]
     assert len(keys) == len(set(keys)) == 6  # nothing flown twice is logged twice
     assert len(json.loads((run / "levels_sessions.json").read_text())) == 2
+    assert sorted(p.name for p in (run / "traces").iterdir()) == ["L1_random.npz", "L1_standard-mpc.npz"]
     bad = CliRunner().invoke(app, [*base, "--resume", str(run), "--set", "env.n_gates=2"])
     assert bad.exit_code == 2 and "may not change" in bad.output
 
