@@ -5,9 +5,11 @@ level above it changes only the world and what the controller is not told; the M
 solver and the baselines are the same everywhere. ``gym.make(level_id, **kwargs)`` starts
 from the preset and applies ``kwargs`` on top (any :class:`~hympc_env.EnvConfig` field).
 
-The presets were calibrated (docs/BENCHMARK.md, "Levels") until the privileged reference
-passes at least 95 %, random actions at most 40 %, the best constant decision at least 20
-points below the privileged reference, and the best constant falls from level to level.
+The presets were calibrated (docs/BENCHMARK.md, "Levels") toward SPEC section 10's targets:
+the privileged reference passes at least 95 %, random actions at most 40 %, the best constant
+decision at least 20 points below the privileged reference, and the best constant falls from
+level to level. On the evaluation seeds all hold except on the course (level 3), where the
+privileged reference passes 86 %.
 """
 
 from __future__ import annotations

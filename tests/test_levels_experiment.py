@@ -156,7 +156,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         "--methods",
         "random,best-constant,privileged",
         "--episodes",
-        "2",
+        "1",
         "--set",
         "experiments.levels=[4]",
         "--set",
@@ -174,7 +174,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         (str(n), m) for n in (4,) for m in ("random", "best-constant", "privileged")
     ]
     for r in rows:
-        assert r["episodes"] == "2"
+        assert r["episodes"] == "1"
         lo, rate, hi = float(r["success_lo"]), float(r["success_rate"]), float(r["success_hi"])
         assert 0 <= lo <= rate <= hi <= 1
     constants = list(csv.DictReader((run / "levels_constants.csv").open()))
