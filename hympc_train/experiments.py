@@ -157,14 +157,8 @@ def run_experiment(
     if name == "levels":
         from hympc_train.levels_experiment import run_levels
 
-        # the wall time of every completed session of this run (a resumed run adds one)
-        sessions_file = run_dir / "levels_sessions.json"
-        sessions = json.loads(sessions_file.read_text()) if resume and sessions_file.is_file() else []
         rows, files = run_levels(cfg, run_dir, None, methods, episodes, workers, backend, address, resume)
         wall = time.perf_counter() - start
-        sessions.append({"methods": methods, "wall_s": wall})
-        sessions_file.write_text(json.dumps(sessions, indent=2))
-        files.append(sessions_file)
         return _finish(
             cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor
         )

@@ -204,6 +204,7 @@ def run_levels(
     ``resume`` continues a run in ``run_dir``: the episodes already in its
     ``levels_episodes.jsonl`` are not flown again, so an interrupted run, or one given more
     methods later, picks up where it was."""
+    start = time.perf_counter()
     ex = cfg.experiments
     chosen = sorted(
         {lv.number: lv for lv in map(get_level, levels or ex.levels)}.values(), key=lambda lv: lv.number
@@ -298,6 +299,12 @@ def run_levels(
         files.append(
             plot_paths(traces, run_dir / f"levels_paths_L{lv.number}.png", f"level {lv.number}: episode 0")
         )
+    # the wall time of every completed session of this run (a resumed run adds one)
+    sessions_file = run_dir / "levels_sessions.json"
+    sessions = json.loads(sessions_file.read_text()) if resume and sessions_file.is_file() else []
+    sessions.append({"methods": methods, "wall_s": time.perf_counter() - start})
+    sessions_file.write_text(json.dumps(sessions, indent=2))
+    files.append(sessions_file)
     return rows, files
 
 
