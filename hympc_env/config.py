@@ -87,6 +87,8 @@ class EnvConfig:
     L = 2 m the small-angle frequency is sqrt(g/L + kappa) / 2 pi = 1.41 Hz (the pendulum's 0.35 Hz)."""
     gate_spherical_rate_max_radps: float = 1.0
     """``spherical`` gate: initial angular-velocity components about x and y ~ U[-max, max] (rad/s)."""
+    gate_spherical_tilt_max_rad: float | None = None
+    """``spherical`` gate: initial tilts about x and y ~ U[-max, max] (rad; None: gate_theta_max_rad)."""
     gate_sliding_amplitude_m: tuple[float, float] = (0.5, 1.0)
     """``sliding`` gate: lateral amplitude A ~ U[min, max] per episode (m)."""
     gate_sliding_frequency_hz: tuple[float, float] = (0.5, 1.0)
@@ -394,6 +396,11 @@ def _validate_levels(cfg: EnvConfig) -> None:
         raise ConfigError(
             "environment argument 'gate_theta_min_rad' must be in [0, gate_theta_max_rad], "
             f"got {cfg.gate_theta_min_rad!r}"
+        )
+    if cfg.gate_spherical_tilt_max_rad is not None and cfg.gate_spherical_tilt_max_rad < 0:
+        raise ConfigError(
+            "environment argument 'gate_spherical_tilt_max_rad' must be >= 0 or None, "
+            f"got {cfg.gate_spherical_tilt_max_rad!r}"
         )
     for name in (
         "gate_spring_per_s2",

@@ -57,6 +57,7 @@ _COURSE = {
     "gate_models": ("planar", "axial", "spring", "spherical", "sliding"),
     "gate_theta_min_rad": 0.3,
     "gate_spring_per_s2": 35.0,
+    "gate_spherical_tilt_max_rad": 0.4,
     "gate_sliding_amplitude_m": (0.8, 1.2),
     "gate_sliding_frequency_hz": (0.5, 1.0),
     "thrust_factor_range": None,
@@ -84,8 +85,8 @@ LEVELS: tuple[Level, ...] = (
         3,
         "SwingingGateCourse-v0",
         "a 5-gate course of every gate model (planar, axial, spring, spherical, sliding; the fast "
-        "ones somewhat slower) at random spacing and offsets, with level 2's untrained predictor, "
-        "level 4's wind and noise, full thrust",
+        "ones somewhat slower, the spherical one tilted less) at random spacing and offsets, "
+        "with level 2's untrained predictor, level 4's wind and noise, full thrust",
         {**_FAST_GATES, **_UNKNOWN, **_WINDY, **_COURSE},
         max_episode_steps=500,
     ),

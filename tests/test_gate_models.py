@@ -156,6 +156,17 @@ def test_spherical_frame_is_the_minimal_rotation_of_the_downward_arm():
         np.testing.assert_allclose(model.state_from_pose(pose), state, atol=1e-12)
 
 
+@pytest.mark.parametrize("tilt", [None, 0.4])
+def test_spherical_initial_tilts_stay_within_their_bound(tilt):
+    cfg = EnvConfig(gate_models=("spherical",), gate_spherical_tilt_max_rad=tilt)
+    model = make_gate_model("spherical", cfg, PIVOT)
+    bound = cfg.gate_theta_max_rad if tilt is None else tilt
+    r = model.sample_initial(np.random.default_rng(0), 2000)[:, :3]
+    alpha, beta = np.arcsin(r[:, 1]), np.arctan2(r[:, 0], -r[:, 2])  # about x, about y
+    for angle in (alpha, beta):
+        assert np.all(np.abs(angle) <= bound + 1e-12) and np.max(np.abs(angle)) > 0.95 * bound
+
+
 def test_sliding_gate_draws_its_motion_per_episode_and_hides_it_from_the_pose():
     model = SlidingGate((2.0, 0.0, 1.0), (0.5, 1.0), (0.5, 1.5), 0.2)
     states = model.sample_initial(np.random.default_rng(0), 200)

@@ -236,6 +236,7 @@ def test_stressors_leave_level_0_draws_alone():
     "kwargs, field",
     [
         ({"wind_gust_mps2": -1.0}, "wind_gust_mps2"),
+        ({"gate_spherical_tilt_max_rad": -0.1}, "gate_spherical_tilt_max_rad"),
         ({"gate_noise_position_m": -0.1}, "gate_noise_position_m"),
         ({"thrust_factor_range": (0.9, 0.7)}, "thrust_factor_range"),
         ({"thrust_factor_range": (0.05, 0.7)}, "thrust_factor_range"),

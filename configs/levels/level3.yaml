@@ -1,7 +1,7 @@
 # Level 3, SwingingGateCourse-v0:
 # a 5-gate course of every gate model (planar, axial, spring, spherical, sliding; the fast
-# ones somewhat slower) at random spacing and offsets, with level 2's untrained predictor,
-# level 4's wind and noise, full thrust.
+# ones somewhat slower, the spherical one tilted less) at random spacing and offsets, with
+# level 2's untrained predictor, level 4's wind and noise, full thrust.
 # `level` starts the env from the registered preset (hympc_env/levels.py); the env section
 # repeats it for reading (tests/test_levels_experiment.py checks that both agree).
 # Budgets and networks are the paper's (configs/paper.yaml); runs are named after the level.
@@ -21,6 +21,7 @@ env:
   thrust_factor_range: null
   n_gates: 5
   gate_spring_per_s2: 35.0
+  gate_spherical_tilt_max_rad: 0.4
   course_spacing_m: [5.0, 6.5]
   course_offset_y_m: 0.5
   course_offset_z_m: 0.3

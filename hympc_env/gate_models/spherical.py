@@ -16,7 +16,8 @@ The gate frame is the minimal rotation taking the downward arm ``-e_z`` to ``r``
 gate's orientation. The plane's normal (body x) tilts with the arm.
 
 Initial state: the arm tilted by ``alpha ~ U[-theta_max, theta_max]`` about x and ``beta``
-(same range) about y, ``r = [sin(beta) cos(alpha), sin(alpha), -cos(alpha) cos(beta)]``, with
+(same range) about y (``theta_max``: ``gate_spherical_tilt_max_rad``, else
+``gate_theta_max_rad``), ``r = [sin(beta) cos(alpha), sin(alpha), -cos(alpha) cos(beta)]``, with
 an angular velocity ``w = [w_x, w_y, 0]``, each ``U[-rate_max, rate_max]`` (rad/s),
 ``r' = w x r``: the gate swings on an ellipse-like orbit.
 """
@@ -55,7 +56,9 @@ class SphericalGate(HangingGate):
             cfg.gate_arm_length_m,
             cfg.gate_damping_per_s,
             cfg.gravity_mps2,
-            cfg.gate_theta_max_rad,
+            cfg.gate_theta_max_rad
+            if cfg.gate_spherical_tilt_max_rad is None
+            else cfg.gate_spherical_tilt_max_rad,
             cfg.gate_spherical_rate_max_radps,
         )
 
