@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-SB3_ALGOS = ("ppo", "sac", "td3")
+from hympc_train.registry import ALGOS
 
 
 class AgentError(ValueError):
@@ -50,17 +50,16 @@ def safe_filename(label: str) -> str:
 
 def _sb3_class(name: str):
     try:
-        import stable_baselines3 as sb3
+        return ALGOS.get(name).load()
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise AgentError("SB3 agents need the optional extra: pip install 'hympc[sb3]'") from exc
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
 
 
 def _algo_of_zip(path: Path) -> str | None:
     meta = path.with_name("agent.json")
     if meta.is_file():
         algo = json.loads(meta.read_text()).get("algo")
-        if algo in SB3_ALGOS:
+        if algo in ALGOS:
             return algo
     try:
         with zipfile.ZipFile(path) as z:
@@ -68,7 +67,7 @@ def _algo_of_zip(path: Path) -> str | None:
     except (KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
         raise AgentError(f"{path} is not a Stable-Baselines3 model zip ({exc})") from None
     module = str(data.get("policy_class", {}).get("__module__", ""))
-    for algo in ("sac", "td3"):
+    for algo in ALGOS.names():
         if f".{algo}." in module:
             return algo
     return None
@@ -89,7 +88,7 @@ def load_sb3(path: str | Path) -> _SB3Agent:
     if not path.is_file():
         raise AgentError(f"agent model not found: {path}")
     algo = _algo_of_zip(path)
-    candidates = [algo] if algo else list(SB3_ALGOS)
+    candidates = [algo] if algo else list(ALGOS.names())
     errors = []
     for name in candidates:
         try:

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.agents import SB3_ALGOS
 from hympc_train.collect import env_id_for
 from hympc_train.config import TrainConfig
 from hympc_train.evaluate import evaluate, gate_predictor_path
+from hympc_train.registry import ALGOS
 
 
 def _require_sb3():
@@ -39,9 +39,10 @@ def _require_sb3():
 
 
 def make_model(algo: str, venv, cfg: TrainConfig):
-    """The SB3 algorithm ``algo`` with the ``bench`` settings, on CPU."""
-    import stable_baselines3 as sb3
-
+    """The SB3 algorithm ``algo`` (``registry.ALGOS``) with the ``bench`` settings, on CPU: the
+    on-policy ones with ``bench.ppo_n_steps`` and ``ppo_batch_size``, the off-policy ones with
+    ``off_policy_learning_starts`` and ``off_policy_buffer_size``."""
+    entry = ALGOS.get(algo)
     b = cfg.bench
     policy_kwargs: dict[str, Any] = {"net_arch": list(b.net_arch)}
     common = {
@@ -51,15 +52,11 @@ def make_model(algo: str, venv, cfg: TrainConfig):
         "device": "cpu",
         "verbose": 0,
     }
-    if algo == "ppo":
-        ppo = {"n_steps": b.ppo_n_steps, "batch_size": b.ppo_batch_size}
-        return sb3.PPO("MlpPolicy", venv, policy_kwargs=policy_kwargs, **ppo, **common)
-    off = {"learning_starts": b.off_policy_learning_starts, "buffer_size": b.off_policy_buffer_size}
-    if algo == "sac":
-        return sb3.SAC("MlpPolicy", venv, policy_kwargs=policy_kwargs, **off, **common)
-    if algo == "td3":
-        return sb3.TD3("MlpPolicy", venv, policy_kwargs=policy_kwargs, **off, **common)
-    raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(SB3_ALGOS)}")
+    if entry.on_policy:
+        specific = {"n_steps": b.ppo_n_steps, "batch_size": b.ppo_batch_size}
+    else:
+        specific = {"learning_starts": b.off_policy_learning_starts, "buffer_size": b.off_policy_buffer_size}
+    return entry.load()("MlpPolicy", venv, policy_kwargs=policy_kwargs, **specific, **common)
 
 
 def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
@@ -98,8 +95,7 @@ def train_agent(
 
     from hympc_train.progress import progress_bar
 
-    if algo not in SB3_ALGOS:
-        raise ValueError(f"unknown algorithm {algo!r}; choose one of {', '.join(SB3_ALGOS)}")
+    ALGOS.get(algo)  # ValueError naming the choices
     b = cfg.bench
     timesteps = b.timesteps if timesteps is None else timesteps
     n_envs = b.n_envs if n_envs is None else n_envs

@@ -27,6 +27,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from hympc_env.config import ConfigError
+from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, missing_requirement
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="hyMPC training and evaluation.")
 console = Console(stderr=True, soft_wrap=True)
@@ -46,6 +47,12 @@ AddressOpt = typer.Option(
     help="Ray cluster of --backend ray: auto or ray://host:10001 (default: run.ray_address; "
     "none: start a local Ray instance).",
 )
+
+
+def _fail(message: str, code: int = 2):
+    """Print ``error: message`` (one line, on stderr) and exit with ``code``."""
+    console.print(f"[red]error:[/red] {escape(message)}")
+    raise typer.Exit(code)
 
 
 def _with_backend(cfg, backend: str | None, address: str | None):
@@ -177,13 +184,11 @@ def distill(
 def eval_(
     policy: str | None = typer.Option(
         None,
-        help="hympc-gaussian, hympc-nn, high-mpc, manual-mpc, standard-mpc, privileged, random, "
-        "constant, or a policy.pt checkpoint.",
+        help=f"{POLICIES.choices(nameable=True)}, or a policy.pt checkpoint.",
     ),
     experiment: str | None = typer.Option(
         None,
-        help="Run an experiment instead: policies, distance, thrust, multigate, predictor (the "
-        "paper's), levels (SPEC section 10).",
+        help="Run an experiment instead: " + "; ".join(f"{e.name} ({e.summary})" for e in EXPERIMENTS) + ".",
     ),
     agent: str | None = typer.Option(
         None, help="Evaluate an outside agent: SB3 model.zip, module:callable or file.py:callable."
@@ -214,55 +219,33 @@ def eval_(
     address: str | None = AddressOpt,
 ) -> None:
     """Fly seeded episodes with a policy, or run one of the paper's experiments; save the metrics."""
-    from hympc_train.config import EXPERIMENT_NAMES, LEVEL_METHODS, POLICY_NAMES
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
 
     if sum(x is not None for x in (policy, experiment, agent)) != 1:
-        console.print(
-            "[red]error:[/red] give exactly one of --policy NAME|CHECKPOINT, --experiment NAME "
-            "or --agent SPEC"
-        )
-        raise typer.Exit(2)
+        _fail("give exactly one of --policy NAME|CHECKPOINT, --experiment NAME or --agent SPEC")
     if checkpoint is not None and not Path(checkpoint).is_file():
-        console.print(f"[red]error:[/red] checkpoint not found: {checkpoint}")
-        raise typer.Exit(2)
+        _fail(f"checkpoint not found: {checkpoint}")
     if gate_predictor is not None and not Path(gate_predictor).exists():
-        console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
-        raise typer.Exit(2)
+        _fail(f"gate predictor not found: {gate_predictor}")
+    if experiment is not None and experiment not in EXPERIMENTS:
+        _fail(f"unknown experiment {experiment!r}; choose one of {EXPERIMENTS.choices()}")
     if resume is not None:
-        cfg = _with_backend(_resume_levels_config(resume, experiment, config, set_), backend, address)
+        cfg = _with_backend(_resume_config(resume, experiment, config, set_), backend, address)
     else:
         cfg = _with_backend(_load(config, set_), backend, address)
     if experiment is not None:
-        if experiment not in EXPERIMENT_NAMES:
-            valid = ", ".join(EXPERIMENT_NAMES)
-            console.print(f"[red]error:[/red] unknown experiment {experiment!r}; choose one of {valid}")
-            raise typer.Exit(2)
-        method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
-        valid = (*POLICY_NAMES, *LEVEL_METHODS) if experiment == "levels" else POLICY_NAMES
-        bad = [m for m in method_list or [] if m not in valid and experiment != "levels"]
-        if bad:
-            console.print(f"[red]error:[/red] unknown method(s) {bad}; choose from {', '.join(POLICY_NAMES)}")
-            raise typer.Exit(2)
-        if (
-            experiment not in ("predictor", "levels")
-            and "hympc-nn" in (method_list or getattr(cfg.experiments, f"{experiment}_methods"))
-            and checkpoint is None
-        ):
-            console.print(
-                f"[red]error:[/red] experiment {experiment!r} flies hympc-nn: give --checkpoint "
-                "PATH/policy.pt (from hympc-train distill) or other --methods"
-            )
-            raise typer.Exit(2)
-        if experiment == "levels":
-            from hympc_train.levels_experiment import check_inputs
+        from hympc_train.experiments import check_request
 
-            try:
+        method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
+        try:
+            check_request(cfg, experiment, method_list, None if checkpoint is None else str(checkpoint))
+            if experiment == "levels":
+                from hympc_train.levels_experiment import check_inputs
+
                 check_inputs(cfg, method_list)
-            except (ConfigError, FileNotFoundError, ValueError) as exc:
-                console.print(f"[red]error:[/red] {escape(str(exc))}")
-                raise typer.Exit(2) from None
+        except (ConfigError, FileNotFoundError, ValueError) as exc:
+            _fail(str(exc))
         _run_experiment(
             cfg, experiment, checkpoint, gate_predictor, episodes, workers, method_list, video, resume
         )
@@ -272,20 +255,19 @@ def eval_(
         policy = "agent"
     assert policy is not None
     name = policy
-    if policy not in (*POLICY_NAMES, "agent"):
+    if policy not in POLICIES:
         path = Path(policy)
         if not path.exists():
-            console.print(
-                f"[red]error:[/red] --policy {policy!r} is neither a policy name "
-                f"({', '.join(POLICY_NAMES)}) nor an existing checkpoint"
+            _fail(
+                f"--policy {policy!r} is neither a policy name ({POLICIES.choices(nameable=True)}) "
+                "nor an existing checkpoint"
             )
-            raise typer.Exit(2)
-        name, checkpoint = "hympc-nn", path
-    if name == "hympc-nn" and checkpoint is None:
-        console.print(
-            "[red]error:[/red] --policy hympc-nn needs --checkpoint PATH (from hympc-train distill)"
-        )
-        raise typer.Exit(2)
+        name, checkpoint = POLICIES.names(needs="checkpoint")[0], path
+    provided = {"constant"} | ({"checkpoint"} if checkpoint is not None else set())
+    provided |= {"agent"} if agent is not None else set()
+    problem = missing_requirement(name, provided)
+    if problem is not None:
+        _fail(problem)
     run_dir = new_run_dir(cfg, "eval")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
@@ -323,7 +305,7 @@ def _check_agent(agent: str) -> None:
 @app.command("bench")
 def bench_(
     agent: str = typer.Option(
-        ..., help="ppo, sac or td3 (trained here), or a model.zip / module:callable to evaluate."
+        ..., help=f"{ALGOS.choices()} (trained here), or a model.zip / module:callable to evaluate."
     ),
     timesteps: int | None = typer.Option(None, help="Training steps (default: bench.timesteps)."),
     n_envs: int | None = typer.Option(
@@ -344,7 +326,6 @@ def bench_(
     """Train a Stable-Baselines3 agent on SwingingGate-v0 and evaluate it on the eval protocol."""
     import dataclasses
 
-    from hympc_train.agents import SB3_ALGOS
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
 
@@ -352,13 +333,9 @@ def bench_(
         console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
         raise typer.Exit(2)
     algo = agent.lower()
-    trains = algo in SB3_ALGOS
+    trains = algo in ALGOS
     if not trains and ":" not in agent and not agent.endswith(".zip"):
-        console.print(
-            f"[red]error:[/red] unknown agent {agent!r}: choose {', '.join(SB3_ALGOS)}, a model.zip "
-            "or module:callable"
-        )
-        raise typer.Exit(2)
+        _fail(f"unknown agent {agent!r}: choose {ALGOS.choices()}, a model.zip or module:callable")
     if not trains:
         _check_agent(agent)
     try:
@@ -400,16 +377,14 @@ def bench_(
 _RESUMABLE_KEYS = ("experiments.levels", "eval.workers", "run.")
 
 
-def _resume_levels_config(resume: Path, experiment: str | None, config: Path | None, sets):
-    """The config of the levels run in ``resume``, with the few ``--set`` changes a resume allows."""
-    if experiment != "levels":
-        console.print("[red]error:[/red] --resume works with --experiment levels only")
-        raise typer.Exit(2)
-    if not (resume / "config.yaml").is_file() or not (resume / "levels_episodes.jsonl").is_file():
-        console.print(
-            f"[red]error:[/red] {resume} is not a levels run folder (no config.yaml or levels_episodes.jsonl)"
-        )
-        raise typer.Exit(2)
+def _resume_config(resume: Path, experiment: str | None, config: Path | None, sets):
+    """The config of the run in ``resume``, with the few ``--set`` changes a resume allows."""
+    resumable = EXPERIMENTS.names(resumable=True)
+    if experiment not in resumable:
+        _fail(f"--resume works with --experiment {' or '.join(resumable)} only")
+    log = f"{experiment}_episodes.jsonl"
+    if not (resume / "config.yaml").is_file() or not (resume / log).is_file():
+        _fail(f"{resume} is not a {experiment} run folder (no config.yaml or {log})")
     if config is not None:
         console.print("[yellow]--resume uses the run's own config.yaml; --config is ignored[/yellow]")
     bad = [s for s in sets or [] if not s.split("=", 1)[0].strip().startswith(_RESUMABLE_KEYS)]

@@ -11,6 +11,7 @@ key or a value of the wrong type is a :class:`ConfigError` naming the key and th
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,13 +20,13 @@ from typing import Any, Literal
 import yaml
 
 from hympc_env.config import ConfigError, EnvConfig, check_type, coerce_value, make_config
-from hympc_train.distill import DistillConfig
+from hympc_train.registry import POLICIES
 
-PAPER_POLICY_NAMES = ("hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc")
+PAPER_POLICY_NAMES = POLICIES.names(paper=True)
 """The five policies of the paper (SPEC section 7)."""
-POLICY_NAMES = (*PAPER_POLICY_NAMES, "privileged", "random", "constant")
-"""Every policy a config or ``--policy`` may name (``hympc_train.policies.POLICIES``; tested)."""
 PREDICTOR_NAMES = ("mlp", "oracle", "constant_velocity")
+INPUT_KINDS = ("relative", "full")
+"""Inputs of the distilled networks (:class:`DistillConfig`.inputs)."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,51 @@ class SearchConfig:
 
 
 @dataclass(frozen=True)
+class DistillConfig:
+    """Hyper-parameters of the Algorithm 2 distillation (SPEC section 8)."""
+
+    hidden: int = 256
+    """Units in each hidden layer of both MLPs (paper: 256)."""
+    layers: int = 2
+    """Number of hidden ELU layers of both MLPs (paper: 2)."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    batch_size: int = 256
+    """Mini-batch size (samples)."""
+    max_epochs: int = 300
+    """Upper bound on the number of passes over the training split."""
+    val_fraction: float = 0.2
+    """Fraction of the episodes held out for validation (samples if there is a single episode);
+    0 trains on everything and early-stops on the training loss."""
+    patience: int = 25
+    """Early stopping: stop after this many epochs in which neither net improved its validation loss."""
+    weight_decay: float = 0.0
+    """Adam L2 weight decay."""
+    inputs: str = "relative"
+    """Network input: ``"relative"`` = ``obs[:, :10]`` (the paper's o_t = x^g - x^q),
+    ``"full"`` = all 20 entries."""
+    min_delta: float = 0.0
+    """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (isinstance(self.hidden, int) and self.hidden >= 1, "hidden must be an integer >= 1"),
+            (isinstance(self.layers, int) and self.layers >= 1, "layers must be an integer >= 1"),
+            (math.isfinite(self.lr) and self.lr > 0, "lr must be a finite number > 0"),
+            (isinstance(self.batch_size, int) and self.batch_size >= 1, "batch_size must be an integer >= 1"),
+            (isinstance(self.max_epochs, int) and self.max_epochs >= 1, "max_epochs must be an integer >= 1"),
+            (0.0 <= self.val_fraction < 1.0, "val_fraction must be in [0, 1)"),
+            (isinstance(self.patience, int) and self.patience >= 1, "patience must be an integer >= 1"),
+            (math.isfinite(self.weight_decay) and self.weight_decay >= 0, "weight_decay must be >= 0"),
+            (self.inputs in INPUT_KINDS, f"inputs must be one of {INPUT_KINDS}"),
+            (math.isfinite(self.min_delta) and self.min_delta >= 0, "min_delta must be >= 0"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(f"DistillConfig: {message} (got {self})")
+
+
+@dataclass(frozen=True)
 class EvalConfig:
     """``hympc-train eval``: seeded evaluation episodes."""
 
@@ -75,7 +121,6 @@ class EvalConfig:
     """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
 
 
-EXPERIMENT_NAMES = ("policies", "distance", "thrust", "multigate", "predictor", "levels")
 LEVEL_METHODS = (
     "random",
     "best-constant",
@@ -85,6 +130,8 @@ LEVEL_METHODS = (
     "hympc-nn",
     "ppo",
 )
+"""Default methods of the ``levels`` experiment: policy names, ``best-constant``, and keys of
+``levels_artifacts`` (``ppo``)."""
 
 
 @dataclass(frozen=True)
@@ -145,10 +192,11 @@ class ExperimentConfig:
     """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip)."""
 
     def __post_init__(self) -> None:
+        valid = POLICIES.names(nameable=True)
         for key in ("policies_methods", "distance_methods", "thrust_methods", "multigate_methods"):
-            bad = [m for m in getattr(self, key) if m not in POLICY_NAMES]
+            bad = [m for m in getattr(self, key) if m not in valid]
             if bad or not getattr(self, key):
-                raise ConfigError(f"key {key!r}: unknown or no method(s) {bad}; valid: {list(POLICY_NAMES)}")
+                raise ConfigError(f"key {key!r}: unknown or no method(s) {bad}; valid: {list(valid)}")
         bad = [p for p in self.predictor_names if p not in PREDICTOR_NAMES]
         if bad:
             raise ConfigError(f"key 'predictor_names': unknown {bad}; valid: {list(PREDICTOR_NAMES)}")

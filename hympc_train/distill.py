@@ -34,9 +34,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import dataclasses
-import io
 import math
-import os
 import time
 import warnings
 from collections.abc import Iterator
@@ -47,81 +45,22 @@ from typing import Any
 import numpy as np
 import torch
 
-#: Checkpoint format written by :func:`train_policy_networks` and read by :mod:`hympc_train.nn_policy`.
-CHECKPOINT_FORMAT = "hympc-nn-policy"
-CHECKPOINT_VERSION = 1
+from hympc_train.config import INPUT_KINDS, DistillConfig
+from hympc_train.nn_policy import RELATIVE_DIM, make_checkpoint, save_checkpoint
+from hympc_train.plots import pyplot_agg, save_figure
+from hympc_train.progress import progress_bar
+
 #: Floor of the input standard deviation used by the normaliser (input units).
 STD_FLOOR = 1e-6
-#: Number of leading observation entries that form the paper's ``o_t`` (``inputs="relative"``).
-RELATIVE_DIM = 10
 #: Keys that :func:`train_policy_networks` needs in ``data``.
 REQUIRED_KEYS = ("obs", "lam", "t_p", "episode")
 #: Keys that, when present, must have the same first dimension as ``obs``.
 OPTIONAL_KEYS = ("t", "seed", "success", "traversal_error_m")
-INPUT_KINDS = ("relative", "full")
 
 CHECKPOINT_NAME = "policy.pt"
 METRICS_NAME = "distill_metrics.csv"
 PLOT_NAME = "loss_curve.png"
 METRICS_COLUMNS = ("epoch", "train_loss_lambda", "val_loss_lambda", "train_loss_tp", "val_loss_tp", "seconds")
-
-
-@dataclass(frozen=True)
-class DistillConfig:
-    """Hyper-parameters of the Algorithm 2 distillation (SPEC section 8)."""
-
-    hidden: int = 256
-    """Units in each hidden layer of both MLPs (paper: 256)."""
-    layers: int = 2
-    """Number of hidden ELU layers of both MLPs (paper: 2)."""
-    lr: float = 1e-3
-    """Adam learning rate."""
-    batch_size: int = 256
-    """Mini-batch size (samples)."""
-    max_epochs: int = 300
-    """Upper bound on the number of passes over the training split."""
-    val_fraction: float = 0.2
-    """Fraction of the episodes held out for validation (samples if there is a single episode);
-    0 trains on everything and early-stops on the training loss."""
-    patience: int = 25
-    """Early stopping: stop after this many epochs in which neither net improved its validation loss."""
-    weight_decay: float = 0.0
-    """Adam L2 weight decay."""
-    inputs: str = "relative"
-    """Network input: ``"relative"`` = ``obs[:, :10]`` (the paper's o_t = x^g - x^q),
-    ``"full"`` = all 20 entries."""
-    min_delta: float = 0.0
-    """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
-
-    def __post_init__(self) -> None:
-        checks = [
-            (isinstance(self.hidden, int) and self.hidden >= 1, "hidden must be an integer >= 1"),
-            (isinstance(self.layers, int) and self.layers >= 1, "layers must be an integer >= 1"),
-            (math.isfinite(self.lr) and self.lr > 0, "lr must be a finite number > 0"),
-            (isinstance(self.batch_size, int) and self.batch_size >= 1, "batch_size must be an integer >= 1"),
-            (isinstance(self.max_epochs, int) and self.max_epochs >= 1, "max_epochs must be an integer >= 1"),
-            (0.0 <= self.val_fraction < 1.0, "val_fraction must be in [0, 1)"),
-            (isinstance(self.patience, int) and self.patience >= 1, "patience must be an integer >= 1"),
-            (math.isfinite(self.weight_decay) and self.weight_decay >= 0, "weight_decay must be >= 0"),
-            (self.inputs in INPUT_KINDS, f"inputs must be one of {INPUT_KINDS}"),
-            (math.isfinite(self.min_delta) and self.min_delta >= 0, "min_delta must be >= 0"),
-        ]
-        for ok, message in checks:
-            if not ok:
-                raise ValueError(f"DistillConfig: {message} (got {self})")
-
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> DistillConfig:
-        """Build from a mapping (e.g. a YAML section); unknown keys raise ``ValueError`` naming them."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(values) - names)
-        if unknown:
-            raise ValueError(f"DistillConfig: unknown key(s) {unknown}; known: {sorted(names)}")
-        return cls(**values)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The fields as a plain dict (what the checkpoint stores)."""
-        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)
@@ -139,22 +78,9 @@ class DistillResult:
     """1-based epoch whose MLP_theta weights were kept."""
     best_epoch_tp: int
     """1-based epoch whose MLP_rho weights were kept."""
-    best_train_loss_lambda: float
-    """MLP_theta training loss at its best epoch."""
-    best_val_loss_lambda: float
-    """MLP_theta validation loss at its best epoch."""
-    final_train_loss_lambda: float
-    """MLP_theta training loss at the last epoch run."""
-    final_val_loss_lambda: float
-    """MLP_theta validation loss at the last epoch run."""
-    best_train_loss_tp: float
-    """MLP_rho training loss at its best epoch."""
-    best_val_loss_tp: float
-    """MLP_rho validation loss at its best epoch."""
-    final_train_loss_tp: float
-    """MLP_rho training loss at the last epoch run."""
-    final_val_loss_tp: float
-    """MLP_rho validation loss at the last epoch run."""
+    losses: dict[str, dict[str, float]]
+    """``{"lambda": {...}, "tp": {...}}``, each with ``best_train``, ``best_val`` (at the net's kept
+    epoch), ``final_train`` and ``final_val`` (at the last epoch run); as stored in the checkpoint."""
     epochs_run: int
     """Epochs trained (= rows in the metrics CSV)."""
     stopped_early: bool
@@ -169,11 +95,6 @@ class DistillResult:
     """Validation samples."""
     split: str
     """``"episode"``, ``"sample"`` (single-episode fallback) or ``"none"`` (``val_fraction=0``)."""
-
-    @property
-    def checkpoint(self) -> Path:
-        """Alias of :attr:`checkpoint_path`."""
-        return self.checkpoint_path
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-friendly dict (paths as strings)."""
@@ -313,7 +234,7 @@ def _deterministic_torch() -> Iterator[None]:
         torch.set_num_threads(threads)
 
 
-# --- outputs: CSV, plot, checkpoint ----------------------------------------------------------------
+# --- outputs: CSV and plot ---------------------------------------------------------------------------
 
 
 def _fmt(value: float) -> str:
@@ -321,13 +242,8 @@ def _fmt(value: float) -> str:
 
 
 def write_loss_plot(history: list[dict[str, float]], path: Path, best_epochs: tuple[int, int]) -> None:
-    """Loss curves of both nets (train and validation, log y) to a PNG, without pyplot state."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(7.0, 4.2), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
+    """Loss curves of both nets (train and validation, log y) to a PNG, kept epochs as vertical lines."""
+    fig, ax = pyplot_agg().subplots(figsize=(7.0, 4.2))
     epochs = [row["epoch"] for row in history]
     styles = [
         ("train_loss_lambda", "MLP_theta (lambda) train", "C0", "-"),
@@ -337,86 +253,20 @@ def write_loss_plot(history: list[dict[str, float]], path: Path, best_epochs: tu
     ]
     for key, label, color, style in styles:
         values = np.array([row[key] for row in history], dtype=np.float64)
-        if np.all(np.isnan(values)):
-            continue
-        ax.plot(epochs, np.maximum(values, 1e-12), style, color=color, label=label)
+        if not np.all(np.isnan(values)):
+            ax.plot(epochs, np.maximum(values, 1e-12), style, color=color, label=label)
     for best, color in zip(best_epochs, ("C0", "C1"), strict=True):
         if best > 0:
             ax.axvline(best, color=color, alpha=0.3, linewidth=1)
     ax.set_yscale("log")
     ax.set_xlabel("epoch")
     ax.set_ylabel("MSE (scaled targets)")
-    ax.set_title("Algorithm 2 distillation (vertical lines: kept epochs)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(str(path))
-
-
-def _atomic_write_bytes(path: Path, payload: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(payload)
-    os.replace(tmp, path)
-
-
-def save_checkpoint(checkpoint: dict[str, Any], path: Path) -> None:
-    """``torch.save`` through memory (so the bytes do not depend on the file name), written atomically."""
-    buffer = io.BytesIO()
-    torch.save(checkpoint, buffer)
-    _atomic_write_bytes(path, buffer.getvalue())
+    save_figure(fig, path, "Algorithm 2 distillation (vertical lines: kept epochs)")
 
 
 # --- training ------------------------------------------------------------------------------------------
-
-
-class _Progress:
-    """A rich progress bar over epochs (on stderr: count, epochs/s, ETA, current losses), or nothing."""
-
-    def __init__(self, enabled: bool, total: int, has_val: bool) -> None:
-        self._progress = None
-        self._task = None
-        if not enabled:
-            return
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            ProgressColumn,
-            TextColumn,
-            TimeRemainingColumn,
-        )
-        from rich.text import Text
-
-        class _RateColumn(ProgressColumn):
-            def render(self, task: Any) -> Text:
-                speed = task.finished_speed or task.speed
-                return Text("- ep/s" if speed is None else f"{speed:.1f} ep/s", style="cyan")
-
-        self._progress = Progress(
-            TextColumn("[bold]distill"),
-            BarColumn(bar_width=12),
-            MofNCompleteColumn(),
-            _RateColumn(),
-            TimeRemainingColumn(),
-            TextColumn("{task.fields[losses]}"),
-            console=Console(stderr=True),
-        )
-        self._progress.start()
-        self._task = self._progress.add_task("distill", total=total, losses="")
-        self._has_val = has_val
-
-    def update(self, row: dict[str, float]) -> None:
-        """Advance one epoch and show its losses (validation ones if there is a split)."""
-        if self._progress is None:
-            return
-        kind = "val" if self._has_val else "train"
-        losses = f"{kind} lam {row[f'{kind}_loss_lambda']:.2e} t_p {row[f'{kind}_loss_tp']:.2e}"
-        self._progress.update(self._task, advance=1, losses=losses)
-
-    def close(self) -> None:
-        if self._progress is not None:
-            self._progress.stop()
 
 
 def _mse(net: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, chunk: int = 8192) -> float:
@@ -500,6 +350,7 @@ def train_policy_networks(
     history: list[dict[str, float]] = []
     interrupted = False
     stopped_early = False
+    kind = "val" if has_val else "train"  # the loss that early stopping (and the progress bar) watch
     with _deterministic_torch():
         generator = torch.Generator().manual_seed(int(seed))
         nets = {
@@ -520,9 +371,9 @@ def train_policy_networks(
         best_state = {k: {n_: t.clone() for n_, t in net.state_dict().items()} for k, net in nets.items()}
         since_improved = 0
 
-        bar = _Progress(progress, cfg.max_epochs, has_val)
         try:
-            with metrics_path.open("w", newline="") as fh:
+            with progress_bar(progress) as bar, metrics_path.open("w", newline="") as fh:
+                task = bar.add_task("distill", total=cfg.max_epochs)
                 writer = csv.writer(fh)
                 writer.writerow(METRICS_COLUMNS)
                 fh.flush()
@@ -542,14 +393,12 @@ def train_policy_networks(
                         interrupted = True
                         break
                     row: dict[str, float] = {"epoch": epoch}
+                    for k, net in nets.items():
+                        row[f"train_loss_{k}"] = _mse(net, x_tr, targets_tr[k])
+                        row[f"val_loss_{k}"] = _mse(net, x_va, targets_va[k])
                     improved = False
                     for k, net in nets.items():
-                        suffix = "lambda" if k == "lambda" else "tp"
-                        row[f"train_loss_{suffix}"] = _mse(net, x_tr, targets_tr[k])
-                        row[f"val_loss_{suffix}"] = _mse(net, x_va, targets_va[k])
-                    for k, net in nets.items():
-                        suffix = "lambda" if k == "lambda" else "tp"
-                        monitor = row[f"val_loss_{suffix}"] if has_val else row[f"train_loss_{suffix}"]
+                        monitor = row[f"{kind}_loss_{k}"]
                         if monitor < best[k] - cfg.min_delta:
                             best[k] = monitor
                             best_epoch[k] = epoch
@@ -562,15 +411,18 @@ def train_policy_networks(
                         [epoch] + [_fmt(row[c]) for c in METRICS_COLUMNS[1:5]] + [f"{row['seconds']:.6f}"]
                     )
                     fh.flush()
-                    bar.update(row)
+                    bar.update(
+                        task,
+                        advance=1,
+                        description=f"distill ({kind} lam {row[f'{kind}_loss_lambda']:.2e} "
+                        f"t_p {row[f'{kind}_loss_tp']:.2e})",
+                    )
                     since_improved = 0 if improved else since_improved + 1
                     if since_improved >= cfg.patience:
                         stopped_early = epoch < cfg.max_epochs
                         break
         except KeyboardInterrupt:
             interrupted = True
-        finally:
-            bar.close()
 
         if not history:
             raise RuntimeError("distillation was interrupted before the first epoch finished; nothing saved")
@@ -579,32 +431,16 @@ def train_policy_networks(
 
         last = history[-1]
         losses = {
-            "lambda": {
-                "best_train": best_row["lambda"]["train_loss_lambda"],
-                "best_val": best_row["lambda"]["val_loss_lambda"],
-                "final_train": last["train_loss_lambda"],
-                "final_val": last["val_loss_lambda"],
-            },
-            "tp": {
-                "best_train": best_row["tp"]["train_loss_tp"],
-                "best_val": best_row["tp"]["val_loss_tp"],
-                "final_train": last["train_loss_tp"],
-                "final_val": last["val_loss_tp"],
-            },
+            k: {
+                "best_train": best_row[k][f"train_loss_{k}"],
+                "best_val": best_row[k][f"val_loss_{k}"],
+                "final_train": last[f"train_loss_{k}"],
+                "final_val": last[f"val_loss_{k}"],
+            }
+            for k in nets
         }
-        checkpoint = {
-            "format": CHECKPOINT_FORMAT,
-            "format_version": CHECKPOINT_VERSION,
-            "lambda_net": {k: v.clone() for k, v in nets["lambda"].state_dict().items()},
-            "tp_net": {k: v.clone() for k, v in nets["tp"].state_dict().items()},
-            "arch": {"in_dim": in_dim, "hidden": cfg.hidden, "layers": cfg.layers, "activation": "elu"},
-            "input_mean": torch.from_numpy(mean.copy()),
-            "input_std": torch.from_numpy(std.copy()),
-            "output_scale": {"lambda": 1.0, "t_p": float(prediction_horizon_s)},
-            "inputs": cfg.inputs,
-            "obs_dim": int(obs.shape[1]),
-            "prediction_horizon_s": float(prediction_horizon_s),
-            "distill_config": cfg.to_dict(),
+        record = {
+            "distill_config": dataclasses.asdict(cfg),
             "seed": int(seed),
             "n_samples": int(n),
             "n_train": len(train_idx),
@@ -619,6 +455,17 @@ def train_policy_networks(
             "interrupted": interrupted,
             "losses": losses,
         }
+        checkpoint = make_checkpoint(
+            {k: v.clone() for k, v in nets["lambda"].state_dict().items()},
+            {k: v.clone() for k, v in nets["tp"].state_dict().items()},
+            arch={"in_dim": in_dim, "hidden": cfg.hidden, "layers": cfg.layers, "activation": "elu"},
+            input_mean=mean,
+            input_std=std,
+            inputs=cfg.inputs,
+            obs_dim=int(obs.shape[1]),
+            prediction_horizon_s=prediction_horizon_s,
+            metadata=record,
+        )
         save_checkpoint(checkpoint, checkpoint_path)
     write_loss_plot(history, plot_path, (best_epoch["lambda"], best_epoch["tp"]))
 
@@ -628,14 +475,7 @@ def train_policy_networks(
         plot_path=plot_path,
         best_epoch_lambda=best_epoch["lambda"],
         best_epoch_tp=best_epoch["tp"],
-        best_train_loss_lambda=losses["lambda"]["best_train"],
-        best_val_loss_lambda=losses["lambda"]["best_val"],
-        final_train_loss_lambda=losses["lambda"]["final_train"],
-        final_val_loss_lambda=losses["lambda"]["final_val"],
-        best_train_loss_tp=losses["tp"]["best_train"],
-        best_val_loss_tp=losses["tp"]["best_val"],
-        final_train_loss_tp=losses["tp"]["final_train"],
-        final_val_loss_tp=losses["tp"]["final_val"],
+        losses=losses,
         epochs_run=len(history),
         stopped_early=stopped_early,
         interrupted=interrupted,

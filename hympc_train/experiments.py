@@ -41,12 +41,13 @@ import numpy as np
 
 from hympc_env.config import make_config
 from hympc_train.collect import prepare_gate_predictor
-from hympc_train.config import EXPERIMENT_NAMES, TrainConfig
+from hympc_train.config import TrainConfig
 from hympc_train.evaluate import episode_job, evaluation_seeds, gate_predictor_path, summarize
 from hympc_train.parallel import check_backend, run_tasks
 from hympc_train.plots import plot_decisions, plot_paths, plot_prediction, plot_sweep, write_gif
 from hympc_train.policies import make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
+from hympc_train.registry import EXPERIMENTS, POLICIES, missing_requirement
 from hympc_train.rollout import EpisodeResult, run_episode
 
 # The paper's figures (SPEC section 9), for the tables and the curves.
@@ -108,25 +109,61 @@ class ExperimentOutput:
 def experiment_cells(cfg: TrainConfig, name: str, methods: list[str] | None = None) -> list[Cell]:
     """The cells of a flight experiment, in the order they are flown and reported."""
     ex = cfg.experiments
+    methods = list(methods or getattr(ex, EXPERIMENTS.get(name).methods_key))
     if name == "policies":
-        return [Cell(m) for m in (methods or ex.policies_methods)]
+        return [Cell(m) for m in methods]
     if name == "distance":
         return [
             Cell(m, float(d), reset_options={"axial_distance_m": float(d)})
-            for m in (methods or ex.distance_methods)
+            for m in methods
             for d in ex.distances_m
         ]
     if name == "thrust":
         return [
             Cell(m, float(k), env_overrides={"thrust_factor": float(k)})
-            for m in (methods or ex.thrust_methods)
+            for m in methods
             for k in ex.thrust_factors
         ]
     if name == "multigate":
-        return [
-            Cell(m, env_overrides={"n_gates": ex.multigate_gates}) for m in (methods or ex.multigate_methods)
-        ]
-    raise ValueError(f"{name!r} is not a flight experiment; choose one of {', '.join(EXPERIMENT_NAMES)}")
+        return [Cell(m, env_overrides={"n_gates": ex.multigate_gates}) for m in methods]
+    raise ValueError(f"{name!r} is not a flight experiment")
+
+
+@dataclass(frozen=True)
+class ExperimentRequest:
+    """What ``eval --experiment`` asked for; every runner of ``registry.EXPERIMENTS`` takes one."""
+
+    cfg: TrainConfig
+    run_dir: Path
+    name: str
+    checkpoint: str | None = None
+    gate_predictor: str | None = None
+    episodes: int | None = None
+    workers: int | None = None
+    methods: list[str] | None = None
+    video: bool = False
+    backend: str = "local"
+    address: str | None = None
+    resume: bool = False
+
+
+def check_request(cfg: TrainConfig, name: str, methods: list[str] | None, checkpoint: str | None) -> None:
+    """Raise ``ValueError`` for an unknown experiment, or a method it cannot fly (an unknown
+    policy, hympc-nn without a checkpoint), before anything is flown."""
+    entry = EXPERIMENTS.get(name)
+    if entry.methods_key is None or entry.name == "levels":
+        return  # the levels experiment checks its own methods (artefacts per level)
+    valid = POLICIES.names(nameable=True)
+    chosen = list(methods or getattr(cfg.experiments, entry.methods_key))
+    bad = [m for m in chosen if m not in valid]
+    if bad:
+        raise ValueError(f"unknown method(s) {bad}; choose from {', '.join(valid)}")
+    provided = {"checkpoint"} if checkpoint is not None else set()
+    provided.add("constant")  # eval.constant_decision always has a value
+    for method in chosen:
+        problem = missing_requirement(method, provided)
+        if problem is not None:
+            raise ValueError(f"experiment {name!r} flies {method}: {problem}, or choose other --methods")
 
 
 def run_experiment(
@@ -143,47 +180,66 @@ def run_experiment(
     address: str | None = None,
     resume: bool = False,
 ) -> ExperimentOutput:
-    """Run experiment ``name`` and write its CSV, Markdown table, plots (and GIF).
+    """Run experiment ``name`` (``registry.EXPERIMENTS``) and write its CSV, Markdown table,
+    plots (and GIF).
 
     ``workers``, ``backend`` and ``address`` default to ``eval.workers``, ``run.backend`` and
     ``run.ray_address`` (see :func:`hympc_train.parallel.run_tasks`).
     """
-    if name not in EXPERIMENT_NAMES:
-        raise ValueError(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENT_NAMES)}")
+    entry = EXPERIMENTS.get(name)
+    check_request(cfg, name, methods, checkpoint)
     backend = cfg.run.backend if backend is None else backend
     address = cfg.run.ray_address if address is None else address
     check_backend(backend)
     start = time.perf_counter()
-    if name == "levels":
-        from hympc_train.levels_experiment import run_levels
-
-        rows, files = run_levels(cfg, run_dir, None, methods, episodes, workers, backend, address, resume)
-        wall = time.perf_counter() - start
-        return _finish(
-            cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor
-        )
-    if name == "predictor":
-        rows, files = _predictor_experiment(cfg, run_dir)
-    else:
-        rows, files = _flight_experiment(
-            cfg,
-            run_dir,
-            name,
-            checkpoint,
-            gate_predictor,
-            episodes,
-            workers,
-            methods,
-            video,
-            backend,
-            address,
-        )
+    request = ExperimentRequest(
+        cfg,
+        run_dir,
+        name,
+        checkpoint,
+        gate_predictor,
+        episodes,
+        workers,
+        methods,
+        video,
+        backend,
+        address,
+        resume,
+    )
+    rows, files = entry.load()(request)
     wall = time.perf_counter() - start
-    files.append(write_csv(rows, run_dir / f"{name}.csv"))
-    files.append(_write_markdown(name, rows, run_dir / f"{name}.md"))
     return _finish(
         cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor
     )
+
+
+def flight(request: ExperimentRequest) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Runner of the flight experiments (``policies``, ``distance``, ``thrust``, ``multigate``)."""
+    r = request
+    rows, files = _flight_experiment(
+        r.cfg,
+        r.run_dir,
+        r.name,
+        r.checkpoint,
+        r.gate_predictor,
+        r.episodes,
+        r.workers,
+        r.methods,
+        r.video,
+        r.backend,
+        r.address,
+    )
+    files.append(write_csv(rows, r.run_dir / f"{r.name}.csv"))
+    files.append(_write_markdown(r.name, rows, r.run_dir / f"{r.name}.md"))
+    return rows, files
+
+
+def predictor(request: ExperimentRequest) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Runner of the ``predictor`` experiment (gate-prediction RMSE)."""
+    rows, files = _predictor_experiment(request.cfg, request.run_dir)
+    files.append(write_csv(rows, request.run_dir / f"{request.name}.csv"))
+    files.append(_write_markdown(request.name, rows, request.run_dir / f"{request.name}.md"))
+    return rows, files
 
 
 def _finish(cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor):
@@ -220,11 +276,6 @@ def _flight_experiment(
     address=None,
 ):
     cells = experiment_cells(cfg, name, methods)
-    if any(c.method == "hympc-nn" for c in cells) and checkpoint is None:
-        raise ValueError(
-            f"experiment {name!r} flies hympc-nn: give --checkpoint PATH/policy.pt (from hympc-train "
-            "distill) or choose other --methods"
-        )
     n_episodes = cfg.eval.episodes if episodes is None else episodes
     workers = cfg.eval.workers if workers is None else workers
     needs_mlp = any(
@@ -232,11 +283,11 @@ def _flight_experiment(
     )
     predictor_path = None
     if needs_mlp:
-        if name == "multigate":
-            multi = dataclasses.replace(
-                cfg, env=make_config(cfg.env, n_gates=cfg.experiments.multigate_gates)
-            )
-            predictor_path = prepare_gate_predictor(multi, run_dir, {"predictor": "mlp"})
+        n_gates = {c.env_overrides.get("n_gates", cfg.env.n_gates) for c in cells}
+        if n_gates != {cfg.env.n_gates}:  # the cells fly other gates: watch those (multigate)
+            (n,) = n_gates
+            other = dataclasses.replace(cfg, env=make_config(cfg.env, n_gates=n))
+            predictor_path = prepare_gate_predictor(other, run_dir, {"predictor": "mlp"})
         else:
             predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
     jobs = [

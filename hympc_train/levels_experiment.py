@@ -56,11 +56,12 @@ import numpy as np
 
 from hympc_env.levels import LEVELS, Level, get_level
 from hympc_train.collect import prepare_gate_predictor
-from hympc_train.config import POLICY_NAMES, ConfigError, TrainConfig
+from hympc_train.config import ConfigError, TrainConfig
 from hympc_train.evaluate import episode_job, evaluation_seeds
 from hympc_train.parallel import EpisodeJob, run_tasks
 from hympc_train.plots import plot_level_success, plot_paths
 from hympc_train.progress import progress_bar
+from hympc_train.registry import POLICIES
 from hympc_train.rollout import EpisodeResult, episode_seed
 from hympc_train.stats import bootstrap_mean_interval, wilson_interval
 
@@ -133,7 +134,9 @@ def load_artifacts(path: str | None) -> dict[str, dict[str, str]]:
 
 
 def _needs_artefact(method: str) -> bool:
-    return method != BEST_CONSTANT and (method not in POLICY_NAMES or method in ("hympc-nn", "constant"))
+    if method == BEST_CONSTANT:
+        return False
+    return method not in POLICIES.names(nameable=True) or POLICIES.get(method).needs is not None
 
 
 def flown_on(method: str, level: Level, artifacts: dict, gaussian_levels: list[Level] | None) -> bool:
@@ -168,9 +171,9 @@ def check_inputs(cfg: TrainConfig, methods: list[str] | None = None) -> None:
 
 def _job(cfg, method, predictor_path, artifacts, constant=None) -> EpisodeJob:
     artefact = artifacts.get(method)
-    if method == "hympc-nn":
-        return episode_job(cfg, "hympc-nn", predictor_path, checkpoint=artefact, record_trace=True)
-    if method in POLICY_NAMES:
+    if method in POLICIES.names(needs="checkpoint"):
+        return episode_job(cfg, method, predictor_path, checkpoint=artefact, record_trace=True)
+    if method in POLICIES.names(nameable=True):
         return episode_job(cfg, method, predictor_path, record_trace=True, constant=constant)
     return episode_job(cfg, "agent", predictor_path, record_trace=True, agent=artefact)
 
@@ -306,6 +309,14 @@ def run_levels(
     sessions_file.write_text(json.dumps(sessions, indent=2))
     files.append(sessions_file)
     return rows, files
+
+
+def run_levels_experiment(request) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Runner of ``eval --experiment levels`` (``registry.EXPERIMENTS``)."""
+    r = request
+    return run_levels(
+        r.cfg, r.run_dir, None, r.methods, r.episodes, r.workers, r.backend, r.address, r.resume
+    )
 
 
 def _fly(

@@ -5,17 +5,28 @@ MLPs in numpy with cached float32 weights (the precision they were trained in; n
 decision path). Inputs are standardised in float64 and then cast, as in training. One decision is
 needed every 20 ms; a single :meth:`NNPolicy.predict` takes well under 0.2 ms for the paper's
 2 x 256 networks (about 0.05-0.1 ms on a 2-core CI machine).
+
+The checkpoint format (:func:`make_checkpoint`, :func:`save_checkpoint`) is defined here, next to
+its reader, so that inference never imports the trainer.
 """
 
 from __future__ import annotations
 
+import io
 import math
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hympc_train.distill import CHECKPOINT_FORMAT, CHECKPOINT_VERSION, INPUT_KINDS, RELATIVE_DIM
+from hympc_train.config import INPUT_KINDS
+
+#: Checkpoint format written by :func:`make_checkpoint` and read by :meth:`NNPolicy.from_checkpoint`.
+CHECKPOINT_FORMAT = "hympc-nn-policy"
+CHECKPOINT_VERSION = 1
+#: Number of leading observation entries that form the paper's ``o_t`` (``inputs="relative"``).
+RELATIVE_DIM = 10
 
 _REQUIRED = (
     "lambda_net",
@@ -214,3 +225,49 @@ def _forward(layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.n
 def load(path: str | Path) -> NNPolicy:
     """Load a distilled policy checkpoint (see :meth:`NNPolicy.from_checkpoint`)."""
     return NNPolicy.from_checkpoint(path)
+
+
+def make_checkpoint(
+    lambda_net: dict[str, Any],
+    tp_net: dict[str, Any],
+    *,
+    arch: dict[str, Any],
+    input_mean: np.ndarray,
+    input_std: np.ndarray,
+    inputs: str,
+    obs_dim: int,
+    prediction_horizon_s: float,
+    metadata: dict[str, Any],
+) -> dict[str, Any]:
+    """The checkpoint dict: the two ``Sequential`` state dicts, ``arch`` (``in_dim``, ``hidden``,
+    ``layers``, ``activation``), the input normaliser (float64), the output scales (lambda as is,
+    t_p in units of ``prediction_horizon_s``) and, after these, the training record ``metadata``
+    (what :attr:`NNPolicy.metadata` reads back)."""
+    import torch
+
+    return {
+        "format": CHECKPOINT_FORMAT,
+        "format_version": CHECKPOINT_VERSION,
+        "lambda_net": lambda_net,
+        "tp_net": tp_net,
+        "arch": arch,
+        "input_mean": torch.from_numpy(np.array(input_mean, dtype=np.float64)),
+        "input_std": torch.from_numpy(np.array(input_std, dtype=np.float64)),
+        "output_scale": {"lambda": 1.0, "t_p": float(prediction_horizon_s)},
+        "inputs": inputs,
+        "obs_dim": int(obs_dim),
+        "prediction_horizon_s": float(prediction_horizon_s),
+        **metadata,
+    }
+
+
+def save_checkpoint(checkpoint: dict[str, Any], path: Path) -> None:
+    """``torch.save`` through memory (so the bytes do not depend on the file name), written atomically."""
+    import torch
+
+    buffer = io.BytesIO()
+    torch.save(checkpoint, buffer)
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(buffer.getvalue())
+    os.replace(tmp, path)

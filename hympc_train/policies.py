@@ -14,8 +14,9 @@
 
 A policy is built from a picklable :class:`PolicySpec` (so worker processes can rebuild it),
 says which env settings it needs (:attr:`Policy.env_overrides`), is reset with the episode's
-seed, and returns a decision for the current state of the unwrapped env. :data:`POLICIES`
-maps every name to its class; :meth:`Policy.from_spec` builds it.
+seed, and returns a decision for the current state of the unwrapped env.
+:data:`hympc_train.registry.POLICIES` maps every name to its class and says what it needs
+(a checkpoint, an agent); :func:`make_policy` checks that and builds it.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.config import POLICY_NAMES, SearchConfig
+from hympc_train.config import SearchConfig
 from hympc_train.gaussian_search import gaussian_search
+from hympc_train.registry import POLICIES, missing_requirement
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,11 @@ class PolicySpec:
     """Agent spec of the ``agent`` policy: ``model.zip``, ``module:callable`` or ``file.py:callable``."""
     constant: tuple[float, float] | None = None
     """``(lambda, t_p in s)`` of the ``constant`` policy."""
+
+    def provided(self) -> set[str]:
+        """What this spec gives a policy that needs something (``registry.PolicyEntry.needs``)."""
+        given = {"checkpoint": self.checkpoint, "agent": self.agent, "constant": self.constant}
+        return {k for k, v in given.items() if v is not None}
 
 
 class Policy:
@@ -96,8 +103,6 @@ class NetworkPolicy(Policy):
 
     @classmethod
     def from_spec(cls, spec: PolicySpec) -> Policy:
-        if spec.checkpoint is None:
-            raise ValueError("policy 'hympc-nn' needs a checkpoint (--policy PATH/policy.pt)")
         return cls(spec.checkpoint)
 
     def decide(self, core, obs):
@@ -205,8 +210,6 @@ class ConstantPolicy(Policy):
 
     @classmethod
     def from_spec(cls, spec: PolicySpec) -> Policy:
-        if spec.constant is None:
-            raise ValueError("policy 'constant' needs a decision (lambda, t_p) (eval.constant_decision)")
         return cls(*spec.constant)
 
     def decide(self, core, obs):
@@ -227,8 +230,6 @@ class AgentPolicy(Policy):
 
     @classmethod
     def from_spec(cls, spec: PolicySpec) -> Policy:
-        if spec.agent is None:
-            raise ValueError("policy 'agent' needs an agent spec (model.zip or module:callable)")
         return cls(spec.agent)
 
     def decide(self, core, obs):
@@ -239,31 +240,15 @@ class AgentPolicy(Policy):
         return float(lam), float(t_p), {}
 
 
-POLICIES: dict[str, type[Policy]] = {
-    "hympc-gaussian": GaussianSearchPolicy,
-    "hympc-nn": NetworkPolicy,
-    "high-mpc": HighMPCPolicy,
-    "manual-mpc": ManualMPCPolicy,
-    "standard-mpc": StandardMPCPolicy,
-    "privileged": PrivilegedPolicy,
-    "random": RandomPolicy,
-    "constant": ConstantPolicy,
-    "agent": AgentPolicy,
-}
-"""Every policy by name (``hympc_train.config.POLICY_NAMES`` lists the ones a config may name)."""
-
-
 def make_policy(spec: PolicySpec) -> Policy:
-    """Build the policy named in ``spec``."""
-    if spec.name not in POLICIES:
-        raise ValueError(
-            f"unknown policy {spec.name!r}; choose one of {', '.join(POLICY_NAMES)} or a checkpoint"
-        )
-    return POLICIES[spec.name].from_spec(spec)
+    """Build the policy named in ``spec`` (``ValueError`` naming what is unknown or missing)."""
+    entry = POLICIES.get(spec.name)
+    problem = missing_requirement(spec.name, spec.provided())
+    if problem is not None:
+        raise ValueError(problem)
+    return entry.load().from_spec(spec)
 
 
 def policy_env_overrides(name: str) -> dict[str, Any]:
     """Env settings the named policy needs (without building it)."""
-    if name not in POLICIES:
-        raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
-    return dict(POLICIES[name].env_overrides)
+    return dict(POLICIES.get(name).load().env_overrides)

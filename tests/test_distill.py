@@ -4,13 +4,16 @@ on synthetic data where lambda and t_p are smooth known functions of o_t."""
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from hympc_train.distill import DistillConfig, split_indices, train_policy_networks
+from hympc_env.config import ConfigError
+from hympc_train.config import DistillConfig, load_config
+from hympc_train.distill import split_indices, train_policy_networks
 from hympc_train.nn_policy import NNPolicy, load
 
 T_P = 1.0
@@ -67,15 +70,22 @@ def test_training_fits_smooth_targets(data, trained):
     assert trained.split == "episode"
     assert trained.n_train + trained.n_val == len(data["lam"])
     assert trained.n_val == 8 * 50  # 20 % of 40 episodes
-    assert trained.best_val_loss_lambda < 0.1 * var_lam
-    assert trained.best_val_loss_tp < 0.1 * var_tp
+    assert trained.losses["lambda"]["best_val"] < 0.1 * var_lam
+    assert trained.losses["tp"]["best_val"] < 0.1 * var_tp
     rows = read_metrics(trained.metrics_path)
     assert float(rows[-1]["val_loss_lambda"]) < 0.5 * float(rows[0]["val_loss_lambda"])
     assert float(rows[-1]["val_loss_tp"]) < 0.5 * float(rows[0]["val_loss_tp"])
     # the kept weights are those of the best validation epoch
     best = rows[trained.best_epoch_lambda - 1]
-    assert float(best["val_loss_lambda"]) == pytest.approx(trained.best_val_loss_lambda)
-    assert min(float(r["val_loss_lambda"]) for r in rows) == pytest.approx(trained.best_val_loss_lambda)
+    best_val = trained.losses["lambda"]["best_val"]
+    assert float(best["val_loss_lambda"]) == pytest.approx(best_val)
+    assert min(float(r["val_loss_lambda"]) for r in rows) == pytest.approx(best_val)
+    assert float(rows[-1]["val_loss_tp"]) == pytest.approx(trained.losses["tp"]["final_val"])
+    # the result's losses are the checkpoint's, and the result is JSON-friendly
+    assert load(trained.checkpoint_path).metadata["losses"] == trained.losses
+    summary = json.loads(json.dumps(trained.to_dict()))
+    assert summary["checkpoint_path"] == str(trained.checkpoint_path)
+    assert summary["losses"] == trained.losses
 
 
 def test_metrics_csv_and_plot(trained):
@@ -193,8 +203,8 @@ def test_bad_data_errors_name_the_problem(data, tmp_path):
         run(data, prediction_horizon_s=0.5)  # t_p up to 0.8 s does not fit a 0.5 s horizon
     with pytest.raises(ValueError, match="inputs"):
         DistillConfig(inputs="absolute")
-    with pytest.raises(ValueError, match="bogus"):
-        DistillConfig.from_dict({"hidden": 8, "bogus": 1})
+    with pytest.raises(ConfigError, match="bogus"):
+        load_config(None, ["distill.bogus=1"])
 
 
 def test_checkpoint_errors_name_the_path(tmp_path):
@@ -216,7 +226,7 @@ def test_full_inputs_and_no_validation(data, tmp_path):
     result = train_policy_networks(
         data, cfg, seed=1, out_dir=tmp_path, prediction_horizon_s=2.0, progress=False
     )
-    assert result.split == "none" and result.n_val == 0 and np.isnan(result.best_val_loss_lambda)
+    assert result.split == "none" and result.n_val == 0 and np.isnan(result.losses["lambda"]["best_val"])
     policy = load(result.checkpoint_path)
     assert policy.inputs == "full" and policy.in_dim == 20 and policy.prediction_horizon_s == 2.0
     with pytest.raises(ValueError, match="entries"):

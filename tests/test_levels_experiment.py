@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from hympc_env import LEVELS, ConfigError
 from hympc_train.cli import app
-from hympc_train.config import PAPER_POLICY_NAMES, POLICY_NAMES, load_config
+from hympc_train.config import load_config
 from hympc_train.levels_experiment import (
     BEST_CONSTANT,
     CONSTANT_GRID,
@@ -25,7 +25,7 @@ from hympc_train.levels_experiment import (
     target_checks,
     training_seeds,
 )
-from hympc_train.policies import POLICIES, PolicySpec, make_policy
+from hympc_train.policies import PolicySpec, make_policy
 from hympc_train.stats import bootstrap_mean_interval, wilson_interval
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,12 +59,6 @@ def test_bootstrap_interval_is_deterministic_and_covers_the_mean():
 
 
 # --- policies and configs ----------------------------------------------------------------------------
-
-
-def test_policy_registry_matches_the_config_names():
-    assert set(POLICIES) - {"agent"} == set(POLICY_NAMES)
-    assert set(PAPER_POLICY_NAMES) <= set(POLICY_NAMES)
-    assert POLICIES["privileged"].env_overrides == {"predictor": "oracle", "privileged": True}
 
 
 def test_constant_and_random_policies():

@@ -1,0 +1,226 @@
+"""Registries: name -> record of every policy, SB3 algorithm and experiment.
+
+The CLI's choices and help, the config's validation and the dispatch in
+:mod:`hympc_train.policies`, :mod:`hympc_train.bench` and :mod:`hympc_train.experiments`
+read these tables and nothing else. An entry names its implementation as ``"module:attr"``
+(imported when first used, so this module and a config import neither torch nor the trainer)
+or as the object itself.
+
+Adding one is one entry here, or one call from any file of your own (then it exists in the
+processes that import that file; the local worker pool spawns fresh processes, so fly such a
+policy with one worker or import your file from a module the workers import):
+
+    from hympc_train.policies import Policy
+    from hympc_train.registry import POLICIES, PolicyEntry
+
+    class AlwaysPass(Policy):
+        name = "always-pass"
+        def decide(self, core, obs):
+            return 0.0, 0.5, {}
+
+    POLICIES.add(PolicyEntry("always-pass", "lambda 0, t_p 0.5 s", AlwaysPass))
+
+``tests/test_registry.py`` does exactly this and flies the new policy through ``hympc-train eval``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+
+def resolve(target: Any) -> Any:
+    """The object named by ``"module:attr"`` (imported now), or ``target`` itself."""
+    if not isinstance(target, str):
+        return target
+    module, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+@dataclass(frozen=True)
+class PolicyEntry:
+    """A high-level policy (:class:`hympc_train.policies.Policy` subclass)."""
+
+    name: str
+    summary: str
+    target: Any
+    """The class, or ``"module:Class"``."""
+    needs: str | None = None
+    """What it cannot be built without: ``"checkpoint"`` (``--checkpoint``), ``"agent"``
+    (``--agent``) or ``"constant"`` (``eval.constant_decision``, always set)."""
+    paper: bool = False
+    """One of the paper's five policies (SPEC section 7; the ``policies`` table)."""
+    nameable: bool = True
+    """A config or ``--policy`` may name it (the ``agent`` policy is made by ``--agent``)."""
+
+    def load(self) -> type:
+        return resolve(self.target)
+
+
+@dataclass(frozen=True)
+class AlgoEntry:
+    """A Stable-Baselines3 algorithm that ``hympc-train bench`` can train."""
+
+    name: str
+    summary: str
+    target: str
+    """``"stable_baselines3:PPO"``-style class path."""
+    on_policy: bool
+    """On-policy (rollouts of ``bench.ppo_n_steps``) or off-policy (replay buffer) settings."""
+
+    def load(self) -> type:
+        return resolve(self.target)
+
+
+@dataclass(frozen=True)
+class ExperimentEntry:
+    """An experiment of ``hympc-train eval --experiment NAME``."""
+
+    name: str
+    summary: str
+    target: Any
+    """Runner ``f(request: ExperimentRequest) -> (rows, files)`` (``hympc_train.experiments``),
+    or ``"module:function"``."""
+    methods_key: str | None = None
+    """The ``experiments`` config field listing its methods (None: it flies no policy)."""
+    resumable: bool = False
+    """``eval --resume RUN_DIR`` continues it."""
+
+    def load(self) -> Any:
+        return resolve(self.target)
+
+
+E = TypeVar("E", PolicyEntry, AlgoEntry, ExperimentEntry)
+
+
+class Registry(Generic[E]):
+    """Entries by name, in the order they were added."""
+
+    def __init__(self, kind: str, entries: tuple[E, ...] = ()) -> None:
+        self.kind = kind
+        self._entries: dict[str, E] = {}
+        for entry in entries:
+            self.add(entry)
+
+    def add(self, entry: E) -> E:
+        """Register ``entry``; a name that is already taken is an error."""
+        if entry.name in self._entries:
+            raise ValueError(f"{self.kind} {entry.name!r} is already registered")
+        self._entries[entry.name] = entry
+        return entry
+
+    def remove(self, name: str) -> None:
+        """Unregister ``name`` (tests)."""
+        del self._entries[name]
+
+    def get(self, name: str) -> E:
+        """The entry ``name``, or a ``ValueError`` that lists the choices."""
+        try:
+            return self._entries[name]
+        except KeyError:
+            raise ValueError(f"unknown {self.kind} {name!r}; choose one of {self.choices()}") from None
+
+    def names(self, **where: Any) -> tuple[str, ...]:
+        """Names of the entries whose fields equal ``where`` (e.g. ``paper=True``)."""
+        return tuple(
+            e.name for e in self._entries.values() if all(getattr(e, k) == v for k, v in where.items())
+        )
+
+    def choices(self, **where: Any) -> str:
+        """``"a, b, c"``: the names for help texts and errors."""
+        return ", ".join(self.names(**where))
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._entries
+
+    def __iter__(self) -> Iterator[E]:
+        return iter(list(self._entries.values()))
+
+
+_P = "hympc_train.policies:"
+POLICIES: Registry[PolicyEntry] = Registry(
+    "policy",
+    (
+        PolicyEntry(
+            "hympc-gaussian", "Algorithm 1 online at every step", _P + "GaussianSearchPolicy", paper=True
+        ),
+        PolicyEntry(
+            "hympc-nn", "the distilled networks MLP_theta, MLP_rho", _P + "NetworkPolicy", "checkpoint", True
+        ),
+        PolicyEntry("high-mpc", "lambda 0, best t_p, oracle gate model", _P + "HighMPCPolicy", paper=True),
+        PolicyEntry(
+            "manual-mpc", "lambda by distance (paper eq. 21), best t_p", _P + "ManualMPCPolicy", paper=True
+        ),
+        PolicyEntry(
+            "standard-mpc", "track the predicted gate, no decision", _P + "StandardMPCPolicy", paper=True
+        ),
+        PolicyEntry(
+            "privileged", "high-mpc told the gate, wind and thrust (SPEC 10)", _P + "PrivilegedPolicy"
+        ),
+        PolicyEntry("random", "a uniform random action at every step", _P + "RandomPolicy"),
+        PolicyEntry("constant", "eval.constant_decision at every step", _P + "ConstantPolicy", "constant"),
+        PolicyEntry("agent", "an outside agent (--agent)", _P + "AgentPolicy", "agent", nameable=False),
+    ),
+)
+"""Every policy. ``POLICIES.names(nameable=True)`` are the ones a config or ``--policy`` may name."""
+
+ALGOS: Registry[AlgoEntry] = Registry(
+    "SB3 algorithm",
+    (
+        AlgoEntry("ppo", "PPO (on-policy)", "stable_baselines3:PPO", on_policy=True),
+        AlgoEntry("sac", "SAC (off-policy)", "stable_baselines3:SAC", on_policy=False),
+        AlgoEntry("td3", "TD3 (off-policy)", "stable_baselines3:TD3", on_policy=False),
+    ),
+)
+"""The SB3 algorithms of ``hympc-train bench --agent NAME``."""
+
+_X = "hympc_train.experiments:"
+EXPERIMENTS: Registry[ExperimentEntry] = Registry(
+    "experiment",
+    (
+        ExperimentEntry(
+            "policies", "every policy on one gate (the paper's table)", _X + "flight", "policies_methods"
+        ),
+        ExperimentEntry("distance", "initial distances 1-6 m", _X + "flight", "distance_methods"),
+        ExperimentEntry("thrust", "maximum thrust scaled by 0.6-1.0", _X + "flight", "thrust_methods"),
+        ExperimentEntry("multigate", "three gates in a row", _X + "flight", "multigate_methods"),
+        ExperimentEntry("predictor", "gate-prediction RMSE of the predictors", _X + "predictor"),
+        ExperimentEntry(
+            "levels",
+            "every level x method, 95 % intervals (SPEC 10)",
+            "hympc_train.levels_experiment:run_levels_experiment",
+            "levels_methods",
+            resumable=True,
+        ),
+    ),
+)
+"""The experiments of ``hympc-train eval --experiment NAME``."""
+
+
+def missing_requirement(policy: str, provided: set[str]) -> str | None:
+    """Why ``policy`` cannot fly with what is ``provided`` (``{"checkpoint", "agent", ...}``),
+    or None. The one place that knows e.g. that hympc-nn needs a checkpoint."""
+    entry = POLICIES.get(policy)
+    if entry.needs is None or entry.needs in provided:
+        return None
+    how = {
+        "checkpoint": "--checkpoint PATH/policy.pt (from hympc-train distill)",
+        "agent": "--agent model.zip|module:callable",
+        "constant": "eval.constant_decision",
+    }.get(entry.needs, entry.needs)
+    return f"policy {policy!r} needs {how}"
+
+
+__all__ = [
+    "ALGOS",
+    "EXPERIMENTS",
+    "POLICIES",
+    "AlgoEntry",
+    "ExperimentEntry",
+    "PolicyEntry",
+    "Registry",
+    "missing_requirement",
+    "resolve",
+]
