@@ -1,4 +1,5 @@
-"""hympc_env: the swinging-gate environments of hyMPC, with a CasADi MPC in the loop.
+"""hympc_env: the swinging-gate environments of hyMPC, with an MPC in the loop (a compiled
+iLQR by default; CasADi with fatrop or IPOPT as the reference, ``mpc_solver``).
 
 Importing the package registers ``SwingingGate-v0`` (one gate) and ``SwingingGates-v0``
 (three gates), level 0, and the ids of the levels 1-4 of SPEC section 10

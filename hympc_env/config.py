@@ -13,7 +13,6 @@ import numbers
 import types
 import typing
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -481,31 +480,6 @@ def _type_ok(value: Any, hint: Any) -> bool:
     return isinstance(value, hint)
 
 
-def load_env_config(path: str | Path, section: str = "env") -> EnvConfig:
-    """Read the ``section`` mapping of a YAML file into an :class:`EnvConfig`.
-
-    Errors name the file and the key: ``configs/x.yaml: env.thrust_factr: unknown key``.
-    """
-    import yaml
-
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"config file not found: {path}")
-    data = yaml.safe_load(path.read_text()) or {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: the top level must be a mapping")
-    values = data.get(section, {}) or {}
-    if not isinstance(values, dict):
-        raise ConfigError(f"{path}: {section!r} must be a mapping")
-    for key in values:
-        if key not in _FIELDS:
-            raise ConfigError(f"{path}: {section}.{key}: unknown key (see hympc_env.EnvConfig)")
-    try:
-        return make_config(**values)
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {section}: {exc}") from None
-
-
 def config_fields() -> dict[str, dataclasses.Field]:
     """The fields of :class:`EnvConfig` by name (for docs and the trainer's config loader)."""
     return dict(_FIELDS)
@@ -517,6 +491,5 @@ __all__ = [
     "check_type",
     "coerce_value",
     "config_fields",
-    "load_env_config",
     "make_config",
 ]

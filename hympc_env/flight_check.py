@@ -64,32 +64,33 @@ def fly_best_passing_time(
     )
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m hympc_env", description=__doc__.split("\n")[0])
-    parser.add_argument("--episodes", type=int, default=1, help="number of seeded episodes")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
-    parser.add_argument("--predictor", default="oracle", choices=["oracle", "mlp", "constant_velocity"])
-    parser.add_argument("--env-id", default="SwingingGate-v0")
-    parser.add_argument(
-        "--mpc-solver", default=None, choices=["ilqr", "fatrop", "ipopt"], help="default: ilqr"
-    )
-    parser.add_argument("--lam", type=float, default=0.0, help="lambda (0 = pure passing)")
-    parser.add_argument(
-        "--grid-step", type=float, default=None, help="t_p grid step in s (default: dt = 0.02)"
-    )
-    parser.add_argument("--min-success", type=int, default=None, help="exit 1 if fewer episodes succeed")
-    args = parser.parse_args(argv)
+PREDICTORS = ("oracle", "mlp", "constant_velocity")
+SOLVERS = ("ilqr", "fatrop", "ipopt")
 
+
+def run_flight_check(
+    episodes: int = 1,
+    seed: int = 0,
+    predictor: str = "oracle",
+    env_id: str = "SwingingGate-v0",
+    mpc_solver: str | None = None,
+    lam: float = 0.0,
+    grid_step: float | None = None,
+    min_success: int | None = None,
+) -> int:
+    """Fly ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...), print one line
+    each and a summary; return the exit code: 1 if fewer than ``min_success`` passed, else 0.
+    ``python -m hympc_env`` and ``hympc-train fly`` both call this."""
     import hympc_env  # noqa: F401  (registers the envs)
 
-    env_kwargs: dict[str, Any] = {"predictor": args.predictor}
-    if args.mpc_solver is not None:
-        env_kwargs["mpc_solver"] = args.mpc_solver
-    env = gym.make(args.env_id, **env_kwargs)
+    env_kwargs: dict[str, Any] = {"predictor": predictor}
+    if mpc_solver is not None:
+        env_kwargs["mpc_solver"] = mpc_solver
+    env = gym.make(env_id, **env_kwargs)
     results = []
     print(f"{'seed':>4} {'error_m':>8} {'time_s':>7} {'success':>7} {'steps':>5} {'wall_s':>6}")
-    for k in range(args.episodes):
-        res = fly_best_passing_time(env, args.seed + k, lam=args.lam, grid_step_s=args.grid_step)
+    for k in range(episodes):
+        res = fly_best_passing_time(env, seed + k, lam=lam, grid_step_s=grid_step)
         results.append(res)
         errors = " ".join(f"{e:.3f}" for e in res.gate_errors_m)
         times = " ".join(f"{t:.2f}" for t in res.gate_times_s)
@@ -105,6 +106,20 @@ def main(argv: list[str] | None = None) -> int:
         + ", ".join(f"{e:.3f}" for e in all_errors)
         + f"; mean {np.mean(all_errors):.3f} m"
     )
-    if args.min_success is not None and n_ok < args.min_success:
-        return 1
-    return 0
+    return 1 if min_success is not None and n_ok < min_success else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hympc_env [options]``: the options of :func:`run_flight_check`."""
+    parser = argparse.ArgumentParser(prog="python -m hympc_env", description=__doc__.split("\n")[0])
+    parser.add_argument("--episodes", type=int, default=1, help="number of seeded episodes")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--predictor", default="oracle", choices=PREDICTORS)
+    parser.add_argument("--env-id", default="SwingingGate-v0")
+    parser.add_argument("--mpc-solver", default=None, choices=SOLVERS, help="default: ilqr")
+    parser.add_argument("--lam", type=float, default=0.0, help="lambda (0 = pure passing)")
+    parser.add_argument(
+        "--grid-step", type=float, default=None, help="t_p grid step in s (default: dt = 0.02)"
+    )
+    parser.add_argument("--min-success", type=int, default=None, help="exit 1 if fewer episodes succeed")
+    return run_flight_check(**vars(parser.parse_args(argv)))

@@ -135,7 +135,7 @@ class MPCSolver:
                 "print_time": False,
                 "expand": True,
                 "structure_detection": "auto",
-                "equality": [True] * self.n_eq_estimate(),
+                "equality": [True] * (STATE_DIM * (self.horizon + 1)),  # dynamics + x0
                 "fatrop": fatrop,
                 "debug": False,
             }
@@ -149,9 +149,6 @@ class MPCSolver:
             ipopt.update(overrides)
             return {"print_time": False, "expand": True, "ipopt": ipopt}
         raise ValueError(f"unknown MPC solver {self.kind!r}; choose 'fatrop' or 'ipopt'")
-
-    def n_eq_estimate(self) -> int:
-        return STATE_DIM * (self.horizon + 1)
 
     # ------------------------------------------------------------------------------------------
     def pack(self, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:

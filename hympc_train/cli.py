@@ -434,20 +434,21 @@ def _run_experiment(
 def fly(
     episodes: int = typer.Option(1, help="Number of seeded episodes."),
     seed: int = typer.Option(0, help="Seed of the first episode."),
-    predictor: str = typer.Option("oracle", help="Gate predictor: oracle, mlp, constant_velocity."),
+    predictor: str = typer.Option("oracle", help="Gate predictor: oracle, mlp or constant_velocity."),
     env_id: str = typer.Option("SwingingGate-v0", help="Environment id."),
-    grid_step: float = typer.Option(0.02, help="t_p grid step (s)."),
+    mpc_solver: str | None = typer.Option(None, help="MPC solver: ilqr (default), fatrop or ipopt."),
+    lam: float = typer.Option(0.0, help="lambda (0 = pure passing)."),
+    grid_step: float | None = typer.Option(None, help="t_p grid step in s (default: dt = 0.02)."),
+    min_success: int | None = typer.Option(None, help="Exit 1 if fewer episodes succeed."),
 ) -> None:
-    """Fly with lambda = 0 and the best t_p of the planning API; print traversal errors."""
-    from hympc_env.flight_check import main
+    """Fly with lambda and the best t_p of the planning API; print traversal errors (the
+    flight check of ``python -m hympc_env``, same options)."""
+    from hympc_env.flight_check import PREDICTORS, SOLVERS, run_flight_check
 
-    code = main(
-        [
-            f"--episodes={episodes}",
-            f"--seed={seed}",
-            f"--predictor={predictor}",
-            f"--env-id={env_id}",
-            f"--grid-step={grid_step}",
-        ]
+    if predictor not in PREDICTORS:
+        _fail(f"--predictor {predictor!r}: choose one of {', '.join(PREDICTORS)}")
+    if mpc_solver is not None and mpc_solver not in SOLVERS:
+        _fail(f"--mpc-solver {mpc_solver!r}: choose one of {', '.join(SOLVERS)}")
+    raise typer.Exit(
+        run_flight_check(episodes, seed, predictor, env_id, mpc_solver, lam, grid_step, min_success)
     )
-    raise typer.Exit(code)

@@ -25,6 +25,8 @@ from hympc_train.registry import POLICIES
 PAPER_POLICY_NAMES = POLICIES.names(paper=True)
 """The five policies of the paper (SPEC section 7)."""
 PREDICTOR_NAMES = ("mlp", "oracle", "constant_velocity")
+TP_GRID_STEP_S = 0.02
+"""Default spacing of the t_p candidates 0, step, ..., T_p (s): one control step, 51 candidates."""
 INPUT_KINDS = ("relative", "full")
 """Inputs of the distilled networks (:class:`DistillConfig`.inputs)."""
 
@@ -39,8 +41,8 @@ class SearchConfig:
     """Initial standard deviation over lambda."""
     n_samples: int = 5
     """N: lambdas drawn per iteration (samples are clipped to [0, 1])."""
-    tp_grid_step_s: float = 0.02
-    """Spacing of the t_p candidates 0, step, ..., T_p (s); 0.02 gives 51 candidates."""
+    tp_grid_step_s: float = TP_GRID_STEP_S
+    """Spacing of the t_p candidates 0, step, ..., T_p (s)."""
     zeta: float = 3.0
     """Inverse temperature of the soft-max weights w_i = exp(zeta (R_i - max R))."""
     sigma_min: float = 0.01
@@ -113,7 +115,7 @@ class EvalConfig:
     """E: episodes per policy."""
     seed: int = 100_000
     """Seed of the evaluation episodes (kept apart from the search's)."""
-    tp_grid_step_s: float = 0.02
+    tp_grid_step_s: float = TP_GRID_STEP_S
     """t_p grid of the grid-search baselines (high-mpc, manual-mpc, privileged)."""
     constant_decision: tuple[float, float] = (0.0, 0.6)
     """``(lambda, t_p in s)`` of the ``constant`` policy."""

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.config import SearchConfig
+from hympc_train.config import TP_GRID_STEP_S, SearchConfig
 from hympc_train.gaussian_search import gaussian_search
 from hympc_train.registry import POLICIES, missing_requirement
 
@@ -38,7 +38,7 @@ class PolicySpec:
     name: str
     search: SearchConfig = field(default_factory=SearchConfig)
     checkpoint: str | None = None
-    tp_grid_step_s: float = 0.02
+    tp_grid_step_s: float = TP_GRID_STEP_S
     agent: str | None = None
     """Agent spec of the ``agent`` policy: ``model.zip``, ``module:callable`` or ``file.py:callable``."""
     constant: tuple[float, float] | None = None

@@ -168,3 +168,16 @@ def test_resume_after_kill_gives_exact_budget(tmp_path):
     assert len(set(zip(data["episode"], data["t"], strict=True))) == 70
     assert first[0][1].read_bytes() == first_bytes  # the finished chunk was not recomputed
     assert sorted(set(data["episode"].tolist())) == [0, 1]
+
+
+def test_fly_is_the_flight_check_of_python_m_hympc_env(capsys):
+    from hympc_env.flight_check import main
+
+    args = ["--episodes", "1", "--seed", "3", "--min-success", "1"]
+    result = runner.invoke(app, ["fly", *args])
+    assert main(args) == result.exit_code == 0
+    strip_wall = lambda text: [line.rsplit(maxsplit=1)[0] for line in text.strip().splitlines()[:2]]  # noqa: E731
+    assert strip_wall(result.output) == strip_wall(capsys.readouterr().out)
+    assert "passed 1/1" in result.output
+    bad = runner.invoke(app, ["fly", "--predictor", "nope"])
+    assert bad.exit_code == 2 and "choose one of oracle" in bad.output

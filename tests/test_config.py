@@ -49,6 +49,21 @@ def test_defaults_match_spec():
     assert cfg.reward_failure_penalty == 99999.0
 
 
+def test_paper_yaml_is_the_defaults():
+    """configs/paper.yaml spells out the defaults (its header says so)."""
+    from pathlib import Path
+
+    import yaml
+
+    from hympc_train.config import TrainConfig, load_config
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
+    assert "env" in yaml.safe_load(path.read_text())
+    paper = load_config(path)
+    assert paper.env == EnvConfig()
+    assert dataclasses.replace(paper, run=TrainConfig().run) == TrainConfig()
+
+
 def test_gate_pivots_for_three_gates():
     cfg = make_config(n_gates=3)
     assert cfg.gate_pivots() == [(2.0, 0.0, 3.0), (6.0, 0.0, 3.0), (10.0, 0.0, 3.0)]
