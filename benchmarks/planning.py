@@ -116,7 +116,8 @@ def step_speed(predictor: str, seeds: int = 3) -> tuple[float, float]:
 
 
 def collection(budget: int, workers: int, predictor_file: Path, root: Path) -> float:
-    from hympc_train.collect import PREDICTOR_FILE, collect
+    from hympc_train.collect import collect
+    from hympc_train.env_setup import PREDICTOR_FILE
 
     cfg = load_config(Path(__file__).resolve().parents[1] / "configs" / "paper.yaml")
     cfg = dataclasses.replace(

@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.collect import env_id_for
 from hympc_train.config import TrainConfig
-from hympc_train.evaluate import evaluate, gate_predictor_path
+from hympc_train.env_setup import env_id_for, gate_predictor_path
+from hympc_train.evaluate import evaluate
 from hympc_train.registry import ALGOS
 
 

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.collect import env_id_for, prepare_gate_predictor
 from hympc_train.config import TrainConfig
+from hympc_train.env_setup import env_id_for, gate_predictor_path
 from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec, policy_env_overrides
 from hympc_train.progress import progress_bar
@@ -104,18 +104,6 @@ def episode_job(
     return EpisodeJob(
         env_id, env_kwargs, spec, record_trace=record_trace, reset_options=dict(reset_options or {})
     )
-
-
-def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str | None:
-    """The given pre-trained gate predictor (checked to exist), or one trained in ``run_dir``;
-    None for a cold predictor (it starts every episode untrained)."""
-    if cfg.env.cold_predictor:
-        return None
-    if gate_predictor is not None:
-        if not Path(gate_predictor).exists():
-            raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
-        return gate_predictor
-    return prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})
 
 
 def evaluation_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:

@@ -40,9 +40,9 @@ import gymnasium as gym
 import numpy as np
 
 from hympc_env.config import make_config
-from hympc_train.collect import prepare_gate_predictor
 from hympc_train.config import TrainConfig
-from hympc_train.evaluate import episode_job, evaluation_seeds, gate_predictor_path, summarize
+from hympc_train.env_setup import gate_predictor_path, prepare_gate_predictor
+from hympc_train.evaluate import episode_job, evaluation_seeds, summarize
 from hympc_train.parallel import check_backend, run_tasks
 from hympc_train.plots import plot_decisions, plot_paths, plot_prediction, plot_sweep, write_gif
 from hympc_train.policies import make_policy, policy_env_overrides

@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 
 from hympc_env.levels import LEVELS, Level, get_level
-from hympc_train.collect import prepare_gate_predictor
 from hympc_train.config import ConfigError, TrainConfig
+from hympc_train.env_setup import prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds
 from hympc_train.parallel import EpisodeJob, run_tasks
 from hympc_train.plots import plot_level_success, plot_paths

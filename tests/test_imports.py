@@ -36,3 +36,8 @@ def test_loading_a_config_imports_neither_torch_nor_the_trainer():
 def test_nn_policy_does_not_import_the_trainer():
     loaded = imported_after("import hympc_train.nn_policy")
     assert "hympc_train.distill" not in loaded and "hympc_train.collect" not in loaded
+
+
+def test_eval_bench_and_experiments_do_not_import_the_search():
+    code = "import hympc_train.evaluate, hympc_train.bench, hympc_train.experiments, hympc_train.levels_experiment"
+    assert "hympc_train.collect" not in imported_after(code)

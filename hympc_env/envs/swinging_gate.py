@@ -77,7 +77,8 @@ class SwingingGateEnv(gym.Env):
     A quadrotor starts at rest in front of a gate that swings like a pendulum in the y-z plane
     (SPEC sections 3-6; paper "Learning Hybrid Policies for MPC ..."). The drone is flown by an
     MPC (the compiled iLQR, or CasADi with ``mpc_solver``) that runs inside :meth:`step` at
-    50 Hz; the agent does not command motors but chooses the MPC's high-level decision: the weight ``lambda`` between *following* the gate's
+    50 Hz; the agent does not command motors but chooses the MPC's high-level decision: the
+    weight ``lambda`` between *following* the gate's
     current state (``lambda = 1``) and *passing* its predicted state at time ``t_p`` from now
     (``lambda = 0``). The gate's dynamics are unknown to the controller: a gate predictor
     (``predictor="mlp"`` learns them online; ``"oracle"`` knows them; ``"constant_velocity"``)

@@ -1,0 +1,61 @@
+"""Setting up the env a run flies: its registered id and its pre-trained gate predictor.
+
+``search``, ``eval``, ``bench`` and the experiments all start here, so that none of them
+imports another command's module for it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import gymnasium as gym
+
+from hympc_train.config import TrainConfig
+
+PREDICTOR_FILE = "gate_predictor.pt"
+
+
+def env_id_for(cfg: TrainConfig, n_gates: int | None = None) -> str:
+    """The registered id (``module:id`` form, for spawned workers) of ``cfg``: its level's,
+    or level 0's for ``n_gates`` gates (default ``cfg.env.n_gates``)."""
+    if cfg.level is not None:
+        from hympc_env.levels import get_level
+
+        return f"hympc_env:{get_level(cfg.level).env_id}"
+    n_gates = cfg.env.n_gates if n_gates is None else n_gates
+    return "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
+
+
+def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | None = None) -> str | None:
+    """Pre-train the mlp gate predictor by watching the gate (once per run folder).
+
+    Returns the checkpoint path every episode loads, or None for other predictors and for a
+    cold predictor (which starts every episode untrained).
+    """
+    env_kwargs = {**dataclasses.asdict(cfg.env), **(overrides or {})}
+    if env_kwargs.get("predictor") != "mlp" or env_kwargs.get("cold_predictor"):
+        return None
+    path = run_dir / PREDICTOR_FILE
+    if cfg.env.n_gates > 1:
+        marker = run_dir / f"{path.stem}.g0{path.suffix}"
+    else:
+        marker = path
+    if not marker.exists():
+        env = gym.make(env_id_for(cfg), **{**env_kwargs, "predictor_path": None})
+        env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
+        env.unwrapped.save_predictor(str(path))
+        env.close()
+    return str(path)
+
+
+def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str | None:
+    """The given pre-trained gate predictor (checked to exist), or one trained in ``run_dir``;
+    None for a cold predictor (it starts every episode untrained)."""
+    if cfg.env.cold_predictor:
+        return None
+    if gate_predictor is not None:
+        if not Path(gate_predictor).exists():
+            raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
+        return gate_predictor
+    return prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})
