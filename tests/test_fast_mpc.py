@@ -11,9 +11,7 @@ import hympc_env  # noqa: F401
 from hympc_env import fast_mpc
 from hympc_env.config import EnvConfig
 from hympc_env.fast_mpc import ILQRSolver
-from hympc_env.mpc import MPCSolver
 from hympc_env.quadrotor import casadi_dynamics, hover_state
-from hympc_env.rewards import trajectory_reward
 
 G, DT = 9.81, 0.02
 
@@ -69,64 +67,4 @@ def test_non_finite_parameters_fail_cleanly():
     assert not sol.ok and "non-finite" in sol.status
 
 
-def _closed_loop_states(n_states: int, seed: int):
-    """States visited by the env flown with random decisions (oracle predictor, iLQR)."""
-    env = gym.make("SwingingGate-v0", predictor="oracle", mpc_solver="ilqr")
-    core = env.unwrapped
-    rng = np.random.default_rng(seed)
-    samples = []
-    episode = 0
-    while len(samples) < n_states:
-        env.reset(seed=seed + episode)
-        episode += 1
-        for step in range(60):
-            action = rng.uniform(-1, 1, size=2).astype(np.float32)
-            if step % 6 == 3:
-                lam = float(rng.choice([0.0, rng.uniform(0, 1)]))
-                samples.append(
-                    dict(
-                        x0=core.drone_state,
-                        lam=lam,
-                        terms=core.cost_terms(np.full(51, lam), core.passing_time_grid()),
-                        target=core.target_state(),
-                        guess=core._shifted_plan(),
-                        gate=core.gate_prediction()[: core.cfg.horizon_steps + 1],
-                    )
-                )
-            _, _, terminated, truncated, _ = env.step(action)
-            if terminated or truncated or len(samples) >= n_states:
-                break
-    return core, samples
-
-
-def test_agrees_with_casadi_reference_on_closed_loop_states():
-    """On 50 closed-loop states, both solvers pick (nearly) the same t_p for a lambda, with
-    the same first control and R(Gamma) (the issue's acceptance test)."""
-    core, samples = _closed_loop_states(50, seed=11)
-    cfg = core.cfg
-    fast = ILQRSolver(cfg)
-    reference = MPCSolver(cfg, "fatrop")
-    grid = core.passing_time_grid()
-    u_range = fast.u_high - fast.u_low
-    same_tp, control_ok, reward_close = 0, 0, 0
-    for s in samples:
-        terms = s["terms"]
-        args = (s["x0"], terms.reference, terms.weight, s["target"], terms.terminal_weight)
-        order = np.arange(grid.size)
-        sol_fast = fast.solve_many(*args, guess=s["guess"], order=order)
-        sol_ref = reference.solve_many(*args, guess=s["guess"], order=order)
-        rewards = []
-        for sols in (sol_fast, sol_ref):
-            states = np.stack([q.states for q in sols])
-            rewards.append(trajectory_reward(states, s["gate"], grid, cfg.dt_s, core.reward_params)[0])
-        best_fast, best_ref = int(np.argmax(rewards[0])), int(np.argmax(rewards[1]))
-        same_tp += abs(best_fast - best_ref) <= 1
-        u_fast = sol_fast[best_ref].inputs[0]
-        u_ref = sol_ref[best_ref].inputs[0]
-        control_ok += bool(np.all(np.abs(u_fast - u_ref) <= 0.02 * u_range))
-        r_fast, r_ref = rewards[0][best_ref], rewards[1][best_ref]
-        reward_close += abs(r_fast - r_ref) <= 0.05 * abs(r_ref) + 0.05
-    n = len(samples)
-    assert same_tp >= 0.95 * n, (same_tp, n)
-    assert control_ok >= 0.95 * n, (control_ok, n)
-    assert reward_close >= 0.95 * n, (reward_close, n)
+# The agreement with the CasADi reference on closed-loop states: tests/test_planner_agreement.py.

@@ -39,5 +39,6 @@ def test_nn_policy_does_not_import_the_trainer():
 
 
 def test_eval_bench_and_experiments_do_not_import_the_search():
-    code = "import hympc_train.evaluate, hympc_train.bench, hympc_train.experiments, hympc_train.levels_experiment"
+    code = "import hympc_train.evaluate, hympc_train.bench, hympc_train.experiments, "
+    code += "hympc_train.levels_experiment"
     assert "hympc_train.collect" not in imported_after(code)
