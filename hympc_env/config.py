@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -310,9 +311,15 @@ def coerce_value(hint: Any, value: Any) -> Any:
     return value
 
 
+_EXPONENT_FLOAT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
+"""``1e-5``: a float in YAML 1.2 and Python, a string to PyYAML (YAML 1.1 wants ``1.0e-5``)."""
+
+
 def _to_number(value: Any, as_float: bool) -> Any:
     if isinstance(value, bool | np.bool_):
         return value
+    if as_float and isinstance(value, str) and _EXPONENT_FLOAT.fullmatch(value.strip()):
+        return float(value)
     if as_float and isinstance(value, numbers.Real):
         return float(value)
     if isinstance(value, numbers.Integral):

@@ -94,8 +94,12 @@ def test_eval_baselines(policy, tmp_path):
     assert result.exit_code == 0, result.output
     summary = json.loads((_run_dir(result.output) / f"eval_summary_{policy}.json").read_text())
     assert summary["episodes"] == 1 and summary["policy"] == policy
-    errors = summary["per_gate"][0]
-    assert errors["success_rate"] in (0.0, 1.0)
+    # seeded expected values on the smoke config (episode 0): a change that moves them is a
+    # change of behaviour, to be explained and the values updated
+    expected = {"high-mpc": (0.2034, 1.2336), "standard-mpc": (0.0948, 1.3538)}[policy]
+    gate = summary["per_gate"][0]
+    assert gate["success_rate"] == 1.0
+    assert (gate["error_mean_m"], gate["time_mean_s"]) == pytest.approx(expected, abs=1e-3)
 
 
 def test_config_errors_name_the_key(tmp_path):

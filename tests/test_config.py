@@ -194,10 +194,21 @@ def test_direct_construction_is_validated_too():
         EnvConfig(predictor="nn")  # type: ignore[arg-type]
 
 
-def test_config_fields_lists_every_field():
-    fields = config_fields()
-    assert set(fields) == {f.name for f in dataclasses.fields(EnvConfig)}
-    assert "thrust_factor" in fields and "predictor" in fields
+def test_every_env_field_is_a_config_key_and_a_gym_keyword():
+    """Each field, given its default as ``--set env.<field>=...`` (YAML), loads to the default
+    config, and ``gym.make`` takes it as a keyword."""
+    import json
+
+    import gymnasium as gym
+
+    from hympc_train.config import load_config
+
+    default = EnvConfig()
+    for name in config_fields():
+        value = getattr(default, name)
+        assert load_config(None, [f"env.{name}={json.dumps(value)}"]).env == default, name
+    env = gym.make("SwingingGate-v0", **{n: getattr(default, n) for n in config_fields()})
+    assert env.unwrapped.cfg == default
 
 
 @pytest.mark.parametrize("threads", [0, -2])
@@ -211,3 +222,12 @@ def test_torch_threads_accepts_none_and_positive():
     assert make_config(torch_threads=2).torch_threads == 2
     with pytest.raises(ConfigError, match="torch_threads"):
         make_config(torch_threads=1.5)
+
+
+def test_exponent_floats_that_pyyaml_reads_as_strings_are_floats():
+    from hympc_train.config import load_config
+
+    assert load_config(None, ["env.mpc_tol=1e-5"]).env.mpc_tol == 1e-5
+    assert make_config(mpc_tol="2.5E-4").mpc_tol == 2.5e-4
+    with pytest.raises(ConfigError, match="mpc_tol"):
+        make_config(mpc_tol="tiny")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import warnings
 
 import gymnasium as gym
@@ -77,12 +76,12 @@ def test_async_vector_env_with_spawn():
     assert obs.shape == (2, 20) and rewards.shape == (2,)
     assert np.all(np.isfinite(obs))
     assert "mpc_ok" in infos
+    assert [type(p).__name__ for p in envs.processes] == ["SpawnProcess"] * 2
     envs.close()
     # The same seeds in this process give the same observations as the spawned workers.
     local = gym.make("SwingingGate-v0", predictor="oracle")
     trace, _ = _rollout(local, 3, 3)
     np.testing.assert_allclose(trace[-1], obs[0], rtol=1e-5, atol=1e-5)
-    assert mp.get_start_method(allow_none=True) in (None, "fork", "spawn", "forkserver")
 
 
 @pytest.mark.parametrize("predictor", ["mlp", "oracle", "constant_velocity"])
