@@ -1,7 +1,8 @@
 """Typed configuration of ``hympc-train``: one YAML file, validated on load.
 
 A file has the top-level keys ``seed``, ``level`` (a level of SPEC section 10: its number or
-registered id; the ``env`` section then starts from that level's preset), ``env`` (fields of
+registered id; the ``env`` section then starts from that level's preset), ``env_id`` (another
+env with the planning API, :attr:`TrainConfig.env_id`), ``env`` (fields of
 :class:`hympc_env.EnvConfig`), ``search``, ``distill``, ``eval``, ``experiments``, ``bench``
 and ``run``; every key is optional and defaults to the SPEC's numbers (level 0).
 ``--set key.sub=value`` overrides (values parsed as YAML) apply after the file. An unknown
@@ -284,6 +285,10 @@ class TrainConfig:
     """Registered id of the level flown (``hympc_env.levels``), or None for level 0 (the id
     then follows ``env.n_gates``). ``env`` holds the level's preset with the file's changes."""
     env: EnvConfig = field(default_factory=EnvConfig)
+    env_id: str | None = None
+    """Registered id to fly instead (``"module:Id"`` for spawned workers): any env with the
+    planning API of ``SwingingGateEnv`` that takes the ``env`` fields as keywords (the tests fly
+    a stub, ``tests/stub_env.py``). None: the level's id, or level 0's."""
     search: SearchConfig = field(default_factory=SearchConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
@@ -367,11 +372,15 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
             if not isinstance(node, dict):
                 raise ConfigError(f"--set {text!r}: {part!r} is not a section")
         node[parts[-1]] = value
-    unknown = sorted(set(data) - set(_SECTIONS) - {"seed", "level"})
+    unknown = sorted(set(data) - set(_SECTIONS) - {"seed", "level", "env_id"})
     if unknown:
         raise ConfigError(
-            f"{where}: unknown top-level key(s) {unknown}; valid: seed, level, {', '.join(_SECTIONS)}"
+            f"{where}: unknown top-level key(s) {unknown}; valid: seed, level, env_id, "
+            f"{', '.join(_SECTIONS)}"
         )
+    env_id = data.get("env_id")
+    if env_id is not None and not isinstance(env_id, str):
+        raise ConfigError(f"{where}: key 'env_id' must be a registered env id, got {env_id!r}")
     seed = data.get("seed", 0)
     if not check_type(seed, int):
         raise ConfigError(f"{where}: key 'seed' must be an integer, got {seed!r}")
@@ -392,7 +401,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
             values = {**level.env_kwargs, **values}
         sections[name] = _build_section(cls, values, f"{where}: {name}")
     level_id = None if level is None or level.number == 0 else level.env_id
-    return TrainConfig(seed=seed, level=level_id, **sections)
+    return TrainConfig(seed=seed, level=level_id, env_id=env_id, **sections)
 
 
 def save_config(cfg: TrainConfig, path: str | Path) -> None:

@@ -18,7 +18,9 @@ PREDICTOR_FILE = "gate_predictor.pt"
 
 def env_id_for(cfg: TrainConfig, n_gates: int | None = None) -> str:
     """The registered id (``module:id`` form, for spawned workers) of ``cfg``: its level's,
-    or level 0's for ``n_gates`` gates (default ``cfg.env.n_gates``)."""
+    or level 0's for ``n_gates`` gates (default ``cfg.env.n_gates``); ``cfg.env_id`` if set."""
+    if cfg.env_id is not None:
+        return cfg.env_id
     if cfg.level is not None:
         from hympc_env.levels import get_level
 

@@ -1,4 +1,6 @@
-"""Shared fixtures: one smoke search run and one distilled smoke checkpoint per test session."""
+"""Shared fixtures: one smoke search run and one distilled smoke checkpoint per test session,
+both on the stub env (``stub_env.py``: the real env's planning API in a world that steps in
+microseconds; the tests of the env itself and a few end-to-end ones fly the real env)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,8 @@ from hympc_train.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
+STUB = ["--set", "env_id=stub_env:StubGate-v0"]
+"""``--set`` arguments that fly the stub env instead of the real one."""
 
 
 def run_dir_of(output: str) -> Path:
@@ -25,7 +29,7 @@ def run_dir_of(output: str) -> Path:
 def search_run(tmp_path_factory) -> Path:
     """``hympc-train search`` on the smoke config (dataset and gate_predictor.pt)."""
     root = tmp_path_factory.mktemp("runs")
-    result = CliRunner().invoke(app, ["search", "--config", str(SMOKE), "--set", f"run.root={root}"])
+    result = CliRunner().invoke(app, ["search", "--config", str(SMOKE), "--set", f"run.root={root}", *STUB])
     assert result.exit_code == 0, result.output
     return run_dir_of(result.output)
 

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from conftest import SMOKE, run_dir_of
+from conftest import SMOKE, STUB, run_dir_of
 from typer.testing import CliRunner
 
 from hympc_train.bench import learning_curve
@@ -18,7 +18,8 @@ HERE = Path(__file__).resolve().parent
 
 
 def _invoke(*args: str):
-    return runner.invoke(app, [*args, "--config", str(SMOKE)])
+    """A command on the smoke config and the stub env (SB3 learns on it in seconds)."""
+    return runner.invoke(app, [*args, "--config", str(SMOKE), *STUB])
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,7 @@ def ppo_run(tmp_path_factory, search_run) -> Path:
 def test_bench_ppo_trains_on_subprocess_envs_and_evaluates(ppo_run):
     agent = json.loads((ppo_run / "agent.json").read_text())
     assert agent["algo"] == "ppo" and agent["n_envs"] == 2 and agent["timesteps"] >= 256
-    assert agent["env_id"] == "hympc_env:SwingingGate-v0"
+    assert agent["env_id"] == STUB[1].split("=", 1)[1]
     monitors = sorted((ppo_run / "monitor").glob("*.monitor.csv"))
     assert len(monitors) == 2  # one Monitor per subprocess env
     assert (ppo_run / "model.zip").is_file() and (ppo_run / "learning_curve.png").stat().st_size > 0

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SMOKE
+from conftest import SMOKE, STUB
 from conftest import run_dir_of as _run_dir
 from typer.testing import CliRunner
 
@@ -41,7 +41,7 @@ def test_search_writes_exact_budget_with_metadata(search_run):
 def test_distill_then_eval_with_the_checkpoint(search_run, tmp_path):
     result = runner.invoke(
         app, ["distill", "--data", str(search_run), "--config", str(SMOKE), "--set", f"run.root={tmp_path}"]
-    )
+    )  # the stub's search data
     assert result.exit_code == 0, result.output
     distill_dir = _run_dir(result.output)
     checkpoint = distill_dir / "policy.pt"
@@ -65,6 +65,7 @@ def test_distill_then_eval_with_the_checkpoint(search_run, tmp_path):
             f"run.root={tmp_path}",
             "--gate-predictor",
             str(search_run / "gate_predictor.pt"),
+            *STUB,
         ],
     )
     assert result.exit_code == 0, result.output
@@ -119,7 +120,8 @@ def test_config_errors_name_the_key(tmp_path):
 
 
 def test_workers_give_identical_dataset(tmp_path):
-    cfg = load_config(SMOKE, ["search.budget_samples=70", f"run.root={tmp_path}", "run.progress=false"])
+    sets = ["search.budget_samples=70", f"run.root={tmp_path}", "run.progress=false", STUB[1]]
+    cfg = load_config(SMOKE, sets)
     one, two = tmp_path / "one", tmp_path / "two"
     one.mkdir()
     two.mkdir()

@@ -10,7 +10,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import SMOKE, run_dir_of
+from conftest import SMOKE, STUB, run_dir_of
 from typer.testing import CliRunner
 
 from hympc_env.prediction_accuracy import draw_swings, prediction_rmse
@@ -20,9 +20,11 @@ runner = CliRunner()
 
 
 def _experiment(name: str, root: Path, *args: str) -> Path:
+    """Run an experiment on the smoke config; the flight experiments fly the stub env."""
+    stub = [] if name == "predictor" else STUB
     result = runner.invoke(
         app,
-        ["eval", "--experiment", name, "--config", str(SMOKE), "--set", f"run.root={root}", *args],
+        ["eval", "--experiment", name, "--config", str(SMOKE), "--set", f"run.root={root}", *args, *stub],
     )
     assert result.exit_code == 0, result.output
     return run_dir_of(result.output)

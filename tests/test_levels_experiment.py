@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import SMOKE, run_dir_of
+from conftest import SMOKE, STUB, run_dir_of
 from typer.testing import CliRunner
 
 from hympc_env import LEVELS, ConfigError
@@ -141,6 +141,7 @@ def test_target_checks():
 
 
 def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
+    """The experiment's machinery on the stub env (the levels' worlds: tests/test_levels.py)."""
     args = [
         "eval",
         "--experiment",
@@ -159,6 +160,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         f"run.root={tmp_path}",
         "--workers",
         "1",
+        *STUB,
     ]
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
@@ -205,7 +207,7 @@ def test_levels_experiment_errors_before_any_run(tmp_path, extra, message):
 
 def test_levels_experiment_resumes_and_adds_methods(tmp_path):
     base = ["eval", "--experiment", "levels", "--episodes", "3", "--workers", "1"]
-    sets = ["--set", "experiments.levels=[1]", "--set", f"run.root={tmp_path}"]
+    sets = ["--set", "experiments.levels=[1]", "--set", f"run.root={tmp_path}", *STUB]
     first = CliRunner().invoke(app, [*base, "--config", str(SMOKE), "--methods", "random", *sets])
     assert first.exit_code == 0, first.output
     run = run_dir_of(first.output)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import importlib.util
 import json
-from pathlib import Path
 
 import pytest
+from conftest import SMOKE, STUB
 from typer.testing import CliRunner
 
 from hympc_train.cli import app
@@ -14,7 +14,6 @@ from hympc_train.config import PAPER_POLICY_NAMES, load_config
 from hympc_train.policies import Policy, PolicySpec, make_policy, policy_env_overrides
 from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, PolicyEntry, Registry, missing_requirement
 
-SMOKE = Path(__file__).resolve().parents[1] / "configs" / "smoke.yaml"
 runner = CliRunner()
 
 
@@ -88,7 +87,7 @@ def test_a_policy_added_in_one_file_flies_through_eval_and_the_config(always_pas
     result = runner.invoke(
         app,
         ["eval", "--policy", "always-pass", "--config", str(SMOKE), "--episodes", "2"]
-        + ["--workers", "1", "--set", f"run.root={tmp_path}"],
+        + ["--workers", "1", "--set", f"run.root={tmp_path}", *STUB],
     )
     assert result.exit_code == 0, result.output
     (summary_file,) = (tmp_path / "eval").glob("*/eval_summary_always-pass.json")
