@@ -64,6 +64,13 @@ def test_policies_experiment_every_method(tmp_path, smoke_checkpoint, gate_predi
         "hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc",
     ]  # fmt: skip
     _check_flight_rows(rows, 1)
+    # seeded expected values on the stub (episode 0): planning the passing time (the first four)
+    # is more accurate than following the gate (standard-mpc)
+    errors = {"hympc-gaussian": 0.000407, "hympc-nn": 0.0837, "high-mpc": 0.00511, "manual-mpc": 0.00295,
+              "standard-mpc": 0.08275}  # fmt: skip
+    for r in rows:
+        assert float(r["success_rate"]) == 1.0 and float(r["time_mean_s"]) == pytest.approx(0.6)
+        assert float(r["error_mean_m"]) == pytest.approx(errors[r["method"]], abs=2e-5), r["method"]
     table = (run / "policies.md").read_text()
     assert "paper error (m)" in table and table.count("\n") == 2 + len(rows)
     for name in (
@@ -87,6 +94,9 @@ def test_distance_sweep_starts_at_the_distance(tmp_path, smoke_checkpoint, gate_
     )  # fmt: skip
     rows = _rows(run / "distance.csv")
     assert [float(r["distance_m"]) for r in rows] == [2.0, 4.0]
+    # the stub flies at the default start's speed: 2 m and 4 m take 2/7 and 4/7 of its 0.6 s
+    assert [float(r["time_mean_s"]) for r in rows] == pytest.approx([0.6 * 2 / 7, 0.6 * 4 / 7], abs=1e-5)
+    assert [float(r["error_mean_m"]) for r in rows] == pytest.approx([0.1075, 0.0302], abs=2e-4)
     _check_flight_rows(rows, 1)
     assert (run / "distance_curve.png").stat().st_size > 0
     traces = np.load(run / "distance_traces.npz")
