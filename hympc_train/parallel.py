@@ -3,35 +3,47 @@
 Two backends fly the same ``(job, episode, seed)`` tasks:
 
 - ``local`` (the default): ``workers=1`` flies in this process; ``workers=K`` uses K spawned
-  processes (``ProcessPoolExecutor``).
-- ``ray``: K Ray actors (K = ``workers``, at least one), on a local Ray instance started here
-  (``address=None``: ``num_cpus=K``, no dashboard) or on a running cluster (``"auto"``, or
-  ``"ray://host:10001"``; the cluster needs hympc installed, or this checkout on the
-  ``PYTHONPATH`` its actors are given). ``pip install 'hympc[ray]'``. An initialised Ray is
-  reused and left running for the next call; the actors are killed when the results are
-  consumed (or the iterator is closed). Each actor takes one CPU, or an equal share of a
-  cluster with fewer CPUs than actors. Actors on this host import the same hympc checkout as
-  this process (Ray's current-folder entry on ``sys.path`` is overridden), and a mismatch is
-  an error rather than silently different code.
+  processes (a ``multiprocessing`` spawn ``Pool``; a worker that dies is an error, not a hang).
+- ``ray``: K Ray actors (K = ``workers``, at least one) in a ``ray.util.ActorPool``, on a local
+  Ray instance started here (``address=None``: ``num_cpus=K``, no dashboard) or on a running
+  cluster (``"auto"``, ``"host:6379"`` or ``"ray://host:10001"``). ``pip install 'hympc[ray]'``.
+  An initialised Ray is reused and left running for the next call; the actors are killed when
+  the results are consumed (or the iterator is closed). Each actor takes one CPU, or an equal
+  share of a cluster with fewer CPUs than actors. The actors of a cluster get Ray's runtime
+  environment ``env_vars={"PYTHONPATH": ...}`` with this checkout (unless hympc is installed)
+  and this process's ``PYTHONPATH`` in front of the cluster's own, so the cluster needs hympc
+  installed or this checkout at the same path (same host or a shared file system).
+
+  Every actor reports a digest of the hympc sources it imports (``hympc_env`` and
+  ``hympc_train``, all ``.py`` files); one that differs from this process's is an error rather
+  than silently different code. Ray puts the driver's current folder first on the actors'
+  ``sys.path``, so run from a folder that holds no other hympc checkout.
+
+  Debug hook: each result of the Ray backend is logged at ``DEBUG`` level on the
+  ``hympc_train.parallel`` logger with the id of the Ray node whose actor flew it (the record's
+  ``ray_node_id`` attribute; the tests check with it that episodes spread over a cluster).
 
 Every worker process or actor builds its env (``gym.make("hympc_env:...")``) and policy once
-per job and flies with ``mpc_threads=1``. At most ``2 * K`` tasks are in flight, and the
-results are yielded strictly in the order the tasks were given. An episode's result depends
-only on its ``(job, episode, seed)`` (see :mod:`hympc_train.rollout`), so a run gives identical
-results for either backend and any number of workers.
+per job and flies with ``mpc_threads=1``. At most ``2 * K`` tasks are in flight (submitted and
+not yet yielded), and the results are yielded strictly in the order the tasks were given;
+closing the iterator early (e.g. the budget is reached) or an error stops the workers at once.
+An episode's result depends only on its ``(job, episode, seed)`` (see
+:mod:`hympc_train.rollout`), so a run gives identical results for either backend and any
+number of workers.
 """
 
 from __future__ import annotations
 
-import itertools
+import dataclasses
+import hashlib
 import logging
 import multiprocessing as mp
 import os
 import socket
 from collections import deque
 from collections.abc import Iterable, Iterator
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
+from multiprocessing.pool import AsyncResult
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +51,8 @@ import gymnasium as gym
 
 from hympc_train.policies import PolicySpec, make_policy
 from hympc_train.rollout import EpisodeResult, run_episode
+
+_LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -52,7 +66,6 @@ class EpisodeJob:
     record_trace: bool = False
     reset_options: dict[str, Any] = field(default_factory=dict)
     """Passed to ``env.reset(seed=..., options=...)`` (e.g. ``axial_distance_m``)."""
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 _WORKER: dict[str, Any] = {}
@@ -82,7 +95,7 @@ def _fly(job: EpisodeJob, episode: int, seed: int) -> EpisodeResult:
 
 def _single_threaded(job: EpisodeJob) -> EpisodeJob:
     if job.env_kwargs.get("mpc_threads") is None:  # one thread per process
-        return EpisodeJob(**{**job.__dict__, "env_kwargs": {**job.env_kwargs, "mpc_threads": 1}})
+        return dataclasses.replace(job, env_kwargs={**job.env_kwargs, "mpc_threads": 1})
     return job
 
 
@@ -134,29 +147,34 @@ def _run_local(tasks: Iterable[tuple[EpisodeJob, int, int]], workers: int) -> It
         for job, episode, seed in tasks:
             yield _fly(job, episode, seed)
         return
-    ctx = mp.get_context("spawn")
-    pending: list[Future] = []
-    source = iter(tasks)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        try:
-            for job, episode, seed in source:
-                pending.append(pool.submit(_fly, _single_threaded(job), episode, seed))
-                if len(pending) >= 2 * workers:
-                    break
-            while pending:
-                result = pending.pop(0).result()
-                nxt = next(source, None)
-                if nxt is not None:
-                    pending.append(pool.submit(_fly, _single_threaded(nxt[0]), nxt[1], nxt[2]))
-                yield result
-        finally:
-            unfinished = [fut for fut in pending if not fut.done()]
-            for fut in pending:
-                fut.cancel()
-            if unfinished:  # the caller stopped early (e.g. the budget is reached): do not
-                # wait for episodes nobody will read; stop the workers now
-                for process in list(getattr(pool, "_processes", {}).values()):
-                    process.terminate()
+    before = {process.pid for process in mp.active_children()}
+    pool = mp.get_context("spawn").Pool(workers)
+    processes = {process.pid for process in mp.active_children()} - before  # the pool's workers
+
+    def result_of(pending: AsyncResult) -> EpisodeResult:
+        # A pool replaces a worker that died and never answers for its task: fail instead of waiting.
+        while not pending.ready():
+            pending.wait(1.0)
+            if not pending.ready() and not processes <= {p.pid for p in mp.active_children()}:
+                raise RuntimeError("a worker process died (killed, out of memory or crashed)")
+        return pending.get()
+
+    pending: deque[AsyncResult] = deque()  # in task order
+    finished = False
+    try:
+        for job, episode, seed in tasks:
+            pending.append(pool.apply_async(_fly, (_single_threaded(job), episode, seed)))
+            if len(pending) >= 2 * workers:
+                yield result_of(pending.popleft())
+        while pending:
+            yield result_of(pending.popleft())
+        finished = True
+    finally:
+        if finished:
+            pool.close()  # idle workers exit
+        else:  # the caller stopped early or a task failed: do not wait for episodes nobody reads
+            pool.terminate()
+        pool.join()
 
 
 # --- Ray -----------------------------------------------------------------------------------------------
@@ -168,58 +186,38 @@ def _import_ray():
     return ray
 
 
-def _where() -> tuple[str, str, str]:
-    """Host and the files ``hympc_train`` and ``hympc_env`` are imported from, in this process."""
+def _package_dirs() -> list[Path]:
+    """The folders this process imports ``hympc_env`` and ``hympc_train`` from."""
     import hympc_env
     import hympc_train
 
-    return (
-        socket.gethostname(),
-        os.path.realpath(hympc_train.__file__),
-        os.path.realpath(hympc_env.__file__),
-    )
+    return [Path(os.path.realpath(pkg.__file__)).parent for pkg in (hympc_env, hympc_train)]
 
 
-def _package_roots() -> list[str]:
-    """Folders this process imports ``hympc_train`` and ``hympc_env`` from, unless installed."""
-    roots = []
-    for file in _where()[1:]:
-        root = str(Path(file).parents[1])
-        if Path(root).name not in ("site-packages", "dist-packages") and root not in roots:
-            roots.append(root)
-    return roots
+def _code() -> tuple[str, str, list[str]]:
+    """Host, digest of the hympc sources (every ``.py`` file) and their folders, in this process."""
+    folders = _package_dirs()
+    digest = hashlib.sha256()
+    for folder in folders:
+        for file in sorted(folder.rglob("*.py")):
+            digest.update(file.relative_to(folder.parent).as_posix().encode() + b"\0")
+            digest.update(file.read_bytes() + b"\0")
+    return socket.gethostname(), digest.hexdigest(), [str(folder) for folder in folders]
 
 
-def _actor_class(ray: Any) -> Any:
-    """The Ray actor class, flying tasks like a worker process (its own env and policy cache).
+class _EpisodeActor:
+    """A Ray actor flying tasks like a worker process (its own env and policy cache)."""
 
-    Defined here, so it is pickled by value: an actor first puts this process's hympc
-    checkout in front of its ``sys.path`` (Ray puts the current folder first, which may hold
-    another checkout), and only then imports hympc, as a spawned process does.
-    """
+    def __init__(self) -> None:
+        import ray
 
-    class EpisodeActor:
-        def __init__(self, host: str, roots: list[str]) -> None:
-            import socket
-            import sys
+        self.node_id = ray.get_runtime_context().get_node_id()
 
-            if socket.gethostname() == host:
-                for root in reversed(roots):
-                    if root in sys.path:
-                        sys.path.remove(root)
-                    sys.path.insert(0, root)
+    def code(self) -> tuple[str, str, list[str]]:
+        return _code()
 
-        def fly(self, job: EpisodeJob, episode: int, seed: int) -> EpisodeResult:
-            from hympc_train.parallel import _fly
-
-            return _fly(job, episode, seed)
-
-        def where(self) -> tuple[str, str, str]:
-            from hympc_train.parallel import _where
-
-            return _where()
-
-    return ray.remote(EpisodeActor)
+    def fly(self, index: int, job: EpisodeJob, episode: int, seed: int) -> tuple[int, str, EpisodeResult]:
+        return index, self.node_id, _fly(job, episode, seed)
 
 
 def _actor_runtime_env(address: str | None) -> dict[str, Any] | None:
@@ -228,7 +226,11 @@ def _actor_runtime_env(address: str | None) -> dict[str, Any] | None:
     checkout and this process's ``PYTHONPATH`` in front of the cluster's own."""
     if address is None:
         return None
-    parts = _package_roots()
+    parts = []
+    for folder in _package_dirs():
+        root = str(folder.parent)
+        if folder.parent.name not in ("site-packages", "dist-packages") and root not in parts:
+            parts.append(root)
     parts += [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and p not in parts]
     if not parts:
         return None
@@ -236,14 +238,22 @@ def _actor_runtime_env(address: str | None) -> dict[str, Any] | None:
 
 
 def _check_actors(ray: Any, actors: list[Any]) -> None:
-    """Fail clearly if an actor on this host imports another hympc checkout than this process."""
-    here = _where()
-    for host, *files in ray.get([actor.where.remote() for actor in actors]):
-        if host == here[0] and files != list(here[1:]):
+    """Fail clearly if an actor imports other hympc sources than this process."""
+    host, digest, folders = _code()
+    hint = (
+        "Ray puts the driver's current folder first on the actors' sys.path, so run from a folder "
+        "that holds no other hympc checkout; a cluster needs this hympc installed or this checkout "
+        f"at {Path(folders[0]).parent}"
+    )
+    try:
+        reports = ray.get([actor.code.remote() for actor in actors])
+    except ray.exceptions.RayActorError as exc:  # e.g. another hympc without this actor class
+        raise RuntimeError(f"Ray actors could not start; if they import another hympc: {hint}") from exc
+    for actor_host, actor_digest, actor_folders in reports:
+        if actor_digest != digest:
             raise RuntimeError(
-                f"Ray actors import {files[0]}, this process {here[1]}: put the same checkout first "
-                f"on PYTHONPATH (e.g. PYTHONPATH={Path(here[1]).parents[1]}) and run from a folder "
-                "that holds no other hympc checkout"
+                f"Ray actors on {actor_host} import other hympc code ({', '.join(actor_folders)}) than "
+                f"this process on {host} ({', '.join(folders)}): {hint}"
             )
 
 
@@ -251,6 +261,8 @@ def _run_ray(
     tasks: Iterable[tuple[EpisodeJob, int, int]], workers: int, address: str | None
 ) -> Iterator[EpisodeResult]:
     ray = _import_ray()
+    from ray.util import ActorPool
+
     if not ray.is_initialized():
         kwargs: dict[str, Any] = {"address": address, "ignore_reinit_error": True}
         kwargs["logging_level"] = logging.WARNING
@@ -263,27 +275,42 @@ def _run_ray(
     runtime_env = _actor_runtime_env(address)
     if runtime_env is not None:
         options["runtime_env"] = runtime_env
-    actor_cls = _actor_class(ray)
-    here = (socket.gethostname(), _package_roots())
-    actors = [actor_cls.options(**options).remote(*here) for _ in range(workers)]
+    actor_cls = ray.remote(_EpisodeActor).options(**options)
+    actors = [actor_cls.remote() for _ in range(workers)]
     try:
         _check_actors(ray, actors)
-        pending: deque = deque()
-        source = iter(tasks)
-        counter = itertools.count()
+        pool = ActorPool(actors)
+        source = enumerate(tasks)
+        done: dict[int, tuple[str, EpisodeResult]] = {}  # finished ahead of the next to yield
+        submitted = next_index = 0
 
-        def submit(task: tuple[EpisodeJob, int, int]) -> None:
-            job, episode, seed = task
-            actor = actors[next(counter) % workers]  # round-robin; each actor runs its calls in order
-            pending.append(actor.fly.remote(_single_threaded(job), episode, seed))
+        def submit() -> bool:
+            nonlocal submitted
+            task = next(source, None)
+            if task is None:
+                return False
+            index, (job, episode, seed) = task
+            pool.submit(lambda actor, t: actor.fly.remote(*t), (index, _single_threaded(job), episode, seed))
+            submitted += 1
+            return True
 
-        for task in itertools.islice(source, 2 * workers):
-            submit(task)
-        while pending:
-            result = ray.get(pending.popleft())
-            nxt = next(source, None)
-            if nxt is not None:
-                submit(nxt)
+        while submitted < 2 * workers and submit():
+            pass
+        while next_index < submitted:
+            # Free actors as soon as they finish (unordered), yield in task order.
+            while next_index not in done:
+                index, node_id, result = pool.get_next_unordered()
+                done[index] = (node_id, result)
+            node_id, result = done.pop(next_index)
+            next_index += 1
+            submit()
+            _LOG.debug(
+                "episode %d (seed %d) flown on Ray node %s",
+                result.episode,
+                result.seed,
+                node_id,
+                extra={"ray_node_id": node_id},
+            )
             yield result
     finally:
         for actor in actors:
