@@ -40,14 +40,14 @@ import gymnasium as gym
 import numpy as np
 
 from hympc_env.config import make_config
-from hympc_train.config import TrainConfig
+from hympc_train.config import ExperimentConfig, TrainConfig
 from hympc_train.env_setup import gate_predictor_path, prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds, summarize
 from hympc_train.parallel import check_backend, run_tasks
 from hympc_train.plots import plot_decisions, plot_paths, plot_prediction, plot_sweep, write_gif
 from hympc_train.policies import make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
-from hympc_train.registry import EXPERIMENTS, POLICIES, missing_requirement
+from hympc_train.registry import EXPERIMENTS, POLICIES, missing_requirement, resolve
 from hympc_train.rollout import EpisodeResult, run_episode
 
 # The paper's figures (SPEC section 9), for the tables and the curves.
@@ -107,26 +107,41 @@ class ExperimentOutput:
 
 
 def experiment_cells(cfg: TrainConfig, name: str, methods: list[str] | None = None) -> list[Cell]:
-    """The cells of a flight experiment, in the order they are flown and reported."""
+    """The cells of a flight experiment, in the order they are flown and reported: its
+    registry entry's ``cells(experiments_config, methods)``."""
+    entry = EXPERIMENTS.get(name)
+    if entry.cells is None:
+        raise ValueError(f"{name!r} is not a flight experiment")
     ex = cfg.experiments
-    methods = list(methods or getattr(ex, EXPERIMENTS.get(name).methods_key))
-    if name == "policies":
-        return [Cell(m) for m in methods]
-    if name == "distance":
-        return [
-            Cell(m, float(d), reset_options={"axial_distance_m": float(d)})
-            for m in methods
-            for d in ex.distances_m
-        ]
-    if name == "thrust":
-        return [
-            Cell(m, float(k), env_overrides={"thrust_factor": float(k)})
-            for m in methods
-            for k in ex.thrust_factors
-        ]
-    if name == "multigate":
-        return [Cell(m, env_overrides={"n_gates": ex.multigate_gates}) for m in methods]
-    raise ValueError(f"{name!r} is not a flight experiment")
+    return resolve(entry.cells)(ex, list(methods or getattr(ex, entry.methods_key)))
+
+
+def policies_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
+    """One cell per method, the single gate."""
+    return [Cell(m) for m in methods]
+
+
+def distance_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
+    """Each method from every ``distances_m`` in front of the gate plane."""
+    return [
+        Cell(m, float(d), reset_options={"axial_distance_m": float(d)})
+        for m in methods
+        for d in ex.distances_m
+    ]
+
+
+def thrust_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
+    """Each method with every simulated thrust factor."""
+    return [
+        Cell(m, float(k), env_overrides={"thrust_factor": float(k)})
+        for m in methods
+        for k in ex.thrust_factors
+    ]
+
+
+def multigate_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
+    """Each method through ``multigate_gates`` gates."""
+    return [Cell(m, env_overrides={"n_gates": ex.multigate_gates}) for m in methods]
 
 
 @dataclass(frozen=True)

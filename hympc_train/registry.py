@@ -85,6 +85,9 @@ class ExperimentEntry:
     or ``"module:function"``."""
     methods_key: str | None = None
     """The ``experiments`` config field listing its methods (None: it flies no policy)."""
+    cells: Any = None
+    """Flight experiments (runner ``experiments:flight``): ``f(experiments_config, methods) ->
+    list[Cell]``, or ``"module:function"``; the rows, tables and plots follow the cells."""
     resumable: bool = False
     """``eval --resume RUN_DIR`` continues it."""
 
@@ -181,11 +184,21 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
     "experiment",
     (
         ExperimentEntry(
-            "policies", "every policy on one gate (the paper's table)", _X + "flight", "policies_methods"
+            "policies",
+            "every policy on one gate (the paper's table)",
+            _X + "flight",
+            "policies_methods",
+            _X + "policies_cells",
+        ),  # fmt: skip
+        ExperimentEntry(
+            "distance", "initial distances 1-6 m", _X + "flight", "distance_methods", _X + "distance_cells"
         ),
-        ExperimentEntry("distance", "initial distances 1-6 m", _X + "flight", "distance_methods"),
-        ExperimentEntry("thrust", "maximum thrust scaled by 0.6-1.0", _X + "flight", "thrust_methods"),
-        ExperimentEntry("multigate", "three gates in a row", _X + "flight", "multigate_methods"),
+        ExperimentEntry(
+            "thrust", "maximum thrust scaled by 0.6-1.0", _X + "flight", "thrust_methods", _X + "thrust_cells"
+        ),
+        ExperimentEntry(
+            "multigate", "three gates in a row", _X + "flight", "multigate_methods", _X + "multigate_cells"
+        ),
         ExperimentEntry("predictor", "gate-prediction RMSE of the predictors", _X + "predictor"),
         ExperimentEntry(
             "levels",

@@ -101,3 +101,30 @@ def test_without_its_entry_the_policy_is_unknown(tmp_path):
     )
     assert result.exit_code == 2 and "neither a policy name" in result.output
     assert not (tmp_path / "eval").exists()
+
+
+def test_an_experiment_added_as_one_entry_flies_through_eval(tmp_path):
+    from hympc_train.experiments import Cell
+    from hympc_train.registry import ExperimentEntry
+
+    def weak_motor_cells(ex, methods):
+        return [Cell(m, env_overrides={"thrust_factor": 0.8}) for m in methods]
+
+    EXPERIMENTS.add(
+        ExperimentEntry(
+            "weak-motor", "thrust 0.8", "hympc_train.experiments:flight", "policies_methods", weak_motor_cells
+        )
+    )
+    try:
+        result = runner.invoke(
+            app,
+            ["eval", "--experiment", "weak-motor", "--methods", "high-mpc,random", "--episodes", "1"]
+            + ["--config", str(SMOKE), "--set", f"run.root={tmp_path}", *STUB],
+        )
+    finally:
+        EXPERIMENTS.remove("weak-motor")
+    assert result.exit_code == 0, result.output
+    (table,) = (tmp_path / "eval").glob("*/weak-motor.csv")
+    import csv
+
+    assert [r["method"] for r in csv.DictReader(table.open())] == ["high-mpc", "random"]
