@@ -72,7 +72,9 @@ def test_distill_then_eval_with_the_checkpoint(search_run, tmp_path):
     eval_dir = _run_dir(result.output)
     summary = json.loads((eval_dir / "eval_summary_hympc-nn.json").read_text())
     assert summary["episodes"] == 2
-    assert 0.0 <= summary["success_rate"] <= 1.0
+    # seeded expected values (the stub's smoke search, distilled, 2 evaluation episodes)
+    assert summary["success_rate"] == 1.0 and summary["time_mean_s"] == pytest.approx(0.6)
+    assert summary["error_mean_m"] == pytest.approx(0.16261, abs=1e-4)
     assert np.isfinite(summary["decision_wall_s"]) and summary["mpc_failures"] >= 0
 
 
