@@ -231,19 +231,7 @@ def run_experiment(
 def flight(request: ExperimentRequest) -> tuple[list[dict[str, Any]], list[Path]]:
     """Runner of the flight experiments (``policies``, ``distance``, ``thrust``, ``multigate``)."""
     r = request
-    rows, files = _flight_experiment(
-        r.cfg,
-        r.run_dir,
-        r.name,
-        r.checkpoint,
-        r.gate_predictor,
-        r.episodes,
-        r.workers,
-        r.methods,
-        r.video,
-        r.backend,
-        r.address,
-    )
+    rows, files = _flight_experiment(r)
     files.append(write_csv(rows, r.run_dir / f"{r.name}.csv"))
     files.append(_write_markdown(r.name, rows, r.run_dir / f"{r.name}.md"))
     return rows, files
@@ -277,19 +265,11 @@ def _finish(cfg, run_dir, name, rows, files, wall, workers, backend, episodes, c
 
 
 # --- flights -------------------------------------------------------------------------------------------
-def _flight_experiment(
-    cfg,
-    run_dir,
-    name,
-    checkpoint,
-    gate_predictor,
-    episodes,
-    workers,
-    methods,
-    video,
-    backend="local",
-    address=None,
-):
+def _flight_experiment(request: ExperimentRequest):
+    r = request
+    cfg, run_dir, name, checkpoint, workers = r.cfg, r.run_dir, r.name, r.checkpoint, r.workers
+    methods, video, backend, address = r.methods, r.video, r.backend, r.address
+    gate_predictor, episodes = r.gate_predictor, r.episodes
     cells = experiment_cells(cfg, name, methods)
     n_episodes = cfg.eval.episodes if episodes is None else episodes
     workers = cfg.eval.workers if workers is None else workers
