@@ -4,6 +4,7 @@ microseconds; the tests of the env itself and a few end-to-end ones fly the real
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -15,6 +16,12 @@ ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
 STUB = ["--set", "env_id=stub_env:StubGate-v0"]
 """``--set`` arguments that fly the stub env instead of the real one."""
+
+# Spawned workers get this process's sys.path (tests/ included); Ray actors and subprocesses
+# get PYTHONPATH, so that they can import the stub too.
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [str(ROOT / "tests"), *[p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]]
+)
 
 
 def run_dir_of(output: str) -> Path:

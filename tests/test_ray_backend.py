@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SMOKE
+from conftest import SMOKE, STUB
 from conftest import run_dir_of as _run_dir
 from typer.testing import CliRunner
 
@@ -42,7 +42,7 @@ def _job() -> EpisodeJob:
     cfg = load_config(SMOKE)
     env_kwargs = {**dataclasses.asdict(cfg.env), "predictor": "oracle", "predictor_path": None}
     return EpisodeJob(
-        "hympc_env:SwingingGate-v0",
+        "stub_env:StubGate-v0",  # the real env's planning API, stepping in microseconds
         env_kwargs,
         PolicySpec("high-mpc", tp_grid_step_s=0.2),
         record_samples=True,
@@ -74,7 +74,7 @@ def _metrics(path) -> str:
 
 
 def test_cli_eval_ray_equals_local(tmp_path):
-    args = ["eval", "--policy", "high-mpc", "--config", str(SMOKE), "--episodes", "2"]
+    args = ["eval", "--policy", "high-mpc", "--config", str(SMOKE), "--episodes", "2", *STUB]
     summaries = {}
     for backend, workers in (("local", "1"), ("ray", "2")):
         root = tmp_path / backend
@@ -168,6 +168,7 @@ def test_two_node_cluster_search_and_eval_equal_local(tmp_path, two_node_cluster
     ray_args = ["--backend", "ray", "--workers", "2", "--address", two_node_cluster.address]
     local_args = ["--backend", "local", "--workers", "1"]
     common = ["--config", str(SMOKE), "--set", "run.progress=false", "--set", "search.budget_samples=70"]
+    common += STUB
     runs, nodes = {}, {}
     for name, args in (("local", local_args), ("ray", ray_args)):
         for cmd in (["search"], ["eval", "--policy", "high-mpc", "--episodes", "2"]):
