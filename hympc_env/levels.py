@@ -9,7 +9,7 @@ The presets were calibrated (docs/BENCHMARK.md, "Levels") toward SPEC section 10
 the privileged reference passes at least 95 %, random actions at most 40 %, the best constant
 decision at least 20 points below the privileged reference, and the best constant falls from
 level to level. On the evaluation seeds all hold except on the course (level 3), where the
-privileged reference passes 89 %.
+privileged reference passes 94 % [88, 97] (one episode short of 95; docs/BENCHMARK.md).
 """
 
 from __future__ import annotations
