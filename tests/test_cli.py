@@ -178,14 +178,18 @@ def test_resume_after_kill_gives_exact_budget(tmp_path):
     assert sorted(set(data["episode"].tolist())) == [0, 1]
 
 
-def test_fly_is_the_flight_check_of_python_m_hympc_env(capsys):
-    from hympc_env.flight_check import main
+def test_fly_is_the_flight_check_of_python_m_hympc_env(monkeypatch):
+    import hympc_env.flight_check as fc
 
-    args = ["--episodes", "1", "--seed", "3", "--min-success", "1"]
-    result = runner.invoke(app, ["fly", *args])
-    assert main(args) == result.exit_code == 0
-    strip_wall = lambda text: [line.rsplit(maxsplit=1)[0] for line in text.strip().splitlines()[:2]]  # noqa: E731
-    assert strip_wall(result.output) == strip_wall(capsys.readouterr().out)
-    assert "passed 1/1" in result.output
+    args = ["--episodes", "2", "--seed", "3", "--predictor", "mlp", "--env-id", "SwingingGates-v0"]
+    args += ["--mpc-solver", "fatrop", "--lam", "0.5", "--grid-step", "0.1", "--min-success", "1"]
+    calls = []
+    monkeypatch.setattr(fc, "run_flight_check", lambda *a, **k: calls.append((a, k)) or 0)
+    assert runner.invoke(app, ["fly", *args]).exit_code == 0 and fc.main(args) == 0
+    (cli_args, _), (_, main_kwargs) = calls
+    assert cli_args == tuple(main_kwargs.values())  # the same options reach the same function
+    monkeypatch.undo()
+    result = runner.invoke(app, ["fly", "--episodes", "1", "--seed", "3", "--min-success", "1"])
+    assert result.exit_code == 0 and "passed 1/1" in result.output  # one real flight
     bad = runner.invoke(app, ["fly", "--predictor", "nope"])
     assert bad.exit_code == 2 and "choose one of oracle" in bad.output
