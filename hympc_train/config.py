@@ -375,8 +375,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
     unknown = sorted(set(data) - set(_SECTIONS) - {"seed", "level", "env_id"})
     if unknown:
         raise ConfigError(
-            f"{where}: unknown top-level key(s) {unknown}; valid: seed, level, env_id, "
-            f"{', '.join(_SECTIONS)}"
+            f"{where}: unknown top-level key(s) {unknown}; valid: seed, level, env_id, {', '.join(_SECTIONS)}"
         )
     env_id = data.get("env_id")
     if env_id is not None and not isinstance(env_id, str):
