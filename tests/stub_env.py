@@ -30,7 +30,12 @@ import gymnasium as gym
 import numpy as np
 
 from hympc_env.config import make_config
-from hympc_env.envs.swinging_gate import PlanResult
+from hympc_env.envs.swinging_gate import (
+    PlanResult,
+    SwingingGateEnv,
+    action_to_decision,
+    decision_to_action,
+)
 
 GATE_Z_M = 3.0
 GATE_FREQUENCY_HZ = 0.5
@@ -149,16 +154,15 @@ class StubGateEnv(gym.Env):
         return self._obs(), reward, terminated, truncated, info
 
     # --- the planning API --------------------------------------------------------------------
+    # the real env's maps and grid, not copies of them
     def passing_time_grid(self, step_s: float | None = None) -> np.ndarray:
-        step = self.cfg.dt_s if step_s is None else step_s
-        return np.arange(0.0, self.cfg.prediction_horizon_s + 1e-9, step)
+        return SwingingGateEnv.passing_time_grid(self, step_s)
 
     def action_to_decision(self, action) -> tuple[float, float]:
-        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        return float((a[0] + 1) / 2), float((a[1] + 1) / 2 * self.cfg.prediction_horizon_s)
+        return action_to_decision(action, self.cfg.prediction_horizon_s)
 
     def decision_to_action(self, lam: float, t_p: float) -> np.ndarray:
-        return np.array([2 * lam - 1, 2 * t_p / self.cfg.prediction_horizon_s - 1], dtype=np.float32)
+        return decision_to_action(lam, t_p, self.cfg.prediction_horizon_s)
 
     def plan(self, lambdas, passing_times_s) -> PlanResult:
         lam, t_p = np.broadcast_arrays(np.asarray(lambdas, float), np.asarray(passing_times_s, float))
