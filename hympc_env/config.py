@@ -24,7 +24,90 @@ SolverKind = Literal["ilqr", "fatrop", "ipopt"]
 
 
 class ConfigError(ValueError):
-    """A configuration key or value is not valid; the message names it."""
+    """A configuration key or value is not valid; the message names it.
+
+    ``key`` is the offending field (None for a whole-config problem) and ``reason`` the message
+    without the field's name, so that a loader can say where the value came from
+    (``configs/x.yaml:12: env.dt_s: must be > 0, got 0``).
+    """
+
+    def __init__(self, message: str, key: str | None = None, reason: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+        self.reason = message if reason is None else reason
+
+
+def field_error(name: str, reason: str, what: str = "environment argument") -> ConfigError:
+    """``ConfigError("<what> 'name' <reason>")`` with its key and reason."""
+    return ConfigError(f"{what} {name!r} {reason}", key=name, reason=reason)
+
+
+def describe_type(hint: Any) -> str:
+    """The values a type hint allows, in words (for error messages)."""
+    origin = typing.get_origin(hint)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(hint))
+    if origin in _UNION_TYPES:
+        args = typing.get_args(hint)
+        words = [describe_type(a) for a in args if a is not type(None)]
+        return " or ".join(words) + (" or null" if type(None) in args else "")
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_plural(args[0])}"
+        if len(set(args)) == 1:
+            return f"a list of {len(args)} {_plural(args[0])}"
+        return "a list [" + ", ".join(describe_type(a) for a in args) + "]"
+    return {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(
+        hint, getattr(hint, "__name__", str(hint))
+    )
+
+
+def _plural(hint: Any) -> str:
+    return {float: "numbers", int: "integers", str: "strings"}.get(hint, describe_type(hint))
+
+
+_RANGE = re.compile(r"\s*(?:(>=|>|<=|<)\s*(\S+)|([\[(])\s*(\S+)\s*,\s*(\S+)\s*([\])]))\s*")
+
+
+def check_range(value: Any, spec: str) -> bool:
+    """Whether the number ``value`` (every entry of a tuple) satisfies ``spec``: ``"> 0"``,
+    ``">= 1"``, ``"<= 1"``, ``"[0, 1)"``, ``"(0, 1]"``...; None always does (types say
+    whether None is allowed)."""
+    if value is None:
+        return True
+    if isinstance(value, tuple):
+        return all(check_range(v, spec) for v in value)
+    m = _RANGE.fullmatch(spec)
+    if m is None:
+        raise ValueError(f"bad range spec {spec!r}")
+    if m.group(1):
+        bound = float(m.group(2))
+        return {">=": value >= bound, ">": value > bound, "<=": value <= bound, "<": value < bound}[
+            m.group(1)
+        ]
+    lo, hi = float(m.group(4)), float(m.group(5))
+    above = value >= lo if m.group(3) == "[" else value > lo
+    below = value <= hi if m.group(6) == "]" else value < hi
+    return above and below
+
+
+def check_fields(obj: Any, ranges: dict[str, str], what: str) -> None:
+    """The one field check of every config section: each field's type (finite numbers), and
+    its range from ``ranges`` (name -> spec of :func:`check_range`); raises :func:`field_error`."""
+    hints = typing.get_type_hints(type(obj))
+    for name, hint in hints.items():
+        if name.isupper() or typing.get_origin(hint) is typing.ClassVar:
+            continue
+        value = getattr(obj, name)
+        if not _type_ok(value, hint):
+            raise field_error(name, f"must be {describe_type(hint)}, got {value!r}", what)
+        numbers_in = value if isinstance(value, tuple) else (value,)
+        if any(isinstance(v, float) and not math.isfinite(v) for v in numbers_in):
+            raise field_error(name, f"must be finite, got {value!r}", what)
+        if name in ranges and not check_range(value, ranges[name]):
+            each = " (each entry)" if isinstance(value, tuple) else ""
+            raise field_error(name, f"must be {ranges[name]}{each}, got {value!r}", what)
 
 
 def _diag(*values: float) -> tuple[float, ...]:
@@ -327,15 +410,9 @@ def _to_number(value: Any, as_float: bool) -> Any:
     return value
 
 
-def _validate(cfg: EnvConfig) -> None:
-    for name, hint in _HINTS.items():
-        value = getattr(cfg, name)
-        if not _type_ok(value, hint):
-            raise ConfigError(f"environment argument {name!r} must be {hint}, got {value!r}")
-        numbers_in = value if isinstance(value, tuple) else (value,)
-        if any(isinstance(v, float) and not math.isfinite(v) for v in numbers_in):
-            raise ConfigError(f"environment argument {name!r} must be finite, got {value!r}")
-    positive = [
+_ENV_RANGES = {
+    name: "> 0"
+    for name in (
         "dt_s",
         "gravity_mps2",
         "sim_substeps",
@@ -360,55 +437,26 @@ def _validate(cfg: EnvConfig) -> None:
         "predictor_lr",
         "reward_spread_per_s2",
         "reward_success_radius_m",
-    ]
-    for name in positive:
-        if not getattr(cfg, name) > 0:
-            raise ConfigError(f"environment argument {name!r} must be > 0, got {getattr(cfg, name)!r}")
-    if not 0 < cfg.thrust_min_mps2 < cfg.thrust_max_mps2:
-        raise ConfigError("need 0 < thrust_min_mps2 < thrust_max_mps2")
-    if cfg.thrust_factor * cfg.thrust_max_mps2 <= cfg.thrust_min_mps2:
-        raise ConfigError("thrust_factor * thrust_max_mps2 must exceed thrust_min_mps2")
-    for name, size in (("q_input", 4), ("q_follow", 10), ("q_pass", 10), ("q_target", 10)):
-        weights = getattr(cfg, name)
-        if len(weights) != size or any(w < 0 for w in weights):
-            raise ConfigError(f"environment argument {name!r} needs {size} weights >= 0")
-    if cfg.prediction_steps > cfg.horizon_steps:
-        raise ConfigError("prediction_horizon_s must not exceed horizon_steps * dt_s")
-    if abs(cfg.prediction_steps * cfg.dt_s - cfg.prediction_horizon_s) > 1e-9:
-        raise ConfigError("prediction_horizon_s must be a whole number of dt_s steps")
-    for name in ("predictor_updates_per_step", "predictor_replay", "predictor_warmup_s"):
-        if getattr(cfg, name) < 0:
-            raise ConfigError(f"environment argument {name!r} must be >= 0")
-    if cfg.mpc_warm_starts < 0:
-        raise ConfigError("environment argument 'mpc_warm_starts' must be >= 0")
-    if cfg.mpc_threads is not None and cfg.mpc_threads < 1:
-        raise ConfigError("environment argument 'mpc_threads' must be >= 1 or None")
-    if cfg.torch_threads is not None and cfg.torch_threads < 1:
-        raise ConfigError("environment argument 'torch_threads' must be >= 1 or None")
-    _validate_levels(cfg)
-
-
-def _validate_levels(cfg: EnvConfig) -> None:
-    """The gate-model and stressor fields of SPEC section 10."""
-    from hympc_env.gate_models import GATE_MODELS
-
-    unknown = [m for m in cfg.gate_models if m not in GATE_MODELS]
-    if unknown or not cfg.gate_models:
-        raise ConfigError(
-            f"environment argument 'gate_models': unknown or no gate model(s) {unknown}; "
-            f"choose from {list(GATE_MODELS)}"
-        )
-    if not 0 <= cfg.gate_theta_min_rad <= cfg.gate_theta_max_rad:
-        raise ConfigError(
-            "environment argument 'gate_theta_min_rad' must be in [0, gate_theta_max_rad], "
-            f"got {cfg.gate_theta_min_rad!r}"
-        )
-    if cfg.gate_spherical_tilt_max_rad is not None and cfg.gate_spherical_tilt_max_rad < 0:
-        raise ConfigError(
-            "environment argument 'gate_spherical_tilt_max_rad' must be >= 0 or None, "
-            f"got {cfg.gate_spherical_tilt_max_rad!r}"
-        )
+        "wind_gust_time_s",
+        "mpc_threads",
+        "torch_threads",
+        "arm_length_m",
+        "gate_spacing_m",
+        "gate_theta_max_rad",
+        "box_y_abs_max_m",
+    )
+} | {
+    name: ">= 0"
     for name in (
+        "predictor_updates_per_step",
+        "predictor_replay",
+        "predictor_warmup_s",
+        "mpc_warm_starts",
+        "q_input",
+        "q_follow",
+        "q_pass",
+        "q_target",
+        "gate_spherical_tilt_max_rad",
         "gate_spring_per_s2",
         "gate_spherical_rate_max_radps",
         "gate_sliding_vertical_m",
@@ -418,12 +466,48 @@ def _validate_levels(cfg: EnvConfig) -> None:
         "gate_noise_velocity_mps",
         "course_offset_y_m",
         "course_offset_z_m",
-    ):
-        if getattr(cfg, name) < 0:
-            raise ConfigError(f"environment argument {name!r} must be >= 0, got {getattr(cfg, name)!r}")
-    if not cfg.wind_gust_time_s > 0:
-        raise ConfigError(
-            f"environment argument 'wind_gust_time_s' must be > 0, got {cfg.wind_gust_time_s!r}"
+        "gate_damping_per_s",
+        "gate_theta_dot_max_radps",
+        "target_behind_gate_m",
+        "box_behind_start_m",
+        "box_past_last_gate_m",
+        "predictor_seed",
+        "follow_time_s",
+    )
+}
+"""Ranges of the :class:`EnvConfig` fields checked one by one (:func:`check_range` specs)."""
+
+
+def _validate(cfg: EnvConfig) -> None:
+    check_fields(cfg, _ENV_RANGES, "environment argument")
+    for name, size in (("q_input", 4), ("q_follow", 10), ("q_pass", 10), ("q_target", 10)):
+        if len(getattr(cfg, name)) != size:
+            raise field_error(name, f"needs {size} weights, got {getattr(cfg, name)!r}")
+    if not 0 < cfg.thrust_min_mps2 < cfg.thrust_max_mps2:
+        raise field_error("thrust_min_mps2", f"must be in (0, thrust_max_mps2), got {cfg.thrust_min_mps2!r}")
+    if cfg.thrust_factor * cfg.thrust_max_mps2 <= cfg.thrust_min_mps2:
+        raise field_error("thrust_factor", "times thrust_max_mps2 must exceed thrust_min_mps2")
+    if not cfg.box_z_min_m < cfg.box_z_max_m:
+        raise field_error("box_z_min_m", f"must be below box_z_max_m, got {cfg.box_z_min_m!r}")
+    if cfg.prediction_steps > cfg.horizon_steps:
+        raise field_error("prediction_horizon_s", "must not exceed horizon_steps * dt_s")
+    if abs(cfg.prediction_steps * cfg.dt_s - cfg.prediction_horizon_s) > 1e-9:
+        raise field_error("prediction_horizon_s", "must be a whole number of dt_s steps")
+    _validate_levels(cfg)
+
+
+def _validate_levels(cfg: EnvConfig) -> None:
+    """The gate-model and stressor fields of SPEC section 10."""
+    from hympc_env.gate_models import GATE_MODELS
+
+    unknown = [m for m in cfg.gate_models if m not in GATE_MODELS]
+    if unknown or not cfg.gate_models:
+        raise field_error(
+            "gate_models", f"has unknown or no gate model(s) {unknown}; choose from {list(GATE_MODELS)}"
+        )
+    if not 0 <= cfg.gate_theta_min_rad <= cfg.gate_theta_max_rad:
+        raise field_error(
+            "gate_theta_min_rad", f"must be in [0, gate_theta_max_rad], got {cfg.gate_theta_min_rad!r}"
         )
     ranges = {
         "gate_sliding_amplitude_m": cfg.gate_sliding_amplitude_m,
@@ -437,23 +521,19 @@ def _validate_levels(cfg: EnvConfig) -> None:
             continue
         lo, hi = pair
         if not 0 < lo <= hi and not (name == "gate_sliding_amplitude_m" and 0 <= lo <= hi):
-            raise ConfigError(f"environment argument {name!r} needs 0 < min <= max, got {pair!r}")
+            raise field_error(name, f"needs 0 < min <= max, got {pair!r}")
     if cfg.thrust_factor_range is not None and cfg.thrust_factor_range[0] * cfg.thrust_max_mps2 <= (
         cfg.thrust_min_mps2
     ):
-        raise ConfigError(
-            "environment argument 'thrust_factor_range': k_min * thrust_max_mps2 must exceed thrust_min_mps2"
-        )
+        raise field_error("thrust_factor_range", "k_min * thrust_max_mps2 must exceed thrust_min_mps2")
     if cfg.cold_predictor and cfg.predictor_path is not None:
-        raise ConfigError(
-            "environment argument 'cold_predictor': a cold predictor starts every episode untrained, "
-            "so predictor_path cannot be loaded; drop one of them"
+        raise field_error(
+            "cold_predictor",
+            "starts the predictor untrained every episode, so predictor_path cannot be loaded; "
+            "drop one of them",
         )
     if cfg.cold_predictor and cfg.predictor_warmup_s > 0:
-        raise ConfigError(
-            "environment argument 'cold_predictor': a cold predictor does not watch the gate "
-            "first; set predictor_warmup_s to 0"
-        )
+        raise field_error("cold_predictor", "does not watch the gate first; set predictor_warmup_s to 0")
 
 
 def check_type(value: Any, hint: Any) -> bool:

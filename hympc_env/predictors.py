@@ -291,4 +291,37 @@ class MLPPredictor:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"gate predictor checkpoint not found: {path}")
-        self.load_state_dict(self._torch.load(str(path), weights_only=False))
+        self.load_state_dict(read_predictor_file(path))
+
+
+def read_predictor_file(path: str | Path) -> dict:
+    """The state dict that :meth:`MLPPredictor.save` wrote to ``path``; a missing file raises
+    ``FileNotFoundError``, anything else that is not one ``ValueError`` (one line, naming it)."""
+    import torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"gate predictor checkpoint not found: {path}")
+    try:
+        state = torch.load(str(path), weights_only=False, map_location="cpu")
+    except Exception as exc:  # truncated or corrupt file, not a torch file, ...
+        reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ValueError(f"{path} is not a readable gate predictor checkpoint ({reason})") from None
+    missing = [
+        k
+        for k in ("net", "optimizer", "in_norm", "out_norm", "dt")
+        if not isinstance(state, dict) or k not in state
+    ]
+    if missing:
+        raise ValueError(f"{path} is not a hympc gate predictor checkpoint (missing {missing})")
+    return state
+
+
+def check_predictor_file(path: str | Path) -> None:
+    """Raise as :func:`read_predictor_file` unless ``path`` (or, for several gates, its first
+    ``.g0`` file) is a readable gate predictor checkpoint."""
+    path = Path(path)
+    if not path.is_file():
+        indexed = path.with_name(f"{path.stem}.g0{path.suffix}") if path.suffix else Path(f"{path}.g0")
+        path = indexed if indexed.is_file() else path
+    read_predictor_file(path)

@@ -62,26 +62,32 @@ def _with_backend(cfg, backend: str | None, address: str | None):
     from hympc_train.parallel import check_backend
 
     run = cfg.run
+    try:
+        check_backend(run.backend if backend is None else backend)
+    except (ValueError, ImportError) as exc:
+        _fail(str(exc))
     run = dataclasses.replace(
         run,
         backend=run.backend if backend is None else backend,
         ray_address=run.ray_address if address is None else address,
     )
-    try:
-        check_backend(run.backend)
-    except (ValueError, ImportError) as exc:
-        console.print(f"[red]error:[/red] {escape(str(exc))}")
-        raise typer.Exit(2) from None
     if run.backend != "ray" and address is not None:
         console.print("[yellow]--address is for --backend ray; ignored[/yellow]")
     return dataclasses.replace(cfg, run=run)
 
 
-def _load(config: Path | None, sets: list[str] | None):
+def _load(config: Path | None, sets: list[str] | None, **options):
+    """The config of ``--config``/``--set`` and of the options given (``name=(key, value)``);
+    a bad one is a one-line error and exit 2, before any run folder exists."""
     from hympc_train.config import load_config
 
+    given = {
+        key: (f"--{name.replace('_', '-')}", value)
+        for name, (key, value) in options.items()
+        if value is not None
+    }
     try:
-        return load_config(config, sets or [])
+        return load_config(config, sets or [], given)
     except ConfigError as exc:
         console.print(f"[red]config error:[/red] {exc}")
         raise typer.Exit(2) from None
@@ -115,7 +121,6 @@ def search(
 ) -> None:
     """Collect Algorithm 2's dataset with Algorithm 1 at every control step."""
     from hympc_train.collect import collect
-    from hympc_train.config import load_config
     from hympc_train.runs import new_run_dir, write_meta
 
     if resume is not None:
@@ -126,14 +131,14 @@ def search(
             console.print(
                 "[yellow]--resume uses the run's own config.yaml; --config/--set are ignored[/yellow]"
             )
-        cfg = _with_backend(load_config(resume / "config.yaml"), backend, address)
+        cfg = _with_backend(_load(resume / "config.yaml", None), backend, address)
         run_dir = resume
         write_meta(run_dir, "search --resume")
     else:
-        sets = list(set_ or [])
-        if budget is not None:
-            sets.append(f"search.budget_samples={budget}")
-        cfg = _with_backend(_load(config, sets), backend, address)
+        cfg = _load(
+            config, set_, budget=("search.budget_samples", budget), workers=("search.workers", workers)
+        )
+        cfg = _with_backend(cfg, backend, address)
         run_dir = new_run_dir(cfg, "search")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
@@ -224,16 +229,17 @@ def eval_(
 
     if sum(x is not None for x in (policy, experiment, agent)) != 1:
         _fail("give exactly one of --policy NAME|CHECKPOINT, --experiment NAME or --agent SPEC")
-    if checkpoint is not None and not Path(checkpoint).is_file():
-        _fail(f"checkpoint not found: {checkpoint}")
-    if gate_predictor is not None and not Path(gate_predictor).exists():
-        _fail(f"gate predictor not found: {gate_predictor}")
+    if checkpoint is not None:
+        _check_checkpoint(checkpoint)
+    if gate_predictor is not None:
+        _check_gate_predictor(gate_predictor)
     if experiment is not None and experiment not in EXPERIMENTS:
         _fail(f"unknown experiment {experiment!r}; choose one of {EXPERIMENTS.choices()}")
     if resume is not None:
         cfg = _with_backend(_resume_config(resume, experiment, config, set_), backend, address)
     else:
-        cfg = _with_backend(_load(config, set_), backend, address)
+        options = {"episodes": ("eval.episodes", episodes), "workers": ("eval.workers", workers)}
+        cfg = _with_backend(_load(config, set_, **options), backend, address)
     if experiment is not None:
         from hympc_train.experiments import check_request
 
@@ -263,6 +269,7 @@ def eval_(
                 "nor an existing checkpoint"
             )
         name, checkpoint = POLICIES.names(needs="checkpoint")[0], path
+        _check_checkpoint(path)
     provided = {"constant"} | ({"checkpoint"} if checkpoint is not None else set())
     provided |= {"agent"} if agent is not None else set()
     problem = missing_requirement(name, provided)
@@ -289,6 +296,27 @@ def eval_(
         raise typer.Exit(2) from None
     typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
     typer.echo(f"wall time {summary['wall_s']:.1f} s; results in {run_dir}")
+
+
+def _check_checkpoint(path: Path) -> None:
+    """A ``policy.pt`` that cannot be read is a one-line error before any run folder."""
+    from hympc_train.nn_policy import load
+
+    try:
+        load(path)
+    except (FileNotFoundError, ValueError) as exc:
+        _fail(str(exc).splitlines()[0])
+
+
+def _check_gate_predictor(path: Path) -> None:
+    """A gate predictor file (or, for several gates, a ``.g<i>`` set) that cannot be read is a
+    one-line error before any run folder."""
+    from hympc_env.predictors import check_predictor_file
+
+    try:
+        check_predictor_file(path)
+    except (FileNotFoundError, ValueError) as exc:
+        _fail(str(exc).splitlines()[0])
 
 
 def _check_agent(agent: str) -> None:
@@ -329,9 +357,8 @@ def bench_(
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
 
-    if gate_predictor is not None and not Path(gate_predictor).exists():
-        console.print(f"[red]error:[/red] gate predictor not found: {gate_predictor}")
-        raise typer.Exit(2)
+    if gate_predictor is not None:
+        _check_gate_predictor(gate_predictor)
     algo = agent.lower()
     trains = algo in ALGOS
     if not trains and ":" not in agent and not agent.endswith(".zip"):
@@ -344,7 +371,13 @@ def bench_(
         if trains:
             console.print("[red]error:[/red] bench needs Stable-Baselines3: pip install 'hympc\\[sb3]'")
             raise typer.Exit(2) from None
-    cfg = _with_backend(_load(config, set_), backend, address)
+    options = {
+        "timesteps": ("bench.timesteps", timesteps),
+        "n_envs": ("bench.n_envs", n_envs),
+        "episodes": ("eval.episodes", episodes),
+        "workers": ("eval.workers", workers),
+    }
+    cfg = _with_backend(_load(config, set_, **options), backend, address)
     from hympc_train.agents import agent_label, safe_filename
 
     label = algo if trains else safe_filename(agent_label(agent))

@@ -12,15 +12,24 @@ key or a value of the wrong type is a :class:`ConfigError` naming the key and th
 from __future__ import annotations
 
 import dataclasses
-import math
+import difflib
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import yaml
 
-from hympc_env.config import ConfigError, EnvConfig, check_type, coerce_value, make_config
+from hympc_env.config import (
+    ConfigError,
+    EnvConfig,
+    check_fields,
+    check_type,
+    coerce_value,
+    describe_type,
+    field_error,
+    make_config,
+)
 from hympc_train.registry import POLICIES
 
 PAPER_POLICY_NAMES = POLICIES.names(paper=True)
@@ -28,13 +37,38 @@ PAPER_POLICY_NAMES = POLICIES.names(paper=True)
 PREDICTOR_NAMES = ("mlp", "oracle", "constant_velocity")
 TP_GRID_STEP_S = 0.02
 """Default spacing of the t_p candidates 0, step, ..., T_p (s): one control step, 51 candidates."""
-INPUT_KINDS = ("relative", "full")
+InputKind = Literal["relative", "full"]
+INPUT_KINDS = typing.get_args(InputKind)
 """Inputs of the distilled networks (:class:`DistillConfig`.inputs)."""
 
 
+class _Checked:
+    """A config section whose fields are checked on construction: types, finite numbers and
+    the ranges of its ``RANGES`` (:func:`hympc_env.config.check_range` specs)."""
+
+    RANGES: ClassVar[dict[str, str]] = {}
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.RANGES, "key")
+
+
 @dataclass(frozen=True)
-class SearchConfig:
+class SearchConfig(_Checked):
     """Algorithm 1 (Gaussian policy search at each step) and Algorithm 2's data collection."""
+
+    RANGES: ClassVar[dict[str, str]] = {
+        "mu0": "[0, 1]",
+        "sigma0": "> 0",
+        "n_samples": ">= 1",
+        "tp_grid_step_s": "> 0",
+        "zeta": ">= 0",
+        "sigma_min": ">= 0",
+        "sigma_tol": ">= 0",
+        "max_iters": ">= 1",
+        "budget_samples": ">= 1",
+        "predictor_pretrain_s": ">= 0",
+        "workers": ">= 1",
+    }
 
     mu0: float = 0.5
     """Initial mean of the Gaussian over lambda."""
@@ -64,8 +98,20 @@ class SearchConfig:
 
 
 @dataclass(frozen=True)
-class DistillConfig:
+class DistillConfig(_Checked):
     """Hyper-parameters of the Algorithm 2 distillation (SPEC section 8)."""
+
+    RANGES: ClassVar[dict[str, str]] = {
+        "hidden": ">= 1",
+        "layers": ">= 1",
+        "lr": "> 0",
+        "batch_size": ">= 1",
+        "max_epochs": ">= 1",
+        "val_fraction": "[0, 1)",
+        "patience": ">= 1",
+        "weight_decay": ">= 0",
+        "min_delta": ">= 0",
+    }
 
     hidden: int = 256
     """Units in each hidden layer of both MLPs (paper: 256)."""
@@ -84,33 +130,23 @@ class DistillConfig:
     """Early stopping: stop after this many epochs in which neither net improved its validation loss."""
     weight_decay: float = 0.0
     """Adam L2 weight decay."""
-    inputs: str = "relative"
+    inputs: InputKind = "relative"
     """Network input: ``"relative"`` = ``obs[:, :10]`` (the paper's o_t = x^g - x^q),
     ``"full"`` = all 20 entries."""
     min_delta: float = 0.0
     """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
 
-    def __post_init__(self) -> None:
-        checks = [
-            (isinstance(self.hidden, int) and self.hidden >= 1, "hidden must be an integer >= 1"),
-            (isinstance(self.layers, int) and self.layers >= 1, "layers must be an integer >= 1"),
-            (math.isfinite(self.lr) and self.lr > 0, "lr must be a finite number > 0"),
-            (isinstance(self.batch_size, int) and self.batch_size >= 1, "batch_size must be an integer >= 1"),
-            (isinstance(self.max_epochs, int) and self.max_epochs >= 1, "max_epochs must be an integer >= 1"),
-            (0.0 <= self.val_fraction < 1.0, "val_fraction must be in [0, 1)"),
-            (isinstance(self.patience, int) and self.patience >= 1, "patience must be an integer >= 1"),
-            (math.isfinite(self.weight_decay) and self.weight_decay >= 0, "weight_decay must be >= 0"),
-            (self.inputs in INPUT_KINDS, f"inputs must be one of {INPUT_KINDS}"),
-            (math.isfinite(self.min_delta) and self.min_delta >= 0, "min_delta must be >= 0"),
-        ]
-        for ok, message in checks:
-            if not ok:
-                raise ValueError(f"DistillConfig: {message} (got {self})")
-
 
 @dataclass(frozen=True)
-class EvalConfig:
+class EvalConfig(_Checked):
     """``hympc-train eval``: seeded evaluation episodes."""
+
+    RANGES: ClassVar[dict[str, str]] = {
+        "episodes": ">= 1",
+        "seed": ">= 0",
+        "tp_grid_step_s": "> 0",
+        "workers": ">= 1",
+    }
 
     episodes: int = 20
     """E: episodes per policy."""
@@ -122,6 +158,16 @@ class EvalConfig:
     """``(lambda, t_p in s)`` of the ``constant`` policy."""
     workers: int = 1
     """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        lam, t_p = self.constant_decision
+        if not (0.0 <= lam <= 1.0 and t_p >= 0.0):
+            raise field_error(
+                "constant_decision",
+                f"must be [lambda in [0, 1], t_p >= 0], got {list(self.constant_decision)}",
+                "key",
+            )
 
 
 LEVEL_METHODS = (
@@ -138,7 +184,7 @@ LEVEL_METHODS = (
 
 
 @dataclass(frozen=True)
-class ExperimentConfig:
+class ExperimentConfig(_Checked):
     """``hympc-train eval --experiment NAME``: the paper's experiments (SPEC section 9).
 
     Every method of an experiment flies the same ``eval.episodes`` seeded episodes per cell.
@@ -194,23 +240,36 @@ class ExperimentConfig:
     levels_artifacts: str | None = None
     """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip)."""
 
+    RANGES: ClassVar[dict[str, str]] = {
+        "distances_m": "> 0",
+        "thrust_factors": "> 0",
+        "multigate_gates": ">= 2",
+        "predictor_watch_s": ">= 0",
+        "predictor_horizons_s": "> 0",
+        "predictor_eval_swings": ">= 1",
+        "predictor_swing_s": "> 0",
+        "video_fps": ">= 1",
+        "levels_train_episodes": ">= 1",
+        "levels_train_seed": ">= 0",
+        "levels_gaussian_episodes": ">= 1",
+    }
+
     def __post_init__(self) -> None:
+        super().__post_init__()
         valid = POLICIES.names(nameable=True)
         for key in ("policies_methods", "distance_methods", "thrust_methods", "multigate_methods"):
             bad = [m for m in getattr(self, key) if m not in valid]
             if bad or not getattr(self, key):
-                raise ConfigError(f"key {key!r}: unknown or no method(s) {bad}; valid: {list(valid)}")
+                raise field_error(key, f"has unknown or no method(s) {bad}; valid: {', '.join(valid)}", "key")
         bad = [p for p in self.predictor_names if p not in PREDICTOR_NAMES]
         if bad:
-            raise ConfigError(f"key 'predictor_names': unknown {bad}; valid: {list(PREDICTOR_NAMES)}")
-        if list(self.predictor_watch_s) != sorted(self.predictor_watch_s) or min(self.predictor_watch_s) < 0:
-            raise ConfigError(
-                f"key 'predictor_watch_s' must be increasing and >= 0, got {self.predictor_watch_s}"
+            raise field_error(
+                "predictor_names", f"has unknown {bad}; valid: {', '.join(PREDICTOR_NAMES)}", "key"
             )
-        if self.multigate_gates < 2:
-            raise ConfigError(f"key 'multigate_gates' must be >= 2, got {self.multigate_gates}")
-        if self.video_fps < 1:
-            raise ConfigError(f"key 'video_fps' must be >= 1, got {self.video_fps}")
+        if not self.predictor_watch_s or list(self.predictor_watch_s) != sorted(self.predictor_watch_s):
+            raise field_error(
+                "predictor_watch_s", f"must be increasing, got {list(self.predictor_watch_s)}", "key"
+            )
         from hympc_env.levels import get_level
 
         for key in ("levels", "levels_gaussian_levels"):
@@ -218,14 +277,11 @@ class ExperimentConfig:
                 try:
                     get_level(name)
                 except ValueError as exc:
-                    raise ConfigError(f"key {key!r}: {exc}") from None
-        for key in ("levels_train_episodes", "levels_gaussian_episodes"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"key {key!r} must be >= 1, got {getattr(self, key)}")
+                    raise field_error(key, str(exc), "key") from None
 
 
 @dataclass(frozen=True)
-class BenchConfig:
+class BenchConfig(_Checked):
     """``hympc-train bench``: a Stable-Baselines3 agent trained on the env, then evaluated.
 
     The env is the config's ``env`` section (by default the paper's single gate with the mlp
@@ -256,9 +312,23 @@ class BenchConfig:
     torch_threads: int = 1
     """Torch threads of the learner process."""
 
+    RANGES: ClassVar[dict[str, str]] = {
+        "timesteps": ">= 1",
+        "n_envs": ">= 1",
+        "learning_rate": "> 0",
+        "net_arch": ">= 1",
+        "gamma": "(0, 1]",
+        "ppo_n_steps": ">= 1",
+        "ppo_batch_size": ">= 1",
+        "off_policy_learning_starts": ">= 0",
+        "off_policy_buffer_size": ">= 1",
+        "checkpoint_every": ">= 0",
+        "torch_threads": ">= 1",
+    }
+
 
 @dataclass(frozen=True)
-class RunConfig:
+class RunConfig(_Checked):
     """Where and how runs are recorded."""
 
     root: str = "runs"
@@ -320,25 +390,77 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _build_section(cls: type, values: dict[str, Any], where: str) -> Any:
-    if cls is EnvConfig:
-        try:
-            return make_config(**values)
-        except ConfigError as exc:
-            raise ConfigError(f"{where}: env: {exc}") from None
-    hints = typing.get_type_hints(cls)
+def _did_you_mean(key: str, valid: list[str]) -> str:
+    close = difflib.get_close_matches(key, valid, n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _build_section(cls: type, values: dict[str, Any], name: str, source: _Sources) -> Any:
+    """One section from its values; every error names ``name.key`` and where it was set."""
+    hints = {k: v for k, v in typing.get_type_hints(cls).items() if typing.get_origin(v) is not ClassVar}
+    hints.pop("RANGES", None)
     out = {}
     for key, value in values.items():
         if key not in hints:
-            raise ConfigError(f"{where}: unknown key {key!r} (valid: {sorted(hints)})")
+            valid = sorted(hints)
+            listing = "the fields of hympc_env.EnvConfig" if cls is EnvConfig else ", ".join(valid)
+            raise source.error(f"{name}.{key}", f"unknown key{_did_you_mean(key, valid)} (valid: {listing})")
         value = coerce_value(hints[key], value)
         if not check_type(value, hints[key]):
-            raise ConfigError(f"{where}: key {key!r} must be {hints[key]}, got {value!r}")
+            raise source.error(f"{name}.{key}", f"must be {describe_type(hints[key])}, got {value!r}")
         out[key] = value
     try:
-        return cls(**out)
+        return make_config(**out) if cls is EnvConfig else cls(**out)
     except ConfigError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+        raise source.error(f"{name}.{exc.key}" if exc.key else name, exc.reason) from None
+
+
+class _Sources:
+    """Where each key of a config came from: ``file:line`` or the ``--set`` that set it."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self.lines: dict[str, int] = {}
+        self.sets: dict[str, str] = {}
+
+    def read_yaml(self, path: Path) -> dict[str, Any]:
+        text = path.read_text()
+        try:
+            loaded = yaml.safe_load(text) or {}
+            self._index(yaml.compose(text), "")
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise ConfigError(f"{where}: YAML syntax error: {problem}") from None
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"{path}: the top level must be a mapping of keys (seed, env, search, ...)")
+        return loaded
+
+    def _index(self, node: Any, prefix: str) -> None:
+        if isinstance(node, yaml.MappingNode):
+            for key_node, value_node in node.value:
+                path = f"{prefix}{key_node.value}"
+                self.lines[path] = key_node.start_mark.line + 1
+                self._index(value_node, path + ".")
+
+    def where(self, key: str) -> str:
+        """The source of ``key`` (or of the nearest section holding it)."""
+        parts = key.split(".")
+        for n in range(len(parts), 0, -1):
+            prefix = ".".join(parts[:n])
+            if prefix in self.sets:
+                return self.sets[prefix]
+            if prefix in self.lines:
+                return f"{self.path}:{self.lines[prefix]}"
+        for set_key, text in self.sets.items():  # a section created by a --set
+            if set_key.startswith(key + "."):
+                return text
+        return str(self.path) if self.path is not None else "defaults"
+
+    def error(self, key: str, reason: str) -> ConfigError:
+        """``ConfigError("<source>: <key>: <reason>")``."""
+        return ConfigError(f"{self.where(key)}: {key}: {reason}", key=key, reason=reason)
 
 
 def _parse_override(text: str) -> tuple[list[str], Any]:
@@ -348,41 +470,57 @@ def _parse_override(text: str) -> tuple[list[str], Any]:
     parts = [p for p in key.strip().split(".") if p]
     if not parts:
         raise ConfigError(f"--set {text!r}: empty key")
-    return parts, yaml.safe_load(raw) if raw.strip() else None
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"--set {text!r}: the value is not valid YAML ({problem})") from None
+    return parts, value
 
 
-def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> TrainConfig:
-    """Read a YAML file (or the defaults) and apply ``key.sub=value`` overrides."""
+_TOP_LEVEL = ("seed", "level", "env_id", *_SECTIONS)
+
+
+def load_config(
+    path: str | Path | None = None,
+    overrides: list[str] | None = None,
+    options: dict[str, tuple[str, Any]] | None = None,
+) -> TrainConfig:
+    """Read a YAML file (or the defaults) and apply ``key.sub=value`` overrides.
+
+    ``options`` maps command-line options to the keys they set (``{"eval.episodes": ("--episodes",
+    5)}``), applied last and named in errors. Every error is a one-line :class:`ConfigError`
+    naming the key, where it was set (``file:line``, the ``--set`` or the option) and what is
+    allowed.
+    """
     data: dict[str, Any] = {}
-    where = "defaults"
+    source = _Sources(None if path is None else Path(path))
     if path is not None:
         path = Path(path)
-        where = str(path)
         if not path.is_file():
             raise ConfigError(f"config file not found: {path}")
-        loaded = yaml.safe_load(path.read_text()) or {}
-        if not isinstance(loaded, dict):
-            raise ConfigError(f"{where}: the top level must be a mapping")
-        data = loaded
-    for text in overrides or []:
-        parts, value = _parse_override(text)
+        data = source.read_yaml(path)
+    settings = [(text, *_parse_override(text)) for text in overrides or []]
+    for key, (label, value) in (options or {}).items():
+        settings.append((f"{label} {value}", key.split("."), value))
+    for text, parts, value in settings:
         node = data
-        for part in parts[:-1]:
+        for i, part in enumerate(parts[:-1]):
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise ConfigError(f"--set {text!r}: {part!r} is not a section")
+                raise ConfigError(f"{text}: {'.'.join(parts[: i + 1])!r} is not a section")
         node[parts[-1]] = value
-    unknown = sorted(set(data) - set(_SECTIONS) - {"seed", "level", "env_id"})
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown top-level key(s) {unknown}; valid: seed, level, env_id, {', '.join(_SECTIONS)}"
-        )
+        source.sets[".".join(parts)] = text if text.startswith("--") else f"--set {text}"
+    for key in data:
+        if key not in _TOP_LEVEL:
+            hint = _did_you_mean(str(key), list(_TOP_LEVEL))
+            raise source.error(str(key), f"unknown top-level key{hint} (valid: {', '.join(_TOP_LEVEL)})")
     env_id = data.get("env_id")
     if env_id is not None and not isinstance(env_id, str):
-        raise ConfigError(f"{where}: key 'env_id' must be a registered env id, got {env_id!r}")
+        raise source.error("env_id", f"must be a registered env id (a string), got {env_id!r}")
     seed = data.get("seed", 0)
-    if not check_type(seed, int):
-        raise ConfigError(f"{where}: key 'seed' must be an integer, got {seed!r}")
+    if not check_type(seed, int) or seed < 0:
+        raise source.error("seed", f"must be an integer >= 0, got {seed!r}")
     level = data.get("level")
     if level is not None:
         from hympc_env.levels import get_level
@@ -390,15 +528,15 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
         try:
             level = get_level(level)
         except ValueError as exc:
-            raise ConfigError(f"{where}: key 'level': {exc}") from None
+            raise source.error("level", str(exc)) from None
     sections = {}
     for name, cls in _SECTIONS.items():
         values = data.get(name) or {}
         if not isinstance(values, dict):
-            raise ConfigError(f"{where}: {name!r} must be a mapping")
+            raise source.error(name, f"must be a mapping of keys, got {values!r}")
         if name == "env" and level is not None:
             values = {**level.env_kwargs, **values}
-        sections[name] = _build_section(cls, values, f"{where}: {name}")
+        sections[name] = _build_section(cls, values, name, source)
     level_id = None if level is None or level.number == 0 else level.env_id
     return TrainConfig(seed=seed, level=level_id, env_id=env_id, **sections)
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -130,7 +131,12 @@ class NNPolicy:
         try:
             checkpoint = torch.load(str(path), map_location="cpu", weights_only=True)
         except Exception as exc:  # corrupt zip, pickle with non-tensor objects, truncated file, ...
-            raise ValueError(f"{path} is not a readable hympc NN policy checkpoint: {exc}") from exc
+            reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            if not zipfile.is_zipfile(path):
+                reason = "not a torch file: no zip archive"
+            elif "Weights only load failed" in reason:
+                reason = "it holds objects other than tensors and plain values"
+            raise ValueError(f"{path} is not a readable hympc NN policy checkpoint ({reason})") from exc
         if not isinstance(checkpoint, dict) or checkpoint.get("format") != CHECKPOINT_FORMAT:
             found = checkpoint.get("format") if isinstance(checkpoint, dict) else type(checkpoint).__name__
             raise ValueError(f"{path} is not a hympc NN policy checkpoint (format {found!r})")

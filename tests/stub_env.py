@@ -209,8 +209,12 @@ class StubGateEnv(gym.Env):
             if self.cfg.n_gates == 1
             else [path.with_name(f"{path.stem}.g{i}{path.suffix}") for i in range(self.cfg.n_gates)]
         )
+        import torch
+
+        # The keys of a real predictor file (the CLI checks them), without weights.
+        state = {"net": {}, "optimizer": {}, "in_norm": {}, "out_norm": {}, "dt": self.cfg.dt_s}
         for name in names:
-            name.write_text(f"stub predictor, watched {self.watched_s} s\n")
+            torch.save({**state, "watched_s": self.watched_s}, str(name))
 
     def render(self):
         image = np.full((64, 96, 3), 255, dtype=np.uint8)

@@ -151,6 +151,7 @@ def test_resume_after_kill_gives_exact_budget(tmp_path):
         f"run.root={tmp_path}",
         "--set",
         "run.progress=false",
+        *STUB,
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     run_dir = None
@@ -175,7 +176,14 @@ def test_resume_after_kill_gives_exact_budget(tmp_path):
     assert data["lam"].shape == (70,)
     assert len(set(zip(data["episode"], data["t"], strict=True))) == 70
     assert first[0][1].read_bytes() == first_bytes  # the finished chunk was not recomputed
-    assert sorted(set(data["episode"].tolist())) == [0, 1]
+    # ... and the data are those of the same search run without a kill.
+    again = ["search", *cmd[cmd.index("--config") :], "--set", f"run.root={tmp_path}/b"]
+    straight = runner.invoke(app, again)
+    assert straight.exit_code == 0, straight.output
+    expected = load_dataset(_run_dir(straight.output))
+    assert sorted(expected) == sorted(data)
+    for key in expected:
+        np.testing.assert_array_equal(data[key], expected[key], err_msg=key)
 
 
 def test_fly_is_the_flight_check_of_python_m_hympc_env(monkeypatch):

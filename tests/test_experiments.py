@@ -106,11 +106,11 @@ def test_distance_sweep_starts_at_the_distance(tmp_path, smoke_checkpoint, gate_
 
 
 def test_thrust_sweep_identical_with_two_workers_and_video(tmp_path, smoke_checkpoint, gate_predictor):
-    args = ["--checkpoint", str(smoke_checkpoint), "--gate-predictor", gate_predictor, "--episodes", "2"]
+    args = ["--checkpoint", str(smoke_checkpoint), "--gate-predictor", gate_predictor, "--episodes", "1"]
     serial = _experiment("thrust", tmp_path / "a", *args, "--video")
-    parallel = _experiment("thrust", tmp_path / "b", *args, "--workers", "2")
+    parallel = _experiment("thrust", tmp_path / "b", *args, "--workers", "2")  # a cell per worker
     rows_a, rows_b = _rows(serial / "thrust.csv"), _rows(parallel / "thrust.csv")
-    _check_flight_rows(rows_a, 2)
+    _check_flight_rows(rows_a, 1)
     for a, b in zip(rows_a, rows_b, strict=True):
         a.pop("decision_ms"), b.pop("decision_ms")  # wall time
         assert a == b

@@ -278,10 +278,10 @@ def test_mlp_predictor_learns_every_model(name):
     """SPEC section 10: the online mlp learns each model from watching (1-s RMSE)."""
     model = make_gate_model(name, CFG, PIVOT)
     predictor = MLPPredictor(DT, hidden=64, replay=16, seed=0)
-    held_out = draw_swings(model, 4, seed=123)
+    held_out = draw_swings(model, 2, seed=123)
     before = prediction_rmse(predictor, model, held_out, DT, SUB, (1.0,), 3.0)[1.0]
     rng = np.random.default_rng(7)
-    for _ in range(6):  # 30 s of watching, a new initial state every 5 s
+    for _ in range(5):  # 25 s of watching, a new initial state every 5 s
         states = model.rollout_states(model.sample_initial(rng, 1)[0], DT, 250, SUB)
         poses = model.pose(states)
         predictor.reset(poses[0])

@@ -322,7 +322,7 @@ def test_level_ids_work_in_async_vector_envs():
         num_envs=2,
         vectorization_mode="async",
         vector_kwargs={"context": "spawn"},
-        **SMALL,
+        predictor="oracle",  # the id resolving in a spawned worker is the point, not torch's start-up
     )
     obs, _ = envs.reset(seed=0)
     assert obs.shape == (2, 20)
@@ -334,7 +334,8 @@ def test_level_ids_work_in_async_vector_envs():
 def test_level_ids_work_in_sb3_subproc_vec_env():
     vec = pytest.importorskip("stable_baselines3.common.vec_env")
     venv = vec.SubprocVecEnv(
-        [lambda: gym.make("hympc_env:SwingingGateCourse-v0", **SMALL) for _ in range(2)], start_method="spawn"
+        [lambda: gym.make("hympc_env:SwingingGateCourse-v0", predictor="oracle") for _ in range(2)],
+        start_method="spawn",
     )
     obs = venv.reset()
     assert obs.shape == (2, 20)

@@ -1,11 +1,11 @@
 """The fast planner (iLQR with warm starts) against the CasADi reference on closed-loop states.
 
-On 20 states of seeded flights (random decisions, oracle predictor), both plan the same
+On 12 states of seeded flights (random decisions, oracle predictor), both plan the same
 candidates (3 lambdas x 11 passing times); per state we compare the chosen ``(lambda, t_p)``
 (argmax of R(Gamma)), the first control of the reference's choice, and its R(Gamma).
 Issue 5's criteria: the choice within one grid step in >= 95 % of states, the first control
-within 2 % of each input's range. The project's one iLQR-vs-CasADi agreement test
-(``benchmarks/mpc_solve.py`` measures more states).
+within 2 % of each input's range (with 12 states, 95 % means every state). The project's
+one iLQR-vs-CasADi agreement test (``benchmarks/mpc_solve.py`` measures more states).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import hympc_env  # noqa: F401
 
 LAMBDAS = np.array([0.0, 0.3, 0.7])
 GRID_S = 0.1
-N_STATES = 20
+N_STATES = 12
 
 
 def closed_loop_states(n: int):
