@@ -31,14 +31,16 @@ for _env_id, _entry in (
     ("SwingingGates-v0", "hympc_env.envs.swinging_gate:SwingingGatesEnv"),
 ):
     if _env_id not in registry:
-        register(id=_env_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS)
+        register(
+            id=_env_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS, kwargs={"env_id": _env_id}
+        )
 for _level in LEVELS[1:]:
     if _level.env_id not in registry:
         register(
             id=_level.env_id,
             entry_point="hympc_env.envs.swinging_gate:SwingingGateEnv",
             max_episode_steps=_level.max_episode_steps,
-            kwargs=dict(_level.env_kwargs),
+            kwargs={**_level.env_kwargs, "env_id": _level.env_id},
         )
 
 __all__ = [

@@ -24,6 +24,12 @@ for speed; ``tests/test_fast_mpc.py`` checks it and its Jacobians against the Ca
 
 from __future__ import annotations
 
+import contextlib
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
 import numba as nb
 import numpy as np
 
@@ -748,12 +754,42 @@ def solve_batch(
     tail = (int(max_iter), float(tol), costs, iters, conv, pool, options)
     if threads == 1:  # no parallel region: idle worker threads would spin on the other core
         per_chain = (batch + n_chains - 1) // n_chains
-        for c in range(n_chains):
-            _solve_chain(*common, c * per_chain, min(batch, (c + 1) * per_chain), *tail)
+        with _first_call(_solve_chain):
+            for c in range(n_chains):
+                _solve_chain(*common, c * per_chain, min(batch, (c + 1) * per_chain), *tail)
     else:
         nb.set_num_threads(threads)
-        _solve_chains(*common, n_chains, *tail)
+        with _first_call(_solve_chains):
+            _solve_chains(*common, n_chains, *tail)
     return states, inputs, costs, iters, conv
+
+
+_CALLED: set[str] = set()
+
+
+@contextlib.contextmanager
+def _first_call(kernel) -> Iterator[None]:
+    """Say on stderr that the first call of ``kernel`` compiles it (when numba's cache has no
+    entry for it yet: a fresh install), and how long that took."""
+    if kernel.__name__ in _CALLED:
+        yield
+        return
+    _CALLED.add(kernel.__name__)
+    cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+    index = Path(getattr(cache_file, "_index_path", "")) if cache_file is not None else None
+    cold = index is not None and not index.exists()
+    if cold:
+        print(
+            f"hympc: compiling the iLQR kernels with numba (once per install, about 30-60 s; "
+            f"cached in {index.parent})",
+            file=sys.stderr,
+            flush=True,
+        )
+    start = time.perf_counter()
+    yield
+    took = time.perf_counter() - start
+    if cold or took > 5.0:
+        print(f"hympc: iLQR kernel {kernel.__name__} ready in {took:.0f} s", file=sys.stderr, flush=True)
 
 
 def _external_acceleration(gravity: float, extra: np.ndarray | None) -> np.ndarray:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -77,16 +78,24 @@ def run_flight_check(
     lam: float = 0.0,
     grid_step: float | None = None,
     min_success: int | None = None,
+    video: str | None = None,
 ) -> int:
     """Fly ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...), print one line
     each and a summary; return the exit code: 1 if fewer than ``min_success`` passed, else 0.
-    ``python -m hympc_env`` and ``hympc-train fly`` both call this."""
+    ``python -m hympc_env`` and ``hympc-train fly`` both call this. ``video``: also write the
+    flights' ``rgb_array`` frames (every second control step, 25 frames/s) to this ``.gif`` or
+    ``.mp4`` file."""
     import hympc_env  # noqa: F401  (registers the envs)
 
     env_kwargs: dict[str, Any] = {"predictor": predictor}
     if mpc_solver is not None:
         env_kwargs["mpc_solver"] = mpc_solver
-    env = gym.make(env_id, **env_kwargs)
+    if video is not None and Path(video).suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"--video {video}: use a .gif or .mp4 file name")
+    env = gym.make(env_id, render_mode="rgb_array" if video else None, **env_kwargs)
+    frames: list[np.ndarray] = []
+    if video is not None:
+        env = _FrameRecorder(env, frames, every=2)
     results = []
     print(f"{'seed':>4} {'error_m':>8} {'time_s':>7} {'success':>7} {'steps':>5} {'wall_s':>6}")
     for k in range(episodes):
@@ -99,6 +108,10 @@ def run_flight_check(
             flush=True,
         )
     env.close()
+    if video is not None:
+        from hympc_env.rendering import write_video
+
+        print(f"video: {write_video(frames, video, fps=25)} ({len(frames)} frames)")
     n_ok = sum(r.success for r in results)
     all_errors = np.concatenate([r.gate_errors_m for r in results])
     print(
@@ -107,6 +120,26 @@ def run_flight_check(
         + f"; mean {np.mean(all_errors):.3f} m"
     )
     return 1 if min_success is not None and n_ok < min_success else 0
+
+
+class _FrameRecorder(gym.Wrapper):
+    """Keeps every ``every``-th ``rgb_array`` frame (after reset and steps) in ``frames``."""
+
+    def __init__(self, env: gym.Env, frames: list[np.ndarray], every: int) -> None:
+        super().__init__(env)
+        self.frames, self.every, self.count = frames, every, 0
+
+    def reset(self, **kwargs: Any):
+        out = self.env.reset(**kwargs)
+        self.frames.append(self.env.render())
+        return out
+
+    def step(self, action):
+        out = self.env.step(action)
+        self.count += 1
+        if self.count % self.every == 0 or out[2] or out[3]:
+            self.frames.append(self.env.render())
+        return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,4 +155,5 @@ def main(argv: list[str] | None = None) -> int:
         "--grid-step", type=float, default=None, help="t_p grid step in s (default: dt = 0.02)"
     )
     parser.add_argument("--min-success", type=int, default=None, help="exit 1 if fewer episodes succeed")
+    parser.add_argument("--video", default=None, help="also write the flights to this .gif or .mp4 file")
     return run_flight_check(**vars(parser.parse_args(argv)))

@@ -35,6 +35,7 @@ until a frame is requested.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -279,3 +280,39 @@ def close(env: Any) -> None:
 
 
 __all__ = ["FRAME_HEIGHT_PX", "FRAME_WIDTH_PX", "close", "render_frame", "scene_limits"]
+
+
+def write_video(frames: list[np.ndarray], path: str | Path, fps: int) -> Path:
+    """Write RGB frames (H, W, 3) uint8 as ``.gif`` (Pillow) or ``.mp4`` (imageio with its
+    ffmpeg plugin: ``pip install 'hympc[video]'``) at ``fps`` frames per second."""
+    path = Path(path)
+    if not frames:
+        raise ValueError("no frames to write")
+    if path.suffix.lower() == ".gif":
+        from PIL import Image
+
+        images = [
+            Image.fromarray(np.asarray(f, dtype=np.uint8)).convert("P", palette=Image.ADAPTIVE)
+            for f in frames
+        ]
+        images[0].save(
+            path,
+            save_all=True,
+            append_images=images[1:],
+            duration=int(round(1000 / fps)),
+            loop=0,
+            optimize=False,
+        )
+        return path
+    if path.suffix.lower() != ".mp4":
+        raise ValueError(f"video {path}: use a .gif or .mp4 file name")
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        raise ImportError(
+            "writing .mp4 needs imageio and imageio-ffmpeg: pip install 'hympc[video]'"
+        ) from None
+    with imageio.get_writer(str(path), fps=fps, macro_block_size=1) as writer:
+        for frame in frames:
+            writer.append_data(np.asarray(frame, dtype=np.uint8))
+    return path

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -38,7 +39,7 @@ def _require_sb3():
         raise RuntimeError("hympc-train bench needs Stable-Baselines3: pip install 'hympc[sb3]'") from exc
 
 
-def make_model(algo: str, venv, cfg: TrainConfig):
+def make_model(algo: str, venv, cfg: TrainConfig, tensorboard_log: str | None = None):
     """The SB3 algorithm ``algo`` (``registry.ALGOS``) with the ``bench`` settings, on CPU: the
     on-policy ones with ``bench.ppo_n_steps`` and ``ppo_batch_size``, the off-policy ones with
     ``off_policy_learning_starts`` and ``off_policy_buffer_size``."""
@@ -51,6 +52,7 @@ def make_model(algo: str, venv, cfg: TrainConfig):
         "seed": cfg.seed,
         "device": "cpu",
         "verbose": 0,
+        "tensorboard_log": tensorboard_log,
     }
     if entry.on_policy:
         specific = {"n_steps": b.ppo_n_steps, "batch_size": b.ppo_batch_size}
@@ -74,6 +76,56 @@ def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
                 path.parent.mkdir(exist_ok=True)
                 self.model.save(str(path))
                 self.next_save += every
+            return True
+
+    return _Callback()
+
+
+def _protocol_eval_callback(cfg: TrainConfig, run_dir: Path, algo: str, gate_predictor: str | None):
+    """Every ``bench.eval_freq`` steps: the eval protocol's first ``bench.eval_episodes`` seeds,
+    flown by the current model, logged as ``eval/*`` to TensorBoard and ``evaluations.csv``;
+    the best model so far (success, then the lower mean error) is ``best_model.zip``."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    b = cfg.bench
+    quiet = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, progress=False))
+    table = run_dir / "evaluations.csv"
+
+    class _Callback(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = b.eval_freq
+            self.best: tuple[float, float] | None = None
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps < self.next_eval:
+                return True
+            self.next_eval += b.eval_freq
+            folder = run_dir / "evals" / f"{self.num_timesteps:08d}"
+            folder.mkdir(parents=True, exist_ok=True)
+            path = folder / "model.zip"
+            self.model.save(str(path))
+            summary, _ = evaluate(
+                quiet, folder, "agent", agent=str(path), gate_predictor=gate_predictor,
+                episodes=b.eval_episodes, workers=1, backend="local",
+            )  # fmt: skip
+            error = summary["error_mean_m"] if np.isfinite(summary["error_mean_m"]) else np.inf
+            for key in ("success_rate", "error_mean_m", "time_mean_s"):
+                if np.isfinite(summary[key]):
+                    self.logger.record(f"eval/{key}", summary[key])
+            self.logger.dump(self.num_timesteps)
+            new = not table.exists()
+            with table.open("a") as f:
+                if new:
+                    f.write("timesteps,episodes,success_rate,error_mean_m,time_mean_s\n")
+                f.write(
+                    f"{self.num_timesteps},{summary['episodes']},{summary['success_rate']},"
+                    f"{summary['error_mean_m']},{summary['time_mean_s']}\n"
+                )
+            score = (summary["success_rate"], -error)
+            if self.best is None or score > self.best:
+                self.best = score
+                shutil.copyfile(path, run_dir / "best_model.zip")
             return True
 
     return _Callback()
@@ -117,13 +169,23 @@ def train_agent(
         vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None,
     )
     try:
-        model = make_model(algo, venv, cfg)
+        from stable_baselines3.common.callbacks import CallbackList
+
+        from hympc_train.tb_log import tensorboard_available
+
+        tensorboard_log = str(run_dir / "tb") if tensorboard_available() else None
+        if tensorboard_log is None:
+            print(
+                "TensorBoard: not installed (pip install 'hympc[log]'); "
+                "monitor/ and evaluations.csv hold the curves"
+            )
+        model = make_model(algo, venv, cfg, tensorboard_log)
         with progress_bar(cfg.run.progress) as bar:
             task = bar.add_task(f"train {algo}", total=timesteps)
-            model.learn(
-                total_timesteps=timesteps,
-                callback=_progress_callback(bar, task, b.checkpoint_every, run_dir, algo),
-            )
+            callbacks = [_progress_callback(bar, task, b.checkpoint_every, run_dir, algo)]
+            if b.eval_freq > 0:
+                callbacks.append(_protocol_eval_callback(cfg, run_dir, algo, predictor_path))
+            model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks), tb_log_name=algo)
         model_path = run_dir / "model.zip"
         model.save(str(model_path))
     finally:

@@ -32,7 +32,13 @@ from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, missing_requireme
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="hyMPC training and evaluation.")
 console = Console(stderr=True, soft_wrap=True)
 
-ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config file (see configs/).")
+ConfigOpt = typer.Option(
+    None,
+    "--config",
+    "-c",
+    help="YAML config file, or a shipped config's name: paper, smoke, multigate, levels/agile, "
+    "levels/unknown, levels/course, levels/windy (levels/level1..4).",
+)
 SetOpt = typer.Option(
     None, "--set", "-s", help="Override, e.g. --set search.budget_samples=100 (repeatable)."
 )
@@ -104,8 +110,23 @@ def _seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"hympc {version('hympc')}")
+        except PackageNotFoundError:
+            typer.echo("hympc (not installed)")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_print_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
     """hyMPC training and evaluation on the SwingingGate environments."""
 
 
@@ -240,10 +261,12 @@ def eval_(
     else:
         options = {"episodes": ("eval.episodes", episodes), "workers": ("eval.workers", workers)}
         cfg = _with_backend(_load(config, set_, **options), backend, address)
+    method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
+    if checkpoint is None and experiment != "levels" and agent is None:
+        checkpoint = _shipped_checkpoint(cfg, policy, experiment, method_list)
     if experiment is not None:
         from hympc_train.experiments import check_request
 
-        method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
         try:
             check_request(cfg, experiment, method_list, None if checkpoint is None else str(checkpoint))
             if experiment == "levels":
@@ -298,6 +321,26 @@ def eval_(
     typer.echo(f"wall time {summary['wall_s']:.1f} s; results in {run_dir}")
 
 
+def _shipped_checkpoint(cfg, policy: str | None, experiment: str | None, methods: list[str] | None):
+    """The shipped hympc-nn networks of the run's env id when a method needs a checkpoint and
+    none was given (said on the output), else None."""
+    needs = set(POLICIES.names(needs="checkpoint"))
+    if experiment is not None:
+        entry = EXPERIMENTS.get(experiment)
+        chosen = methods or list(getattr(cfg.experiments, entry.methods_key or "", ()) or ())
+        if not needs & set(chosen):
+            return None
+    elif policy not in needs:
+        return None
+    from hympc_env.pretrained import find
+    from hympc_train.env_setup import env_id_for
+
+    path = find(env_id_for(cfg), "policy")
+    if path is not None:
+        typer.echo(f"hympc-nn: the shipped networks for {env_id_for(cfg).split(':')[-1]} ({path})")
+    return path
+
+
 def _check_checkpoint(path: Path) -> None:
     """A ``policy.pt`` that cannot be read is a one-line error before any run folder."""
     from hympc_train.nn_policy import load
@@ -339,6 +382,11 @@ def bench_(
     n_envs: int | None = typer.Option(
         None, help="Parallel training envs, SubprocVecEnv (default: bench.n_envs)."
     ),
+    eval_freq: int | None = typer.Option(
+        None,
+        help="Evaluate on the protocol's seeds every this many steps, to TensorBoard and "
+        "evaluations.csv, keeping best_model.zip (default: bench.eval_freq; 0 = never).",
+    ),
     config: Path | None = ConfigOpt,
     set_: list[str] | None = SetOpt,
     episodes: int | None = typer.Option(None, help="Evaluation episodes (default: eval.episodes)."),
@@ -374,6 +422,7 @@ def bench_(
     options = {
         "timesteps": ("bench.timesteps", timesteps),
         "n_envs": ("bench.n_envs", n_envs),
+        "eval_freq": ("bench.eval_freq", eval_freq),
         "episodes": ("eval.episodes", episodes),
         "workers": ("eval.workers", workers),
     }
@@ -473,6 +522,7 @@ def fly(
     lam: float = typer.Option(0.0, help="lambda (0 = pure passing)."),
     grid_step: float | None = typer.Option(None, help="t_p grid step in s (default: dt = 0.02)."),
     min_success: int | None = typer.Option(None, help="Exit 1 if fewer episodes succeed."),
+    video: str | None = typer.Option(None, help="Also write the flights to this .gif or .mp4 file."),
 ) -> None:
     """Fly with lambda and the best t_p of the planning API; print traversal errors (the
     flight check of ``python -m hympc_env``, same options)."""
@@ -482,6 +532,13 @@ def fly(
         _fail(f"--predictor {predictor!r}: choose one of {', '.join(PREDICTORS)}")
     if mpc_solver is not None and mpc_solver not in SOLVERS:
         _fail(f"--mpc-solver {mpc_solver!r}: choose one of {', '.join(SOLVERS)}")
+    if video is not None and Path(video).suffix.lower() not in (".gif", ".mp4"):
+        _fail(f"--video {video}: use a .gif or .mp4 file name")
+    if video is not None and Path(video).suffix.lower() == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            _fail("--video .mp4 needs imageio and imageio-ffmpeg: pip install 'hympc[video]'")
     raise typer.Exit(
-        run_flight_check(episodes, seed, predictor, env_id, mpc_solver, lam, grid_step, min_success)
+        run_flight_check(episodes, seed, predictor, env_id, mpc_solver, lam, grid_step, min_success, video)
     )

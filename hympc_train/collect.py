@@ -23,6 +23,7 @@ from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec
 from hympc_train.progress import progress_bar
 from hympc_train.rollout import episode_seed
+from hympc_train.tb_log import EventLog
 
 
 def collect(
@@ -57,7 +58,7 @@ def collect(
     )
     episodes = ((k, episode_seed(cfg.seed, k)) for k in itertools.count(next_episode))
     log = run_dir / "episodes.jsonl"
-    with progress_bar(cfg.run.progress) as bar:
+    with progress_bar(cfg.run.progress) as bar, EventLog(run_dir, "search") as events:
         task = bar.add_task("samples", total=budget, completed=min(have, budget))
         if have < budget:
             for result in run_episodes(job, episodes, workers, backend, address):
@@ -68,6 +69,7 @@ def collect(
                 have += keep
                 with log.open("a") as f:
                     f.write(json.dumps({**result.summary(), "kept": keep}) + "\n")
+                events.scalars(result.episode, {f"search/{k}": v for k, v in result.summary().items()})
                 bar.update(task, completed=have)
                 if have >= budget:
                     break

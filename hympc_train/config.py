@@ -238,7 +238,8 @@ class ExperimentConfig(_Checked):
     levels_gaussian_levels: tuple[str | int, ...] | None = None
     """Levels ``hympc-gaussian`` flies on (None: all of ``levels``); the table says where it did not."""
     levels_artifacts: str | None = None
-    """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip)."""
+    """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip);
+    None: the artefacts shipped in the package (``hympc_env/pretrained/``)."""
 
     RANGES: ClassVar[dict[str, str]] = {
         "distances_m": "> 0",
@@ -311,8 +312,16 @@ class BenchConfig(_Checked):
     """Save the model every this many steps into ``checkpoints/`` (0: never)."""
     torch_threads: int = 1
     """Torch threads of the learner process."""
+    eval_freq: int = 0
+    """Every this many training steps, fly ``eval_episodes`` episodes of the eval protocol (its
+    first seeds) and log them to TensorBoard and ``evaluations.csv``, keeping the best model as
+    ``best_model.zip`` (0: only the final evaluation)."""
+    eval_episodes: int = 5
+    """Episodes of each evaluation during training."""
 
     RANGES: ClassVar[dict[str, str]] = {
+        "eval_freq": ">= 0",
+        "eval_episodes": ">= 1",
         "timesteps": ">= 1",
         "n_envs": ">= 1",
         "learning_rate": "> 0",
@@ -481,6 +490,41 @@ def _parse_override(text: str) -> tuple[list[str], Any]:
 _TOP_LEVEL = ("seed", "level", "env_id", *_SECTIONS)
 
 
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+"""The configs shipped in the package (``configs/`` in a checkout links here)."""
+
+
+def config_names() -> list[str]:
+    """The names ``--config`` accepts besides paths: ``paper``, ``smoke``, ``levels/windy``..."""
+    names = sorted(str(p.relative_to(CONFIG_DIR).with_suffix("")) for p in CONFIG_DIR.rglob("*.yaml"))
+    return names + [f"levels/{name}" for name in sorted(_level_aliases())]
+
+
+def _level_aliases() -> dict[str, str]:
+    from hympc_env.levels import LEVELS
+
+    return {
+        lv.env_id.removeprefix("SwingingGate").removesuffix("-v0").lower(): f"levels/level{lv.number}"
+        for lv in LEVELS[1:]
+    }
+
+
+def resolve_config_path(config: str | Path) -> Path:
+    """A config file's path: ``config`` itself if it is a file, else the shipped config of that
+    name (``paper``, ``levels/level4`` or ``levels/windy``, with or without ``.yaml``)."""
+    path = Path(config)
+    if path.is_file():
+        return path
+    name = str(config).removesuffix(".yaml")
+    if name.startswith("levels/") and name.removeprefix("levels/") in _level_aliases():
+        name = _level_aliases()[name.removeprefix("levels/")]
+    shipped = CONFIG_DIR / f"{name}.yaml"
+    if shipped.is_file():
+        return shipped
+    hint = _did_you_mean(name, config_names())
+    raise ConfigError(f"config file not found: {config}{hint} (shipped names: {', '.join(config_names())})")
+
+
 def load_config(
     path: str | Path | None = None,
     overrides: list[str] | None = None,
@@ -496,9 +540,8 @@ def load_config(
     data: dict[str, Any] = {}
     source = _Sources(None if path is None else Path(path))
     if path is not None:
-        path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"config file not found: {path}")
+        path = resolve_config_path(path)
+        source.path = path
         data = source.read_yaml(path)
     settings = [(text, *_parse_override(text)) for text in overrides or []]
     for key, (label, value) in (options or {}).items():

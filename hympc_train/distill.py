@@ -49,6 +49,7 @@ from hympc_train.config import INPUT_KINDS, DistillConfig
 from hympc_train.nn_policy import RELATIVE_DIM, make_checkpoint, save_checkpoint
 from hympc_train.plots import pyplot_agg, save_figure
 from hympc_train.progress import progress_bar
+from hympc_train.tb_log import EventLog
 
 #: Floor of the input standard deviation used by the normaliser (input units).
 STD_FLOOR = 1e-6
@@ -371,8 +372,9 @@ def train_policy_networks(
         best_state = {k: {n_: t.clone() for n_, t in net.state_dict().items()} for k, net in nets.items()}
         since_improved = 0
 
+        events = EventLog(out_dir, "distill")
         try:
-            with progress_bar(progress) as bar, metrics_path.open("w", newline="") as fh:
+            with progress_bar(progress) as bar, metrics_path.open("w", newline="") as fh, events:
                 task = bar.add_task("distill", total=cfg.max_epochs)
                 writer = csv.writer(fh)
                 writer.writerow(METRICS_COLUMNS)
@@ -411,6 +413,7 @@ def train_policy_networks(
                         [epoch] + [_fmt(row[c]) for c in METRICS_COLUMNS[1:5]] + [f"{row['seconds']:.6f}"]
                     )
                     fh.flush()
+                    events.scalars(epoch, {f"distill/{c}": row[c] for c in METRICS_COLUMNS[1:5]})
                     bar.update(
                         task,
                         advance=1,

@@ -7,6 +7,7 @@ imports another command's module for it.
 from __future__ import annotations
 
 import dataclasses
+import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -30,7 +31,9 @@ def env_id_for(cfg: TrainConfig, n_gates: int | None = None) -> str:
 
 
 def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | None = None) -> str | None:
-    """Pre-train the mlp gate predictor by watching the gate (once per run folder).
+    """Pre-train the mlp gate predictor by watching the gate (once per run folder), or copy
+    the shipped one (:mod:`hympc_env.pretrained`) when it is exactly what watching would train
+    here (same id, env config, watch time and seed): the same file, without the wait.
 
     Returns the checkpoint path every episode loads, or None for other predictors and for a
     cold predictor (which starts every episode untrained).
@@ -44,10 +47,18 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     else:
         marker = path
     if not marker.exists():
-        env = gym.make(env_id_for(cfg), **{**env_kwargs, "predictor_path": None})
-        env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
-        env.unwrapped.save_predictor(str(path))
-        env.close()
+        from hympc_env.pretrained import matching_predictor
+
+        watched = dataclasses.replace(cfg.env, **(overrides or {}))
+        shipped = matching_predictor(env_id_for(cfg), watched, cfg.search.predictor_pretrain_s, cfg.seed)
+        if shipped is not None:
+            shutil.copyfile(shipped, path)
+            print(f"gate predictor: the shipped one ({shipped}), what watching the gate would train here")
+        else:
+            env = gym.make(env_id_for(cfg), **{**env_kwargs, "predictor_path": None})
+            env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
+            env.unwrapped.save_predictor(str(path))
+            env.close()
     return str(path)
 
 

@@ -112,9 +112,11 @@ def training_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:
 
 
 def load_artifacts(path: str | None) -> dict[str, dict[str, str]]:
-    """The per-level artefacts file (level id -> method -> path); {} without one."""
+    """The per-level artefacts file (level id -> method -> path); without one, the artefacts
+    shipped in the package (:mod:`hympc_env.pretrained`: ``hympc-nn`` and ``ppo`` where they
+    exist)."""
     if path is None:
-        return {}
+        return shipped_artifacts()
     import yaml
 
     file = Path(path)
@@ -130,6 +132,20 @@ def load_artifacts(path: str | None) -> dict[str, dict[str, str]]:
             if not Path(artefact).exists():
                 raise FileNotFoundError(f"{file}: {key}: {method}: not found: {artefact}")
         out[level.env_id] = {str(m): str(a) for m, a in entries.items()}
+    return out
+
+
+def shipped_artifacts() -> dict[str, dict[str, str]]:
+    """Level id -> method -> the shipped artefact (``hympc-nn``: policy.pt, ``ppo``: ppo.zip)."""
+    from hympc_env.levels import LEVELS
+    from hympc_env.pretrained import find
+
+    out: dict[str, dict[str, str]] = {}
+    for level in LEVELS[1:]:
+        for method, kind in (("hympc-nn", "policy"), ("ppo", "ppo")):
+            path = find(level.env_id, kind)
+            if path is not None:
+                out.setdefault(level.env_id, {})[method] = str(path)
     return out
 
 

@@ -169,18 +169,12 @@ def plot_prediction(rows: Sequence[dict[str, Any]], path: Path, title: str = "")
 
 
 def write_gif(frames: Sequence[np.ndarray], path: Path, fps: int) -> Path:
-    """An animated GIF of RGB frames (H, W, 3) uint8 at ``fps`` frames per second (Pillow)."""
-    from PIL import Image
+    """An animated GIF of RGB frames (H, W, 3) uint8 at ``fps`` frames per second."""
+    from hympc_env.rendering import write_video
 
-    if not frames:
-        raise ValueError("no frames to write")
-    images = [
-        Image.fromarray(np.asarray(f, dtype=np.uint8)).convert("P", palette=Image.ADAPTIVE) for f in frames
-    ]
-    images[0].save(
-        path, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0, optimize=False
-    )
-    return path
+    if Path(path).suffix.lower() != ".gif":
+        raise ValueError(f"{path}: a GIF file name ends with .gif")
+    return write_video(list(frames), path, fps)
 
 
 def plot_level_success(rows: Sequence[dict[str, Any]], path: Path, title: str = "") -> Path:

@@ -9,7 +9,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hympc_env.config import EnvConfig, make_config
+from hympc_env import pretrained
+from hympc_env.config import ConfigError, EnvConfig, make_config
 from hympc_env.disturbances import Wind, noisy_poses
 from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
 from hympc_env.mpc import MPCSolution, MPCSolver
@@ -222,13 +223,23 @@ class SwingingGateEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(
-        self, render_mode: str | None = None, config: EnvConfig | None = None, **kwargs: Any
+        self,
+        render_mode: str | None = None,
+        config: EnvConfig | None = None,
+        env_id: str | None = None,
+        **kwargs: Any,
     ) -> None:
+        """``env_id``: the registered id (the registration passes it), which names the shipped
+        predictor that ``predictor_path="pretrained"`` loads (:mod:`hympc_env.pretrained`)."""
         super().__init__()
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
         self.render_mode = render_mode
         self.cfg = make_config(config, **kwargs)
+        self._shared_predictor_file = False
+        if self.cfg.predictor_path == "pretrained":
+            self.cfg = self.cfg.replace(predictor_path=_pretrained_predictor(env_id))
+            self._shared_predictor_file = pretrained.SHARES.get(env_id or "") is not None
         cfg = self.cfg
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
@@ -294,7 +305,8 @@ class SwingingGateEnv(gym.Env):
             seed=cfg.predictor_seed + index,
         )
         if cfg.predictor_path is not None:
-            predictor.load(_indexed_path(cfg.predictor_path, index, cfg.n_gates))
+            n_files = 1 if self._shared_predictor_file else cfg.n_gates
+            predictor.load(_indexed_path(cfg.predictor_path, index, n_files))
         return predictor
 
     def copy_flight_state(self, other: SwingingGateEnv) -> None:
@@ -971,6 +983,18 @@ def _per_gate(value: Any, n: int, name: str) -> np.ndarray:
     if arr.size != n or not np.all(np.isfinite(arr)):
         raise ValueError(f"reset option {name!r} needs one finite number or {n}, got {value!r}")
     return arr
+
+
+def _pretrained_predictor(env_id: str | None) -> str:
+    """The shipped gate predictor of ``env_id`` (``predictor_path="pretrained"``)."""
+    if env_id is None:
+        raise ConfigError(
+            "predictor_path='pretrained' needs the registered id: make the env with gym.make(id, ...)"
+        )
+    try:
+        return str(pretrained.require(env_id, "gate_predictor"))
+    except FileNotFoundError as exc:
+        raise ConfigError(f"environment argument 'predictor_path': {exc}", key="predictor_path") from None
 
 
 def _indexed_path(path: str, index: int, n_gates: int) -> str:

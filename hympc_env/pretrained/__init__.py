@@ -1,0 +1,100 @@
+"""Trained artefacts shipped with the package, one folder per registered id.
+
+``hympc_env/pretrained/<EnvId>/`` holds, where they exist:
+
+- ``gate_predictor.pt``: the mlp gate predictor after watching the gate (what ``hympc-train``
+  trains in a run folder before flying; levels with ``cold_predictor`` have none, since their
+  predictor starts every episode untrained);
+- ``policy.pt``: the distilled hyMPC networks (``hympc-train eval --policy hympc-nn``);
+- ``ppo.zip``: a Stable-Baselines3 PPO agent (the levels leaderboard's ``ppo`` rows).
+
+Next to each file, ``<file>.json`` is its manifest: the level, the commit and the command
+that made it, the hash of the recipe (:func:`recipe_hash`) and its evaluation figures.
+``gym.make(id, predictor_path="pretrained")`` loads the shipped predictor of ``id``; the
+multi-gate ``SwingingGates-v0`` loads level 0's single-gate predictor for each of its gates
+(the same pendulum).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+PRETRAINED_DIR = Path(__file__).resolve().parent
+KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "ppo.zip"}
+"""Artefact kind -> file name."""
+SHARES = {"SwingingGates-v0": "SwingingGate-v0"}
+"""Ids that use another id's artefacts (the paper flies the single-gate ones through three gates)."""
+_NOT_HASHED = ("predictor_path", "mpc_threads", "torch_threads")
+"""Env fields that do not change what watching the gate trains."""
+
+
+def _bare(env_id: str) -> str:
+    return env_id.split(":", 1)[-1]
+
+
+def find(env_id: str, kind: str) -> Path | None:
+    """The shipped artefact ``kind`` of ``env_id`` (``module:Id`` accepted), or None."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown artefact kind {kind!r}; choose from {list(KINDS)}")
+    env_id = _bare(env_id)
+    path = PRETRAINED_DIR / SHARES.get(env_id, env_id) / KINDS[kind]
+    return path if path.is_file() else None
+
+
+def require(env_id: str, kind: str) -> Path:
+    """:func:`find`, or a ``FileNotFoundError`` naming the ids that have one."""
+    path = find(env_id, kind)
+    if path is None:
+        have = ", ".join(available(kind)) or "none"
+        raise FileNotFoundError(
+            f"no shipped {kind.replace('_', ' ')} for {_bare(env_id)!r}; shipped for: {have}"
+        )
+    return path
+
+
+def available(kind: str) -> list[str]:
+    """The ids with a shipped artefact ``kind``."""
+    ids = sorted(p.parent.name for p in PRETRAINED_DIR.glob(f"*/{KINDS[kind]}"))
+    return ids + sorted(k for k, v in SHARES.items() if v in ids)
+
+
+def manifest(path: str | Path) -> dict[str, Any]:
+    """The manifest next to a shipped artefact."""
+    return json.loads(Path(f"{path}.json").read_text())
+
+
+def recipe_hash(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> str:
+    """What determines a watched gate predictor: the id, the env config (but the fields of
+    ``_NOT_HASHED``), the seconds watched and the seed (16 hex digits)."""
+    fields = {k: v for k, v in dataclasses.asdict(env_cfg).items() if k not in _NOT_HASHED}
+    text = json.dumps(
+        {"env_id": _bare(env_id), "env": fields, "watch_s": watch_s, "seed": seed}, sort_keys=True
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def matching_predictor(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> Path | None:
+    """The shipped gate predictor of ``env_id`` if it is exactly what watching the gate for
+    ``watch_s`` seconds with ``seed`` in ``env_cfg``'s world would train; else None."""
+    if _bare(env_id) in SHARES:
+        return None  # several gates: one predictor file per gate
+    path = find(env_id, "gate_predictor")
+    if path is None:
+        return None
+    return path if manifest(path).get("recipe_hash") == recipe_hash(env_id, env_cfg, watch_s, seed) else None
+
+
+__all__ = [
+    "KINDS",
+    "PRETRAINED_DIR",
+    "available",
+    "find",
+    "manifest",
+    "matching_predictor",
+    "recipe_hash",
+    "require",
+]
