@@ -93,10 +93,19 @@ def _load(config: Path | None, sets: list[str] | None, **options):
         if value is not None
     }
     try:
-        return load_config(config, sets or [], given)
+        cfg = load_config(config, sets or [], given)
     except ConfigError as exc:
-        console.print(f"[red]config error:[/red] {exc}")
+        console.print(f"[red]config error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
+    if cfg.env_id is not None:
+        import gymnasium as gym
+
+        try:
+            gym.spec(cfg.env_id)  # imports the module of a "module:Id"
+        except Exception as exc:  # gymnasium's NameNotFound, ModuleNotFoundError, ...
+            reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            _fail(f"env_id {cfg.env_id!r} is not a registered env ({reason})")
+    return cfg
 
 
 def _seed_everything(seed: int) -> None:

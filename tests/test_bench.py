@@ -27,6 +27,7 @@ def ppo_run(tmp_path_factory, search_run) -> Path:
     root = tmp_path_factory.mktemp("bench")
     result = _invoke(
         "bench", "--agent", "ppo", "--n-envs", "2", "--timesteps", "256", "--set", f"run.root={root}",
+        "--eval-freq", "128", "--set", "bench.eval_episodes=1",
         "--gate-predictor", str(search_run / "gate_predictor.pt"),
     )  # fmt: skip
     assert result.exit_code == 0, result.output
@@ -46,6 +47,19 @@ def test_bench_ppo_trains_on_subprocess_envs_and_evaluates(ppo_run):
     summary = json.loads((ppo_run / "bench_summary.json").read_text())
     assert summary["policy"] == "ppo" and summary["episodes"] == 2
     assert 0.0 <= summary["success_rate"] <= 1.0
+
+
+def test_bench_logs_training_and_evaluation_to_tensorboard(ppo_run):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    rows = (ppo_run / "evaluations.csv").read_text().splitlines()
+    assert rows[0].startswith("timesteps,episodes,success_rate") and len(rows) >= 2
+    assert (ppo_run / "best_model.zip").is_file()
+    (events,) = (ppo_run / "tb").glob("ppo_*")
+    acc = EventAccumulator(str(events))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"eval/success_rate", "train/value_loss", "rollout/ep_rew_mean"} <= tags
 
 
 def test_saved_model_evaluates_identically_through_eval(ppo_run, tmp_path, search_run):

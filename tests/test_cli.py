@@ -33,6 +33,7 @@ def test_search_writes_exact_budget_with_metadata(search_run):
     assert len(set(zip(data["episode"], data["t"], strict=True))) == budget  # no duplicates
     for name in ("config.yaml", "meta.json", "episodes.jsonl", "gate_predictor.pt"):
         assert (search_run / name).is_file(), name
+    assert list((search_run / "tb" / "search").glob("events.out.tfevents.*"))  # per-episode outcomes
     meta = json.loads((search_run / "meta.json").read_text())
     assert "numpy" in meta["versions"] and "git_commit" in meta
     assert load_config(search_run / "config.yaml").search.budget_samples == budget
@@ -47,6 +48,11 @@ def test_distill_then_eval_with_the_checkpoint(search_run, tmp_path):
     checkpoint = distill_dir / "policy.pt"
     assert checkpoint.is_file() and (distill_dir / "loss_curve.png").is_file()
     assert (distill_dir / "distill_metrics.csv").read_text().count("\n") >= 2
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(distill_dir / "tb" / "distill"))
+    events.Reload()
+    assert "distill/val_loss_lambda" in events.Tags()["scalars"]  # the CSV's losses, per epoch
 
     from hympc_train.nn_policy import load
 
@@ -191,6 +197,7 @@ def test_fly_is_the_flight_check_of_python_m_hympc_env(monkeypatch):
 
     args = ["--episodes", "2", "--seed", "3", "--predictor", "mlp", "--env-id", "SwingingGates-v0"]
     args += ["--mpc-solver", "fatrop", "--lam", "0.5", "--grid-step", "0.1", "--min-success", "1"]
+    args += ["--video", "flight.gif"]
     calls = []
     monkeypatch.setattr(fc, "run_flight_check", lambda *a, **k: calls.append((a, k)) or 0)
     assert runner.invoke(app, ["fly", *args]).exit_code == 0 and fc.main(args) == 0

@@ -145,9 +145,9 @@ def test_the_cases_cover_every_section():
 @given(case=st.sampled_from(CASES), in_file=st.booleans())
 def test_bad_value_is_one_line_and_exit_2(case, in_file, monkeypatch):
     key, text = case
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, monkeypatch.context() as patch:
         tmp = Path(tmp)
-        monkeypatch.chdir(tmp)  # a stray default ./runs would show up here
+        patch.chdir(tmp)  # a stray default ./runs would show up here (undone before tmp goes)
         if in_file:
             *sections, last = key.split(".")
             doc = f"{last}: {text}"

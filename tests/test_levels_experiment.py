@@ -192,7 +192,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--methods", "random,hympc-nn"], "needs a trained artefact"),
+        (["--methods", "random,hympc-nn", "--set", "experiments.levels=[3]"], "needs a trained artefact"),
         (["--set", "experiments.levels=[7]"], "unknown level"),
         (["--set", "experiments.levels_artifacts=missing.yaml"], "not found"),
     ],
@@ -246,3 +246,12 @@ def test_trained_methods_fly_only_where_they_have_an_artefact(tmp_path):
            "mpc_failures": 0, "crashes": 0, "decision_ms": 0.1}  # fmt: skip
     text = _write_markdown([row], [one], tmp_path / "levels.md", {1: ["ppo"]}).read_text()
     assert "Not flown on this level: ppo" in text
+
+
+def test_without_an_artefacts_file_the_shipped_ones_fly():
+    from hympc_train.levels_experiment import load_artifacts
+
+    shipped = load_artifacts(None)
+    assert sorted(shipped) == ["SwingingGateAgile-v0", "SwingingGateUnknown-v0", "SwingingGateWindy-v0"]
+    for methods in shipped.values():
+        assert sorted(methods) == ["hympc-nn", "ppo"] and all(Path(p).is_file() for p in methods.values())
