@@ -82,13 +82,23 @@ def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
 
 
 def _protocol_eval_callback(cfg: TrainConfig, run_dir: Path, algo: str, gate_predictor: str | None):
-    """Every ``bench.eval_freq`` steps: the eval protocol's first ``bench.eval_episodes`` seeds,
-    flown by the current model, logged as ``eval/*`` to TensorBoard and ``evaluations.csv``;
-    the best model so far (success, then the lower mean error) is ``best_model.zip``."""
+    """Every ``bench.eval_freq`` steps: ``bench.eval_episodes`` episodes of the eval protocol on
+    validation seeds (``bench.eval_seed``, disjoint from the final evaluation's), flown by the
+    current model, logged as ``eval/*`` to TensorBoard and ``evaluations.csv``; the best model
+    so far (success, then the lower mean error) is ``best_model.zip``."""
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from hympc_train.evaluate import evaluation_seeds
+
     b = cfg.bench
-    quiet = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, progress=False))
+    quiet = dataclasses.replace(
+        cfg,
+        run=dataclasses.replace(cfg.run, progress=False),
+        eval=dataclasses.replace(cfg.eval, seed=b.eval_seed),
+    )
+    final = {s for _, s in evaluation_seeds(cfg, cfg.eval.episodes)}
+    if final & {s for _, s in evaluation_seeds(quiet, b.eval_episodes)}:
+        raise ValueError("bench.eval_seed gives seeds of the final evaluation too; choose another")
     table = run_dir / "evaluations.csv"
 
     class _Callback(BaseCallback):

@@ -318,10 +318,14 @@ class BenchConfig(_Checked):
     ``best_model.zip`` (0: only the final evaluation)."""
     eval_episodes: int = 5
     """Episodes of each evaluation during training."""
+    eval_seed: int = 300_000
+    """Seed of those episodes: validation seeds, disjoint from ``eval.seed``'s (checked), so that
+    ``best_model.zip`` is not chosen on the seeds it is finally scored on."""
 
     RANGES: ClassVar[dict[str, str]] = {
         "eval_freq": ">= 0",
         "eval_episodes": ">= 1",
+        "eval_seed": ">= 0",
         "timesteps": ">= 1",
         "n_envs": ">= 1",
         "learning_rate": "> 0",

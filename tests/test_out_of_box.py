@@ -79,6 +79,7 @@ def test_pretrained_predictor_errors():
 
 def test_shipped_predictor_is_used_only_when_it_is_what_watching_would_train(tmp_path):
     cfg = load_config("levels/agile")
+    (tmp_path / "a").mkdir()
     path = prepare_gate_predictor(cfg, tmp_path / "a")
     shipped = pretrained.find("SwingingGateAgile-v0", "gate_predictor")
     assert Path(path).read_bytes() == shipped.read_bytes()
@@ -87,7 +88,7 @@ def test_shipped_predictor_is_used_only_when_it_is_what_watching_would_train(tmp
         pretrained.matching_predictor(env_id_for(other), other.env, other.search.predictor_pretrain_s, 1)
         is None
     )
-    longer = dataclasses.replace(cfg.env, gate_arm_length_m=2.0)
+    longer = dataclasses.replace(cfg.env, gate_arm_length_m=2.5)
     assert pretrained.matching_predictor(env_id_for(cfg), longer, 60.0, 0) is None
 
 
