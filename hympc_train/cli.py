@@ -98,10 +98,15 @@ def _load(config: Path | None, sets: list[str] | None, **options):
         console.print(f"[red]config error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
     if cfg.env_id is not None:
+        import importlib
+
         import gymnasium as gym
 
+        module, _, name = cfg.env_id.rpartition(":")
         try:
-            gym.spec(cfg.env_id)  # imports the module of a "module:Id"
+            if module:
+                importlib.import_module(module)  # registers its ids, as gym.make would
+            gym.spec(name)
         except Exception as exc:  # gymnasium's NameNotFound, ModuleNotFoundError, ...
             reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             _fail(f"env_id {cfg.env_id!r} is not a registered env ({reason})")
