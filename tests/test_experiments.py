@@ -164,7 +164,7 @@ def test_prediction_rmse_leaves_the_predictor_unchanged():
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--experiment", "thrust"], "--checkpoint"),
+        (["--experiment", "thrust", *STUB], "--checkpoint"),  # no shipped networks for the stub
         (["--experiment", "nonsense"], "unknown experiment"),
         (["--experiment", "thrust", "--policy", "high-mpc"], "exactly one"),
         (["--experiment", "thrust", "--methods", "high-mpc,ppo"], "unknown method"),
