@@ -192,7 +192,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--methods", "random,hympc-nn", "--set", "experiments.levels=[3]"], "needs a trained artefact"),
+        (["--methods", "random,ppo", "--set", "experiments.levels=[3]"], "needs a trained artefact"),
         (["--set", "experiments.levels=[7]"], "unknown level"),
         (["--set", "experiments.levels_artifacts=missing.yaml"], "not found"),
     ],
@@ -252,6 +252,12 @@ def test_without_an_artefacts_file_the_shipped_ones_fly():
     from hympc_train.levels_experiment import load_artifacts
 
     shipped = load_artifacts(None)
-    assert sorted(shipped) == ["SwingingGateAgile-v0", "SwingingGateUnknown-v0", "SwingingGateWindy-v0"]
+    assert sorted(shipped) == [
+        "SwingingGateAgile-v0",
+        "SwingingGateCourse-v0",
+        "SwingingGateUnknown-v0",
+        "SwingingGateWindy-v0",
+    ]
+    assert sorted(shipped.pop("SwingingGateCourse-v0")) == ["hympc-nn"]  # no PPO on the course
     for methods in shipped.values():
         assert sorted(methods) == ["hympc-nn", "ppo"] and all(Path(p).is_file() for p in methods.values())

@@ -28,15 +28,18 @@ SHIPPED = sorted(p for p in pretrained.PRETRAINED_DIR.glob("*/*") if p.suffix in
 
 
 def test_levels_0_to_4_ship_what_they_have_been_trained_for():
-    assert pretrained.available("policy") == [
+    every_level = [lv.env_id for lv in hympc_env.LEVELS]
+    assert pretrained.available("policy") == sorted(every_level) + ["SwingingGates-v0"]
+    assert pretrained.available("gate_predictor") == [
         "SwingingGate-v0",
+        "SwingingGateAgile-v0",
+        "SwingingGates-v0",
+    ]
+    assert pretrained.available("ppo") == [
         "SwingingGateAgile-v0",
         "SwingingGateUnknown-v0",
         "SwingingGateWindy-v0",
-        "SwingingGates-v0",
     ]
-    assert pretrained.available("gate_predictor")[:2] == ["SwingingGate-v0", "SwingingGateAgile-v0"]
-    assert pretrained.find("SwingingGateCourse-v0", "policy") is None  # not trained (docs say why)
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.name}")
