@@ -23,6 +23,8 @@ planning API matches the real env's (names, shapes, info keys).
 from __future__ import annotations
 
 import math
+import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +38,9 @@ from hympc_env.envs.swinging_gate import (
     action_to_decision,
     decision_to_action,
 )
+
+STEP_DELAY_S = float(os.environ.get("HYMPC_STUB_STEP_DELAY_S", "0"))
+"""Seconds each step sleeps (0): a test that must interrupt a run mid-way slows it down."""
 
 GATE_Z_M = 3.0
 GATE_FREQUENCY_HZ = 0.5
@@ -118,6 +123,8 @@ class StubGateEnv(gym.Env):
         return out
 
     def step(self, action):
+        if STEP_DELAY_S:
+            time.sleep(STEP_DELAY_S)
         action = np.asarray(action, dtype=np.float64)
         if action.shape != (2,) or not np.all(np.isfinite(action)):
             raise ValueError(f"action must be 2 finite numbers, got {action!r}")

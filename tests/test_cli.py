@@ -143,7 +143,9 @@ def test_workers_give_identical_dataset(tmp_path):
 
 def test_resume_after_kill_gives_exact_budget(tmp_path):
     """Kill a search after its first chunk, resume it, and check nothing is lost or doubled."""
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    # The stub's steps sleep 30 ms in the killed process (an episode takes about 1 s), so that
+    # the kill lands mid-run.
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "HYMPC_STUB_STEP_DELAY_S": "0.03"}
     cmd = [
         sys.executable,
         "-m",
@@ -169,7 +171,7 @@ def test_resume_after_kill_gives_exact_budget(tmp_path):
             break
     assert run_dir is not None
     while time.time() < deadline and not ChunkedDataset(run_dir / "data").chunks():
-        time.sleep(0.2)
+        time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
     first = ChunkedDataset(run_dir / "data").chunks()
