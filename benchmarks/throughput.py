@@ -1,0 +1,101 @@
+"""Env throughput for RL training, in one run on this machine: steps per second of the single
+env and of Gymnasium's vector envs over it, with the mlp and the oracle gate predictor.
+
+Every configuration steps ``SwingingGate-v0`` with random actions (seeded) and autoreset for
+``--steps`` steps per env after a warm-up, and prints steps/s (summed over the envs) and the
+ratio to the single env of the same predictor, measured in the same run:
+
+* ``single``: one env, ``gym.make``;
+* ``sync N``: ``gym.make_vec(..., vectorization_mode="sync")`` (one process, envs in turn);
+* ``async N``: ``gym.make_vec(..., vectorization_mode="async")`` (a spawned process per env).
+
+The baseline for issue 11's native vector env (one batched MPC solve per step), which is
+not built yet; this script is where its rows will go.
+
+    python benchmarks/throughput.py                       # about 2 minutes on 2 cores
+    python benchmarks/throughput.py --n 2,4,8 --steps 400 --predictors oracle
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import hympc_env  # noqa: F401  (registers the envs)
+
+ENV_ID = "hympc_env:SwingingGate-v0"
+
+
+def _kwargs(predictor: str) -> dict:
+    # One MPC thread and one torch thread per env: the vector envs then use the cores.
+    return {"predictor": predictor, "mpc_threads": 1, "torch_threads": 1}
+
+
+def single_rate(predictor: str, steps: int, warmup: int, seed: int) -> float:
+    """Steps/s of one env with random actions and resets at episode ends."""
+    env = gym.make(ENV_ID, **_kwargs(predictor))
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    start = None
+    for k in range(warmup + steps):
+        if k == warmup:
+            start = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        if terminated or truncated:
+            env.reset()
+    rate = steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def vector_rate(mode: str, n: int, predictor: str, steps: int, warmup: int, seed: int) -> float:
+    """Steps/s (summed over the ``n`` envs) of a Gymnasium vector env (autoreset)."""
+    vector_kwargs = {"context": "spawn"} if mode == "async" else {}
+    envs = gym.make_vec(
+        ENV_ID, num_envs=n, vectorization_mode=mode, vector_kwargs=vector_kwargs, **_kwargs(predictor)
+    )
+    rng = np.random.default_rng(seed)
+    envs.reset(seed=seed)
+    start = None
+    for k in range(warmup + steps):
+        if k == warmup:
+            start = time.perf_counter()
+        envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
+    rate = n * steps / (time.perf_counter() - start)
+    envs.close()
+    return rate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", default="2,4", help="comma-separated numbers of envs")
+    parser.add_argument("--steps", type=int, default=300, help="measured steps per env")
+    parser.add_argument("--warmup", type=int, default=30, help="steps per env before timing")
+    parser.add_argument("--predictors", default="mlp,oracle")
+    parser.add_argument("--modes", default="sync,async")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    sizes = [int(x) for x in args.n.split(",") if x]
+    print(
+        f"machine: {platform.machine()}, cpu_count={os.cpu_count()}, python {platform.python_version()}, "
+        f"numpy {np.__version__}, gymnasium {gym.__version__}"
+    )
+    print(f"{args.steps} measured steps per env after {args.warmup}; random actions, autoreset")
+    print(f"{'predictor':<10} {'configuration':<14} {'steps/s':>9} {'x single':>9}")
+    for predictor in args.predictors.split(","):
+        base = single_rate(predictor, args.steps, args.warmup, args.seed)
+        print(f"{predictor:<10} {'single':<14} {base:9.0f} {1.0:9.2f}", flush=True)
+        for mode in args.modes.split(","):
+            for n in sizes:
+                rate = vector_rate(mode, n, predictor, args.steps, args.warmup, args.seed)
+                print(f"{predictor:<10} {f'{mode} {n}':<14} {rate:9.0f} {rate / base:9.2f}", flush=True)
+    print("native vector env (issue 11): not built yet")
+
+
+if __name__ == "__main__":
+    main()
