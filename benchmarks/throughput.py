@@ -36,19 +36,28 @@ def _kwargs(predictor: str) -> dict:
     return {"predictor": predictor, "mpc_threads": 1, "torch_threads": 1}
 
 
+def _seconds(step, steps: int, warmup: int) -> float:
+    """Wall time of ``steps`` calls of ``step(k)`` after ``warmup`` untimed ones."""
+    for k in range(warmup):
+        step(k)
+    start = time.perf_counter()
+    for k in range(warmup, warmup + steps):
+        step(k)
+    return time.perf_counter() - start
+
+
 def single_rate(predictor: str, steps: int, warmup: int, seed: int) -> float:
     """Steps/s of one env with random actions and resets at episode ends."""
     env = gym.make(ENV_ID, **_kwargs(predictor))
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
-    start = None
-    for k in range(warmup + steps):
-        if k == warmup:
-            start = time.perf_counter()
+
+    def step(_: int) -> None:
         _, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
         if terminated or truncated:
             env.reset()
-    rate = steps / (time.perf_counter() - start)
+
+    rate = steps / _seconds(step, steps, warmup)
     env.close()
     return rate
 
@@ -61,12 +70,11 @@ def vector_rate(mode: str, n: int, predictor: str, steps: int, warmup: int, seed
     )
     rng = np.random.default_rng(seed)
     envs.reset(seed=seed)
-    start = None
-    for k in range(warmup + steps):
-        if k == warmup:
-            start = time.perf_counter()
-        envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
-    rate = n * steps / (time.perf_counter() - start)
+    rate = (
+        n
+        * steps
+        / _seconds(lambda _: envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32)), steps, warmup)
+    )
     envs.close()
     return rate
 

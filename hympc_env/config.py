@@ -37,6 +37,11 @@ class ConfigError(ValueError):
         self.reason = message if reason is None else reason
 
 
+def first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (its type's name if it has none)."""
+    return (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+
+
 def field_error(name: str, reason: str, what: str = "environment argument") -> ConfigError:
     """``ConfigError("<what> 'name' <reason>")`` with its key and reason."""
     return ConfigError(f"{what} {name!r} {reason}", key=name, reason=reason)

@@ -23,6 +23,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hympc_env.config import first_line
 from hympc_env.gate_models import GateModel
 
 
@@ -305,8 +306,7 @@ def read_predictor_file(path: str | Path) -> dict:
     try:
         state = torch.load(str(path), weights_only=False, map_location="cpu")
     except Exception as exc:  # truncated or corrupt file, not a torch file, ...
-        reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        raise ValueError(f"{path} is not a readable gate predictor checkpoint ({reason})") from None
+        raise ValueError(f"{path} is not a readable gate predictor checkpoint ({first_line(exc)})") from None
     missing = [
         k
         for k in ("net", "optimizer", "in_norm", "out_norm", "dt")
@@ -321,7 +321,15 @@ def check_predictor_file(path: str | Path) -> None:
     """Raise as :func:`read_predictor_file` unless ``path`` (or, for several gates, its first
     ``.g0`` file) is a readable gate predictor checkpoint."""
     path = Path(path)
-    if not path.is_file():
-        indexed = path.with_name(f"{path.stem}.g0{path.suffix}") if path.suffix else Path(f"{path}.g0")
-        path = indexed if indexed.is_file() else path
+    if not path.is_file() and Path(predictor_file(path, 0, 2)).is_file():
+        path = Path(predictor_file(path, 0, 2))
     read_predictor_file(path)
+
+
+def predictor_file(path: str | Path, index: int, n_gates: int) -> str:
+    """The file of gate ``index``'s predictor: ``path`` itself for one gate, else
+    ``name.g<index>.pt`` next to it (what ``save_predictor`` writes)."""
+    if n_gates == 1:
+        return str(path)
+    stem, dot, ext = str(path).rpartition(".")
+    return f"{stem}.g{index}.{ext}" if dot else f"{path}.g{index}"

@@ -26,7 +26,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from hympc_env.config import ConfigError
+from hympc_env.config import ConfigError, first_line
 from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, missing_requirement
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="hyMPC training and evaluation.")
@@ -108,7 +108,7 @@ def _load(config: Path | None, sets: list[str] | None, **options):
                 importlib.import_module(module)  # registers its ids, as gym.make would
             gym.spec(name)
         except Exception as exc:  # gymnasium's NameNotFound, ModuleNotFoundError, ...
-            reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            reason = first_line(exc)
             _fail(f"env_id {cfg.env_id!r} is not a registered env ({reason})")
     return cfg
 
@@ -349,9 +349,10 @@ def _shipped_checkpoint(cfg, policy: str | None, experiment: str | None, methods
     from hympc_env.pretrained import find
     from hympc_train.env_setup import env_id_for
 
-    path = find(env_id_for(cfg), "policy")
+    env_id = env_id_for(cfg).split(":")[-1]
+    path = find(env_id, "policy")
     if path is not None:
-        typer.echo(f"hympc-nn: the shipped networks for {env_id_for(cfg).split(':')[-1]} ({path})")
+        typer.echo(f"hympc-nn: the shipped networks for {env_id} ({path})")
     return path
 
 
@@ -362,7 +363,7 @@ def _check_checkpoint(path: Path) -> None:
     try:
         load(path)
     except (FileNotFoundError, ValueError) as exc:
-        _fail(str(exc).splitlines()[0])
+        _fail(first_line(exc))
 
 
 def _check_gate_predictor(path: Path) -> None:
@@ -373,7 +374,7 @@ def _check_gate_predictor(path: Path) -> None:
     try:
         check_predictor_file(path)
     except (FileNotFoundError, ValueError) as exc:
-        _fail(str(exc).splitlines()[0])
+        _fail(first_line(exc))
 
 
 def _check_agent(agent: str) -> None:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import gymnasium as gym
 
+from hympc_env.predictors import predictor_file
 from hympc_train.config import TrainConfig
 
 PREDICTOR_FILE = "gate_predictor.pt"
@@ -42,11 +43,7 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     if env_kwargs.get("predictor") != "mlp" or env_kwargs.get("cold_predictor"):
         return None
     path = run_dir / PREDICTOR_FILE
-    if cfg.env.n_gates > 1:
-        marker = run_dir / f"{path.stem}.g0{path.suffix}"
-    else:
-        marker = path
-    if not marker.exists():
+    if not Path(predictor_file(path, 0, cfg.env.n_gates)).exists():
         from hympc_env.pretrained import matching_predictor
 
         watched = dataclasses.replace(cfg.env, **(overrides or {}))

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from hympc_env.config import first_line
 from hympc_train.config import INPUT_KINDS
 
 #: Checkpoint format written by :func:`make_checkpoint` and read by :meth:`NNPolicy.from_checkpoint`.
@@ -131,7 +132,7 @@ class NNPolicy:
         try:
             checkpoint = torch.load(str(path), map_location="cpu", weights_only=True)
         except Exception as exc:  # corrupt zip, pickle with non-tensor objects, truncated file, ...
-            reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            reason = first_line(exc)
             if not zipfile.is_zipfile(path):
                 reason = "not a torch file: no zip archive"
             elif "Weights only load failed" in reason:

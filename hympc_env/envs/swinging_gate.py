@@ -20,6 +20,7 @@ from hympc_env.predictors import (
     GatePredictor,
     MLPPredictor,
     OraclePredictor,
+    predictor_file,
 )
 from hympc_env.quadrotor import QuadrotorSimulator, hover_input, hover_state
 from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
@@ -306,7 +307,7 @@ class SwingingGateEnv(gym.Env):
         )
         if cfg.predictor_path is not None:
             n_files = 1 if self._shared_predictor_file else cfg.n_gates
-            predictor.load(_indexed_path(cfg.predictor_path, index, n_files))
+            predictor.load(predictor_file(cfg.predictor_path, index, n_files))
         return predictor
 
     def copy_flight_state(self, other: SwingingGateEnv) -> None:
@@ -386,7 +387,7 @@ class SwingingGateEnv(gym.Env):
             raise ValueError(f"predictor {self.cfg.predictor!r} has nothing to save; use 'mlp'")
         paths = []
         for i, predictor in enumerate(self.predictors):
-            target = _indexed_path(path, i, self.cfg.n_gates)
+            target = predictor_file(path, i, self.cfg.n_gates)
             predictor.save(target)
             paths.append(target)
         return paths
@@ -995,13 +996,6 @@ def _pretrained_predictor(env_id: str | None) -> str:
         return str(pretrained.require(env_id, "gate_predictor"))
     except FileNotFoundError as exc:
         raise ConfigError(f"environment argument 'predictor_path': {exc}", key="predictor_path") from None
-
-
-def _indexed_path(path: str, index: int, n_gates: int) -> str:
-    if n_gates == 1:
-        return str(path)
-    stem, dot, ext = str(path).rpartition(".")
-    return f"{stem}.g{index}.{ext}" if dot else f"{path}.g{index}"
 
 
 class SwingingGatesEnv(SwingingGateEnv):
