@@ -26,19 +26,31 @@ __version__ = "0.1.0"
 MAX_EPISODE_STEPS = 250
 """Time limit of the registered envs: 250 steps of 0.02 s = 5 s."""
 
-for _env_id, _entry in (
-    ("SwingingGate-v0", "hympc_env.envs.swinging_gate:SwingingGateEnv"),
-    ("SwingingGates-v0", "hympc_env.envs.swinging_gate:SwingingGatesEnv"),
+_VECTOR = "hympc_env.envs.vector:SwingingGateVectorEnv"
+"""The native vector env of every id (``gym.make_vec(id, num_envs=N)``)."""
+
+for _env_id, _entry, _vector in (
+    ("SwingingGate-v0", "hympc_env.envs.swinging_gate:SwingingGateEnv", _VECTOR),
+    (
+        "SwingingGates-v0",
+        "hympc_env.envs.swinging_gate:SwingingGatesEnv",
+        "hympc_env.envs.vector:SwingingGatesVectorEnv",
+    ),
 ):
     if _env_id not in registry:
         register(
-            id=_env_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS, kwargs={"env_id": _env_id}
+            id=_env_id,
+            entry_point=_entry,
+            vector_entry_point=_vector,
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"env_id": _env_id},
         )
 for _level in LEVELS[1:]:
     if _level.env_id not in registry:
         register(
             id=_level.env_id,
             entry_point="hympc_env.envs.swinging_gate:SwingingGateEnv",
+            vector_entry_point=_VECTOR,
             max_episode_steps=_level.max_episode_steps,
             kwargs={**_level.env_kwargs, "env_id": _level.env_id},
         )

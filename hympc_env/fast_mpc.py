@@ -33,6 +33,8 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
+from hympc_env.mpc_problem import MPCConfig, StepSolver
+
 NX, NU = 10, 4
 
 
@@ -764,6 +766,231 @@ def solve_batch(
     return states, inputs, costs, iters, conv
 
 
+@nb.njit(cache=True)
+def _solve_problem(
+    b,
+    x0s,
+    refs,
+    Ws,
+    xts,
+    wts,
+    qu,
+    uh,
+    ulo,
+    uhis,
+    a_exts,
+    dt,
+    U,
+    X,
+    max_iter,
+    tol,
+    costs,
+    iters,
+    conv,
+    pool,
+    options,
+):
+    """Problem ``b`` of :func:`_solve_problems`: start from the lowest-objective of its guess
+    ``U[b]`` and its warm starts ``pool[options[b, :]]`` (``-1`` = none), then iterate."""
+    best = _guess_cost(x0s[b], U[b], refs[b], Ws[b], xts[b], wts[b], qu, uh, a_exts[b], dt, X[b])
+    if not np.isfinite(best):
+        best = np.inf
+    pick = -1
+    for o in range(options.shape[1]):
+        idx = options[b, o]
+        if idx >= 0:
+            c = _guess_cost(x0s[b], pool[idx], refs[b], Ws[b], xts[b], wts[b], qu, uh, a_exts[b], dt, X[b])
+            if c < best:
+                best = c
+                pick = idx
+    if pick >= 0:
+        U[b, :, :] = pool[pick]
+    J, it, ok = _solve_one(
+        x0s[b], refs[b], Ws[b], xts[b], wts[b], qu, uh, ulo, uhis[b], a_exts[b], dt, U[b], X[b], max_iter, tol
+    )
+    costs[b] = J
+    iters[b] = it
+    conv[b] = ok
+
+
+@nb.njit(cache=True)
+def _solve_problems_serial(
+    x0s,
+    refs,
+    Ws,
+    xts,
+    wts,
+    qu,
+    uh,
+    ulo,
+    uhis,
+    a_exts,
+    dt,
+    U,
+    X,
+    max_iter,
+    tol,
+    costs,
+    iters,
+    conv,
+    pool,
+    options,
+):
+    for b in range(x0s.shape[0]):
+        _solve_problem(
+            b,
+            x0s,
+            refs,
+            Ws,
+            xts,
+            wts,
+            qu,
+            uh,
+            ulo,
+            uhis,
+            a_exts,
+            dt,
+            U,
+            X,
+            max_iter,
+            tol,
+            costs,
+            iters,
+            conv,
+            pool,
+            options,
+        )
+
+
+@nb.njit(cache=True, parallel=True)
+def _solve_problems_parallel(
+    x0s,
+    refs,
+    Ws,
+    xts,
+    wts,
+    qu,
+    uh,
+    ulo,
+    uhis,
+    a_exts,
+    dt,
+    U,
+    X,
+    max_iter,
+    tol,
+    costs,
+    iters,
+    conv,
+    pool,
+    options,
+):
+    for b in nb.prange(x0s.shape[0]):
+        _solve_problem(
+            b,
+            x0s,
+            refs,
+            Ws,
+            xts,
+            wts,
+            qu,
+            uh,
+            ulo,
+            uhis,
+            a_exts,
+            dt,
+            U,
+            X,
+            max_iter,
+            tol,
+            costs,
+            iters,
+            conv,
+            pool,
+            options,
+        )
+
+
+def solve_problems(
+    x0: np.ndarray,
+    reference: np.ndarray,
+    weight: np.ndarray,
+    target: np.ndarray,
+    terminal_weight: np.ndarray,
+    inputs_guess: np.ndarray,
+    q_input: np.ndarray,
+    u_hover: np.ndarray,
+    u_low: np.ndarray,
+    u_high: np.ndarray,
+    external_acceleration: np.ndarray,
+    dt: float,
+    threads: int = 1,
+    max_iter: int = 50,
+    tol: float = 1e-7,
+    pool: np.ndarray | None = None,
+    options: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Solve N independent problems, each from its own state: a vector env's step MPCs.
+
+    x0, target, terminal_weight: (N, 10); reference, weight: (N, H, 10); inputs_guess:
+    (N, H, 4); u_high: (N, 4) (a privileged problem may be told a lower thrust);
+    external_acceleration: (N, 3) gravity plus any known extra acceleration (m/s^2, world
+    frame). Problem ``b`` starts from the lowest-objective of its guess and ``pool[options[b]]``
+    (pool (P, H, 4) within the bounds, options (N, K), -1 = none). The problems run on up to
+    ``threads`` threads; the result does not depend on ``threads``, and problem ``b``'s result
+    is the one :func:`solve_batch` gives for it alone. Returns ``(states (N, H+1, 10), inputs
+    (N, H, 4), cost (N,), iterations (N,), converged (N,))``.
+    """
+    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    reference = np.ascontiguousarray(reference, dtype=np.float64)
+    weight = np.ascontiguousarray(weight, dtype=np.float64)
+    batch, horizon = reference.shape[:2]
+    u_high = np.ascontiguousarray(np.broadcast_to(u_high, (batch, NU)), dtype=np.float64)
+    inputs = np.clip(
+        np.array(inputs_guess, dtype=np.float64).reshape(batch, horizon, NU), u_low, u_high[:, None, :]
+    )
+    states = np.empty((batch, horizon + 1, NX))
+    if pool is None or options is None:
+        pool = np.empty((0, horizon, NU))
+        options = np.full((batch, 0), -1, dtype=np.int64)
+    pool = np.ascontiguousarray(pool, dtype=np.float64)
+    options = np.ascontiguousarray(options, dtype=np.int64).reshape(batch, -1)
+    costs = np.empty(batch)
+    iters = np.zeros(batch, dtype=np.int64)
+    conv = np.zeros(batch, dtype=np.bool_)
+    threads = max(1, min(int(threads), batch, nb.config.NUMBA_NUM_THREADS))
+    args = (
+        x0,
+        reference,
+        weight,
+        np.ascontiguousarray(target, dtype=np.float64).reshape(batch, NX),
+        np.ascontiguousarray(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64),
+        np.asarray(q_input, dtype=np.float64),
+        np.asarray(u_hover, dtype=np.float64),
+        np.asarray(u_low, dtype=np.float64),
+        u_high,
+        np.ascontiguousarray(np.broadcast_to(external_acceleration, (batch, 3)), dtype=np.float64),
+        float(dt),
+        inputs,
+        states,
+        int(max_iter),
+        float(tol),
+        costs,
+        iters,
+        conv,
+        pool,
+        options,
+    )
+    if threads == 1:  # no parallel region: idle worker threads would spin on the other core
+        with _first_call(_solve_problems_serial):
+            _solve_problems_serial(*args)
+    else:
+        nb.set_num_threads(threads)
+        with _first_call(_solve_problems_parallel):
+            _solve_problems_parallel(*args)
+    return states, inputs, costs, iters, conv
+
+
 _CALLED: set[str] = set()
 
 
@@ -798,55 +1025,40 @@ def _external_acceleration(gravity: float, extra: np.ndarray | None) -> np.ndarr
     return a_ext if extra is None else a_ext + np.asarray(extra, dtype=np.float64).reshape(3)
 
 
-class ILQRSolver:
-    """The SPEC's MPC solved by :func:`solve_batch`, with the interface of
-    :class:`hympc_env.mpc.MPCSolver` (``solve``, ``solve_many``, ``shift``, ``initial_guess``).
+class ILQRSolver(StepSolver):
+    """The SPEC's MPC solved by :func:`solve_batch` (planning candidates) and
+    :func:`solve_problems` (the step MPCs of ``problems`` envs in one call), with the interface
+    of :class:`hympc_env.mpc.MPCSolver`; each problem keeps its warm starts
+    (:class:`~hympc_env.mpc_problem.StepSolver`).
 
     A solve is ``ok`` when its result is finite; ``status`` says whether the iteration
     converged (``"converged"``) or stopped at the iteration limit (``"max_iter"``), in which
-    case the improved, feasible plan is still used. :meth:`set_model` tells the model a known
-    extra acceleration and maximum thrust (the privileged reference of SPEC section 10).
+    case the improved, feasible plan is still used. :meth:`set_model` tells a problem's model a
+    known extra acceleration and maximum thrust (the privileged reference of SPEC section 10).
     """
 
     kind = "ilqr"
 
     def __init__(
-        self, cfg, max_iter: int | None = None, tol: float | None = None, threads: int | None = None
+        self,
+        cfg,
+        max_iter: int | None = None,
+        tol: float | None = None,
+        threads: int | None = None,
+        problems: int = 1,
     ):
-        from hympc_env.quadrotor import hover_input
-
-        self.cfg = cfg
-        self.horizon = cfg.horizon_steps
-        self.max_iter = cfg.mpc_max_iter if max_iter is None else max_iter
-        self.tol = cfg.mpc_tol if tol is None else tol
+        mcfg = MPCConfig.from_env(cfg)
+        super().__init__(mcfg, problems)
+        self.max_iter = mcfg.max_iter if max_iter is None else max_iter
+        self.tol = mcfg.tol if tol is None else tol
         if threads is None:
-            threads = cfg.mpc_threads if cfg.mpc_threads is not None else nb.config.NUMBA_NUM_THREADS
+            threads = mcfg.threads if mcfg.threads is not None else nb.config.NUMBA_NUM_THREADS
         self.threads = max(1, int(threads))
-        self.chains = cfg.mpc_plan_chains
-        self.u_hover = hover_input(cfg.gravity_mps2)
-        self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
-        self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
-        self.q_input = np.asarray(cfg.q_input, dtype=np.float64)
-        self.extra_acceleration: np.ndarray | None = None
+        self.chains = mcfg.plan_chains
+        self.q_input = np.asarray(mcfg.q_input, dtype=np.float64)
 
-    def set_model(
-        self, extra_acceleration: np.ndarray | None = None, thrust_max: float | None = None
-    ) -> None:
-        """Plan with a known constant extra acceleration (m/s^2, world frame; None: none)
-        and maximum thrust (m/s^2; None: ``cfg.thrust_max_mps2``)."""
-        self.extra_acceleration = None if extra_acceleration is None else np.array(extra_acceleration, float)
-        self.u_high = self.u_high.copy()
-        self.u_high[0] = self.cfg.thrust_max_mps2 if thrust_max is None else float(thrust_max)
-
-    def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Hover in place: every state ``x0``, every input hover."""
-        states = np.tile(np.asarray(x0, dtype=np.float64), (self.horizon + 1, 1))
-        return states, np.tile(self.u_hover, (self.horizon, 1))
-
-    @staticmethod
-    def shift(states: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The plan one step later: drop the first stage, repeat the last."""
-        return np.vstack([states[1:], states[-1:]]), np.vstack([inputs[1:], inputs[-1:]])
+    def _acceleration(self, slot: int) -> np.ndarray:
+        return _external_acceleration(self.mcfg.gravity_mps2, self.warm[slot].model[0])
 
     def solve_many(
         self,
@@ -861,16 +1073,15 @@ class ILQRSolver:
         warm_pool=None,
         n_chains=None,
         tol=None,
+        slot=0,
     ):
-        """Solve B problems (leading axis of ``reference``, ``weight``, ``terminal_weight``)
-        from ``x0``; candidates in ``order`` form ``n_chains`` chains (default
-        ``cfg.mpc_plan_chains``). Each starts from the lowest-objective of ``guess`` (states,
+        """Solve B candidates of problem ``slot`` (leading axis of ``reference``, ``weight``,
+        ``terminal_weight``) from ``x0``; candidates in ``order`` form ``n_chains`` chains
+        (default ``plan_chains``). Each starts from the lowest-objective of ``guess`` (states,
         inputs; default hover), its chain predecessor's solution and, with ``warm_pool =
         (pool (P, H, 4), options (B, K))``, the pool entries listed for it. ``max_iter`` and
         ``tol`` override the solver's iteration limit and relative tolerance.
         Returns a list of :class:`~hympc_env.mpc.MPCSolution` in the original order."""
-        import time
-
         from hympc_env.mpc import MPCSolution
 
         x0 = np.asarray(x0, dtype=np.float64)
@@ -898,9 +1109,9 @@ class ILQRSolver:
             self.q_input,
             self.u_hover,
             self.u_low,
-            self.u_high,
-            self.cfg.gravity_mps2,
-            self.cfg.dt_s,
+            self.upper_bound(slot),
+            self.mcfg.gravity_mps2,
+            self.mcfg.dt_s,
             order=order,
             n_chains=chains,
             threads=self.threads,
@@ -908,17 +1119,12 @@ class ILQRSolver:
             tol=self.tol if tol is None else float(tol),
             pool=None if warm_pool is None else warm_pool[0],
             options=None if warm_pool is None else warm_pool[1],
-            extra_acceleration=self.extra_acceleration,
+            extra_acceleration=self.warm[slot].model[0],
         )
         per_solve = (time.perf_counter() - start) * min(self.threads, chains, batch) / batch
-        out = []
-        for b in range(batch):
-            finite = bool(np.isfinite(cost[b]) and np.all(np.isfinite(states[b])))
-            status = "converged" if conv[b] else ("max_iter" if finite else "diverged")
-            out.append(MPCSolution(states[b], inputs[b], finite, status, per_solve, int(iters[b])))
-        return out
+        return _solutions(states, inputs, cost, iters, conv, per_solve)
 
-    def solve(self, x0, reference, weight, target, terminal_weight, guess=None, warm_pool=None):
+    def solve(self, x0, reference, weight, target, terminal_weight, guess=None, warm_pool=None, slot=0):
         """One problem; see :meth:`solve_many` (``warm_pool`` options of shape (1, K))."""
         return self.solve_many(
             x0,
@@ -928,7 +1134,72 @@ class ILQRSolver:
             np.asarray(terminal_weight)[None],
             guess=guess,
             warm_pool=warm_pool,
+            slot=slot,
         )[0]
+
+    def _solve_problems(self, problems, guesses, pools):
+        """All problems' step solves in one :func:`solve_problems` call (problems with
+        non-finite parameters are not solved: they fail with their guess)."""
+        from hympc_env.mpc import MPCSolution
+
+        out: list = [None] * len(problems)
+        live = [i for i, p in enumerate(problems) if p.finite()]
+        for i, p in enumerate(problems):
+            if i not in live:
+                states, inputs = guesses[i] if guesses[i] is not None else self.initial_guess(p.x0)
+                out[i] = MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
+        if not live:
+            return out
+        uhis = np.stack([self.upper_bound(problems[i].slot) for i in live])
+        u_guess = np.stack(
+            [(guesses[i] if guesses[i] is not None else self.initial_guess(problems[i].x0))[1] for i in live]
+        )
+        pool_parts, option_rows, offset = [], [], 0
+        width = max((pools[i][1].shape[1] for i in live if pools[i] is not None), default=0)
+        for row, i in enumerate(live):
+            option = np.full(width, -1, dtype=np.int64)
+            if pools[i] is not None:
+                entries, chosen = pools[i]
+                pool_parts.append(np.clip(entries, self.u_low, uhis[row]))
+                option[: chosen.shape[1]] = chosen[0] + offset
+                offset += entries.shape[0]
+            option_rows.append(option)
+        start = time.perf_counter()
+        states, inputs, cost, iters, conv = solve_problems(
+            np.stack([problems[i].x0 for i in live]),
+            np.stack([problems[i].reference for i in live]),
+            np.stack([problems[i].weight for i in live]),
+            np.stack([problems[i].target for i in live]),
+            np.stack([problems[i].terminal_weight for i in live]),
+            u_guess,
+            self.q_input,
+            self.u_hover,
+            self.u_low,
+            uhis,
+            np.stack([self._acceleration(problems[i].slot) for i in live]),
+            self.mcfg.dt_s,
+            threads=self.threads,
+            max_iter=self.max_iter,
+            tol=self.tol,
+            pool=np.concatenate(pool_parts) if pool_parts else None,
+            options=np.stack(option_rows) if width else None,
+        )
+        per_solve = (time.perf_counter() - start) * min(self.threads, len(live)) / len(live)
+        for row, solution in enumerate(_solutions(states, inputs, cost, iters, conv, per_solve)):
+            out[live[row]] = solution
+        return out
+
+
+def _solutions(states, inputs, cost, iters, conv, per_solve: float) -> list:
+    """:class:`~hympc_env.mpc.MPCSolution` per problem of a kernel's result."""
+    from hympc_env.mpc import MPCSolution
+
+    out = []
+    for b in range(states.shape[0]):
+        finite = bool(np.isfinite(cost[b]) and np.all(np.isfinite(states[b])))
+        status = "converged" if conv[b] else ("max_iter" if finite else "diverged")
+        out.append(MPCSolution(states[b], inputs[b], finite, status, per_solve, int(iters[b])))
+    return out
 
 
 def rk4_jacobians(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> tuple[np.ndarray, np.ndarray]:

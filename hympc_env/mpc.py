@@ -24,7 +24,8 @@ import casadi as ca
 import numpy as np
 
 from hympc_env.config import EnvConfig
-from hympc_env.quadrotor import INPUT_DIM, STATE_DIM, casadi_dynamics, hover_input
+from hympc_env.mpc_problem import MPCConfig, StepProblem, StepSolver
+from hympc_env.quadrotor import INPUT_DIM, STATE_DIM, casadi_dynamics
 
 
 @dataclass(frozen=True)
@@ -47,18 +48,25 @@ class MPCSolution:
     iterations: int
 
 
-class MPCSolver:
-    """The SPEC's MPC with a choice of CasADi back-end (``'fatrop'`` or ``'ipopt'``)."""
+class MPCSolver(StepSolver):
+    """The SPEC's MPC with a choice of CasADi back-end (``'fatrop'`` or ``'ipopt'``).
 
-    def __init__(self, cfg: EnvConfig, solver: str | None = None, **solver_options: float) -> None:
-        self.cfg = cfg
-        self.kind = solver or cfg.mpc_solver
-        self.horizon = cfg.horizon_steps
+    ``problems`` independent problems (a vector env's envs) share the one compiled NLP and are
+    solved one after another; each keeps its own warm starts (:class:`~hympc_env.mpc_problem.StepSolver`).
+    """
+
+    def __init__(
+        self,
+        cfg: EnvConfig | MPCConfig,
+        solver: str | None = None,
+        problems: int = 1,
+        **solver_options: float,
+    ) -> None:
+        mcfg = MPCConfig.from_env(cfg)
+        super().__init__(mcfg, problems)
+        self.kind = solver or mcfg.solver
         nx, nu, horizon = STATE_DIM, INPUT_DIM, self.horizon
-        _, step = casadi_dynamics(cfg.gravity_mps2, cfg.dt_s, substeps=1, with_accel=True)
-        self.u_hover = hover_input(cfg.gravity_mps2)
-        self.u_low = np.array([cfg.thrust_min_mps2] + [-cfg.body_rate_max_radps] * 3)
-        self.u_high = np.array([cfg.thrust_max_mps2] + [cfg.body_rate_max_radps] * 3)
+        _, step = casadi_dynamics(mcfg.gravity_mps2, mcfg.dt_s, substeps=1, with_accel=True)
 
         xs = [ca.MX.sym(f"x{k}", nx) for k in range(horizon + 1)]
         us = [ca.MX.sym(f"u{k}", nu) for k in range(horizon)]
@@ -68,7 +76,7 @@ class MPCSolver:
         p_target = ca.MX.sym("target", nx)
         p_wt = ca.MX.sym("w_target", nx)
         p_acc = ca.MX.sym("accel", 3)
-        q_u = ca.DM(np.asarray(cfg.q_input))
+        q_u = ca.DM(np.asarray(mcfg.q_input))
 
         objective = 0
         constraints = [xs[0] - p_x0]
@@ -80,7 +88,7 @@ class MPCSolver:
             objective += ca.dot(p_w[:, k] * dx, dx)
         dx_t = xs[horizon] - p_target
         objective += ca.dot(p_wt * dx_t, dx_t)
-        objective *= cfg.mpc_objective_scale
+        objective *= mcfg.objective_scale
 
         variables = []
         for k in range(horizon):
@@ -102,25 +110,26 @@ class MPCSolver:
         stride = nx + nu
         for k in range(horizon):
             lbx[k * stride + nx : (k + 1) * stride] = self.u_low
-            ubx[k * stride + nx : (k + 1) * stride] = self.u_high
+            ubx[k * stride + nx : (k + 1) * stride] = self._u_high
         self._lbx, self._ubx = lbx, ubx
         self._zeros_g = np.zeros(self.n_eq)
         self._stride = stride
         self._accel = np.zeros(3)
+        self._thrust_bound = float(self._u_high[0])
 
-    def set_model(
-        self, extra_acceleration: np.ndarray | None = None, thrust_max: float | None = None
-    ) -> None:
-        """Plan with a known constant extra acceleration (m/s^2, world frame; None: none)
-        and maximum thrust (m/s^2; None: ``cfg.thrust_max_mps2``)."""
-        self._accel = np.zeros(3) if extra_acceleration is None else np.asarray(extra_acceleration, float)
-        self.u_high = self.u_high.copy()
-        self.u_high[0] = self.cfg.thrust_max_mps2 if thrust_max is None else float(thrust_max)
-        for k in range(self.horizon):
-            self._ubx[k * self._stride + STATE_DIM] = self.u_high[0]
+    def _use_model(self, slot: int) -> np.ndarray:
+        """Put problem ``slot``'s model into the NLP's parameters and bounds; its input bounds."""
+        extra, _ = self.warm[slot].model
+        self._accel = np.zeros(3) if extra is None else extra
+        upper = self.upper_bound(slot)
+        if upper[0] != self._thrust_bound:
+            self._thrust_bound = float(upper[0])
+            for k in range(self.horizon):
+                self._ubx[k * self._stride + STATE_DIM] = upper[0]
+        return upper
 
     def _options(self, overrides: dict) -> dict:
-        cfg = self.cfg
+        mcfg = self.mcfg
         if self.kind == "fatrop":
             fatrop = {
                 "print_level": 0,
@@ -128,7 +137,7 @@ class MPCSolver:
                 "mu_init": 1e-8,
                 "bound_push": 1e-6,
                 "bound_frac": 1e-6,
-                "max_iter": cfg.mpc_max_iter,
+                "max_iter": mcfg.max_iter,
             }
             fatrop.update(overrides)
             return {
@@ -144,7 +153,7 @@ class MPCSolver:
                 "print_level": 0,
                 "sb": "yes",
                 "tol": 1e-6,
-                "max_iter": cfg.mpc_max_iter,
+                "max_iter": mcfg.max_iter,
             }
             ipopt.update(overrides)
             return {"print_time": False, "expand": True, "ipopt": ipopt}
@@ -168,31 +177,28 @@ class MPCSolver:
         states = np.vstack([body[:, :nx], z[self.horizon * self._stride :][None]])
         return states, body[:, nx:].copy()
 
-    def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Hover in place: every state ``x0``, every input hover."""
-        states = np.tile(np.asarray(x0, dtype=np.float64), (self.horizon + 1, 1))
-        inputs = np.tile(self.u_hover, (self.horizon, 1))
-        return states, inputs
-
-    @staticmethod
-    def shift(states: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The plan one step later: drop the first stage, repeat the last."""
-        return (
-            np.vstack([states[1:], states[-1:]]),
-            np.vstack([inputs[1:], inputs[-1:]]),
-        )
-
     def solve_many(
-        self, x0, reference, weight, target, terminal_weight, guess=None, order=None, max_iter=None
+        self,
+        x0,
+        reference,
+        weight,
+        target,
+        terminal_weight,
+        guess=None,
+        order=None,
+        max_iter=None,
+        slot=0,
+        **_,
     ):
-        """Solve B problems one after another in ``order``, each warm-started from the
-        previous successful solution (the first from ``guess``); results in input order.
-        (``max_iter`` is accepted for interface parity; the NLP solver keeps its own limit.)"""
+        """Solve B candidates of problem ``slot`` one after another in ``order``, each
+        warm-started from the previous successful solution (the first from ``guess``); results
+        in input order. (``max_iter`` and the iLQR's warm-start options are accepted for
+        interface parity; the NLP solver keeps its own limit.)"""
         batch = np.shape(reference)[0]
         order = range(batch) if order is None else order
         out: list[MPCSolution | None] = [None] * batch
         for b in order:
-            solution = self.solve(x0, reference[b], weight[b], target, terminal_weight[b], guess)
+            solution = self.solve(x0, reference[b], weight[b], target, terminal_weight[b], guess, slot=slot)
             out[b] = solution
             if solution.ok:
                 guess = (solution.states, solution.inputs)
@@ -206,17 +212,20 @@ class MPCSolver:
         target: np.ndarray,
         terminal_weight: np.ndarray,
         guess: tuple[np.ndarray, np.ndarray] | None = None,
+        slot: int = 0,
     ) -> MPCSolution:
         """Solve from state ``x0`` with per-step ``reference``/``weight`` (H, 10), terminal
         ``target`` and ``terminal_weight`` (10,). ``guess`` warm-starts the primal variables
-        (states (H+1, 10), inputs (H, 4)); by default hover in place."""
+        (states (H+1, 10), inputs (H, 4)); by default hover in place. Problem ``slot``'s model
+        (:meth:`set_model`) is used."""
         x0 = np.asarray(x0, dtype=np.float64)
+        upper = self._use_model(slot)
         if guess is None:
             guess = self.initial_guess(x0)
         states0, inputs0 = guess
         states0 = np.array(states0, dtype=np.float64, copy=True)
         states0[0] = x0
-        z0 = self.pack(states0, np.clip(inputs0, self.u_low, self.u_high))
+        z0 = self.pack(states0, np.clip(inputs0, self.u_low, upper))
         params = np.concatenate(
             [
                 x0,
@@ -246,3 +255,10 @@ class MPCSolver:
         elapsed = time.perf_counter() - start
         states, inputs = self.unpack(z)
         return MPCSolution(states, inputs, ok, status, elapsed, iterations)
+
+    def _solve_problems(self, problems: list[StepProblem], guesses: list, pools: list) -> list[MPCSolution]:
+        """One NLP solve per problem, in turn (CasADi has no batched solve)."""
+        return [
+            self.solve(p.x0, p.reference, p.weight, p.target, p.terminal_weight, guess, slot=p.slot)
+            for p, guess in zip(problems, guesses, strict=True)
+        ]

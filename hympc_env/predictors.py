@@ -221,17 +221,32 @@ class MLPPredictor:
 
     # --- learning ---------------------------------------------------------------------------------
     def _learn(self, inputs: np.ndarray, target: np.ndarray) -> None:
+        self.learn_batch(inputs[None], target[None])
+
+    def learn_batch(self, inputs: np.ndarray, targets: np.ndarray) -> None:
+        """Learn Q new transitions at once (inputs (Q, 20), targets (Q, 10), in order): each
+        of the ``updates_per_step`` gradient steps uses the Q newest plus ``replay`` drawn
+        from the memory. Q = 1 is one observed state of one env; a vector env's shared
+        predictor passes its envs' newest transitions together."""
         torch = self._torch
-        self.in_norm.update(inputs)
-        self.out_norm.update(target)
-        self._inputs.append(inputs)
-        self._targets.append(target)
+        q = inputs.shape[0]
+        if q == 0:
+            return
+        for x, y in zip(inputs, targets, strict=True):
+            self.in_norm.update(x)
+            self.out_norm.update(y)
+            self._inputs.append(x)
+            self._targets.append(y)
         if len(self._inputs) > self.memory:
-            del self._inputs[0], self._targets[0]
+            del (
+                self._inputs[: len(self._inputs) - self.memory],
+                self._targets[: len(self._targets) - self.memory],
+            )
         n = len(self._inputs)
+        q = min(q, n)
         for _ in range(self.updates_per_step):
-            extra = self.rng.integers(0, n, size=min(self.replay, n - 1)) if n > 1 else []
-            idx = np.concatenate([[n - 1], np.asarray(extra, dtype=int)]).astype(int)
+            extra = self.rng.integers(0, n, size=min(self.replay, n - q)) if n > q else []
+            idx = np.concatenate([np.arange(n - q, n), np.asarray(extra, dtype=int)]).astype(int)
             x = (np.stack([self._inputs[i] for i in idx]) - self.in_norm.mean) / self.in_norm.std
             y = (np.stack([self._targets[i] for i in idx]) - self.out_norm.mean) / self.out_norm.std
             loss = torch.mean((self.net(torch.from_numpy(x)) - torch.from_numpy(y)) ** 2)
@@ -255,6 +270,23 @@ class MLPPredictor:
             if i < len(self._weights) - 1:
                 h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))
         return h * self._out_std + self._out_mean
+
+    def predict_batch(self, previous: np.ndarray, current: np.ndarray, n_steps: int) -> np.ndarray:
+        """Roll-outs (N, n_steps + 1, 10) of N gates from their previous and current states
+        (N, 10) each, one matrix product per layer and step for all N."""
+        out = np.empty((current.shape[0], n_steps + 1, 10))
+        out[:, 0] = current
+        for k in range(n_steps):
+            h = (np.concatenate([previous, current], axis=1) - self._in_mean) / self._in_std
+            for i, (w, b) in enumerate(self._weights):
+                h = h @ w.T + b
+                if i < len(self._weights) - 1:
+                    h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))
+            nxt = current + (h * self._out_std + self._out_mean)
+            _normalize_quat(nxt)
+            out[:, k + 1] = nxt
+            previous, current = current, nxt
+        return out
 
     # --- persistence --------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -293,6 +325,68 @@ class MLPPredictor:
         if not path.is_file():
             raise FileNotFoundError(f"gate predictor checkpoint not found: {path}")
         self.load_state_dict(read_predictor_file(path))
+
+
+class SharedMLP:
+    """One :class:`MLPPredictor` learned by the N envs of a vector env at once (they share the
+    gate's physics): each env watches its gate through its own :attr:`views` entry, the
+    transitions the envs observe in a control step are queued, and :meth:`flush` learns them
+    in one :meth:`MLPPredictor.learn_batch` (the N newest plus ``replay`` from the pooled
+    memory per gradient step). :meth:`predict` rolls the network out for many envs at once.
+
+    What that means: the network sees N times as many transitions per control step as a
+    single env's, with N times fewer gradient steps per transition; its memory pools every
+    env's gates. Its weights and replay draws depend on the predictor seed, on N and on the
+    order of the envs, so a vector env of N reproduces itself, not N single envs.
+    """
+
+    def __init__(self, predictor: MLPPredictor, n_envs: int) -> None:
+        self.predictor = predictor
+        self._inputs: list[np.ndarray] = []
+        self._targets: list[np.ndarray] = []
+        self.views = [SharedMLPView(self) for _ in range(n_envs)]
+
+    def queue(self, inputs: np.ndarray, target: np.ndarray) -> None:
+        self._inputs.append(inputs)
+        self._targets.append(target)
+
+    def flush(self) -> None:
+        """Learn the queued transitions (one batched step); a no-op when none are queued."""
+        if self._inputs:
+            inputs, targets = np.stack(self._inputs), np.stack(self._targets)
+            self._inputs, self._targets = [], []
+            self.predictor.learn_batch(inputs, targets)
+
+    def predict(self, views: list[SharedMLPView], n_steps: int) -> np.ndarray:
+        """Predicted states (len(views), n_steps + 1, 10) of the views' gates."""
+        self.flush()
+        current = np.stack([v.current for v in views])
+        previous = np.stack([v.current if v.previous is None else v.previous for v in views])
+        return self.predictor.predict_batch(previous, current, n_steps)
+
+
+class SharedMLPView:
+    """One env's :class:`GatePredictor` over a :class:`SharedMLP`."""
+
+    knows_truth = False
+
+    def __init__(self, shared: SharedMLP) -> None:
+        self.shared = shared
+        self.previous: np.ndarray | None = None
+        self.current: np.ndarray | None = None
+
+    def reset(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
+        self.previous, self.current = None, np.array(gate_state, dtype=np.float64)
+
+    def observe(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
+        new = np.array(gate_state, dtype=np.float64)
+        if self.previous is not None and self.current is not None:
+            self.shared.queue(np.concatenate([self.previous, self.current]), new - self.current)
+        self.previous, self.current = self.current, new
+
+    def predict(self, n_steps: int) -> np.ndarray:
+        assert self.current is not None, "call reset() first"
+        return self.shared.predict([self], n_steps)[0]
 
 
 def read_predictor_file(path: str | Path) -> dict:

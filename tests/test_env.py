@@ -195,11 +195,13 @@ def test_mpc_failure_falls_back_and_is_reported(monkeypatch):
     env.step(np.zeros(2, np.float32))  # one good plan to fall back on
     planned = core._plan[1].copy()
 
-    def failing_solve(x0, *args, **kwargs):
-        states, inputs = core.mpc.initial_guess(x0)
-        return MPCSolution(states * np.nan, inputs * np.nan, False, "forced failure", 0.001, 0)
+    def failing_solve(problems, guesses, pools):
+        return [
+            MPCSolution(*(a * np.nan for a in core.mpc.initial_guess(p.x0)), False, "forced failure", 0.001, 0)
+            for p in problems
+        ]
 
-    monkeypatch.setattr(core.mpc, "solve", failing_solve)
+    monkeypatch.setattr(core.mpc, "_solve_problems", failing_solve)
     _, _, terminated, _, info = env.step(np.zeros(2, np.float32))
     assert info["mpc_ok"] is False and info["mpc_failures"] == 1
     assert np.all(np.isfinite(core._drone))

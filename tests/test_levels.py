@@ -63,11 +63,11 @@ def test_wind_pushes_the_drone_but_the_mpc_model_does_not_know_it():
     windy.reset(seed=3)
     windy.copy_flight_state(calm)  # same drone and gates, wind kept (the copy sets the wind)
     windy.wind.mean = windy.wind.acceleration = np.array([4.0, 0.0, 0.0])
-    assert windy.mpc.extra_acceleration is None
+    assert windy.mpc.warm[0].model[0] is None
     action = np.array([-1.0, 0.2], np.float32)
     _, _, _, _, info_calm = calm.step(action)
     _, _, _, _, info_windy = windy.step(action)
-    assert windy.mpc.extra_acceleration is None  # unprivileged: the model stays the SPEC's
+    assert windy.mpc.warm[0].model[0] is None  # unprivileged: the model stays the SPEC's
     np.testing.assert_allclose(windy.planned_states, calm.planned_states, rtol=0, atol=1e-12)
     dv = windy.drone_state[3:6] - calm.drone_state[3:6]
     np.testing.assert_allclose(dv, [4.0 * 0.02, 0.0, 0.0], atol=1e-9)  # a = 4 m/s^2 for one step
@@ -87,11 +87,11 @@ def test_privileged_mpc_is_told_the_wind_and_the_thrust_factor():
     env.reset(seed=0)
     wind_now = env.wind.acceleration.copy()
     env.plan(0.0, [0.2, 0.4])  # planning is told the wind of this step too
-    np.testing.assert_array_equal(env.mpc.extra_acceleration, wind_now)
+    np.testing.assert_array_equal(env.mpc.warm[0].model[0], wind_now)
     env.step(np.zeros(2, np.float32))
-    np.testing.assert_array_equal(env.mpc.extra_acceleration, wind_now)
+    np.testing.assert_array_equal(env.mpc.warm[0].model[0], wind_now)
     env.plan(0.0, [0.2, 0.4])
-    np.testing.assert_array_equal(env.mpc.extra_acceleration, env.wind.acceleration)
+    np.testing.assert_array_equal(env.mpc.warm[0].model[0], env.wind.acceleration)
     assert not np.array_equal(env.wind.acceleration, wind_now)  # the gust moved on
     assert 0.7 <= env.thrust_factor <= 0.8
     assert env.mpc.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)

@@ -15,6 +15,7 @@ from hympc_env.disturbances import Wind, noisy_poses
 from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
 from hympc_env.mpc import MPCSolution, MPCSolver
 from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
+from hympc_env.mpc_problem import StepProblem, StepSolver
 from hympc_env.predictors import (
     ConstantVelocityPredictor,
     GatePredictor,
@@ -22,7 +23,7 @@ from hympc_env.predictors import (
     OraclePredictor,
     predictor_file,
 )
-from hympc_env.quadrotor import QuadrotorSimulator, hover_input, hover_state
+from hympc_env.quadrotor import QuadrotorSimulator, hover_state
 from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
 from hympc_env.timing import WallTime
 from hympc_env.traversal import find_crossings
@@ -228,10 +229,17 @@ class SwingingGateEnv(gym.Env):
         render_mode: str | None = None,
         config: EnvConfig | None = None,
         env_id: str | None = None,
+        *,
+        mpc: StepSolver | None = None,
+        slot: int = 0,
+        predictors: list[GatePredictor] | None = None,
         **kwargs: Any,
     ) -> None:
         """``env_id``: the registered id (the registration passes it), which names the shipped
-        predictor that ``predictor_path="pretrained"`` loads (:mod:`hympc_env.pretrained`)."""
+        predictor that ``predictor_path="pretrained"`` loads (:mod:`hympc_env.pretrained`).
+
+        ``mpc``, ``slot``, ``predictors``: for :class:`~hympc_env.envs.vector.SwingingGateVectorEnv`,
+        whose envs share one solver (this env is its problem ``slot``) and gate predictors."""
         super().__init__()
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
@@ -259,7 +267,8 @@ class SwingingGateEnv(gym.Env):
         """The gates (model and true internal state); their models and pivots change per
         episode on a course (``cfg.randomizes_layout``)."""
         self._set_layout([g.model for g in self.gates])
-        self.mpc = make_solver(cfg)
+        self.mpc = make_solver(cfg) if mpc is None else mpc
+        self._slot = int(slot)
         self.wind = Wind(cfg.wind_mean_mps2, cfg.wind_gust_mps2, cfg.wind_gust_time_s, cfg.dt_s)
         self.thrust_factor = cfg.thrust_factor
         """Simulated maximum-thrust factor k of this episode."""
@@ -273,7 +282,9 @@ class SwingingGateEnv(gym.Env):
         )
         self._streams: dict[str, np.random.Generator] = {}
         self._skip_crossed_predictors = cfg.cold_predictor
-        self.predictors: list[GatePredictor] = [self._make_predictor(i) for i in range(cfg.n_gates)]
+        self.predictors: list[GatePredictor] = (
+            [self._make_predictor(i) for i in range(cfg.n_gates)] if predictors is None else list(predictors)
+        )
         self._predictor_initial = [
             copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
         ]
@@ -281,7 +292,6 @@ class SwingingGateEnv(gym.Env):
             cfg.reward_spread_per_s2, cfg.reward_success_radius_m, cfg.reward_failure_penalty
         )
         self.n_predict = max(cfg.horizon_steps, cfg.prediction_steps)
-        self._u_hover = hover_input(cfg.gravity_mps2)
         self._drone: np.ndarray | None = None
         self._prediction_cache: tuple[int, np.ndarray] | None = None
         self.total_mpc_failures = 0
@@ -332,10 +342,9 @@ class SwingingGateEnv(gym.Env):
         self.wind.mean, self.wind.acceleration = other.wind.mean.copy(), other.wind.acceleration.copy()
         self._set_thrust_factor(other.thrust_factor)
         self.steps, self.time_s, self.gate_index = other.steps, other.time_s, other.gate_index
-        self._plan = None if other._plan is None else (other._plan[0].copy(), other._plan[1].copy())
+        plan = other._plan
+        self.mpc.set_plan(self._slot, None if plan is None else (plan[0].copy(), plan[1].copy()))
         self._prediction_cache = None
-        self._planned = None
-        self._memory = self._memory_previous = None
         self._reset_predictors_at_current_gates()
 
     def reset_predictors(self) -> None:
@@ -467,12 +476,9 @@ class SwingingGateEnv(gym.Env):
             raise ValueError(f"start position must be finite, got {start}")
         self._start = start
         self._drone = hover_state(start)
-        self._plan: tuple[np.ndarray, np.ndarray] | None = None
+        self.mpc.reset_problem(self._slot)
         self._last_solution: MPCSolution | None = None
         self._prediction_cache = None
-        self._planned = None
-        self._memory: dict[str, Any] | None = None
-        self._memory_previous: dict[str, Any] | None = None
         self.gate_index = 0
         self.steps = 0
         self.time_s = 0.0
@@ -517,7 +523,13 @@ class SwingingGateEnv(gym.Env):
     @property
     def planned_states(self) -> np.ndarray | None:
         """Predicted drone states (H+1, 10) of the plan applied last, or None."""
-        return None if getattr(self, "_plan", None) is None else self._plan[0].copy()
+        plan = self._plan
+        return None if plan is None else plan[0].copy()
+
+    @property
+    def _plan(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The plan applied last (the solver keeps it, per problem)."""
+        return self.mpc.plan_of(self._slot) if self._drone is not None else None
 
     @property
     def last_decision(self) -> tuple[float, float]:
@@ -669,6 +681,11 @@ class SwingingGateEnv(gym.Env):
             self._prediction_cache = (key, self.predictors[i].predict(self.n_predict))
         return self._prediction_cache[1]
 
+    def set_gate_prediction(self, prediction: np.ndarray) -> None:
+        """Use ``prediction`` ((max(H, P)+1, 10), from now) as this step's prediction of the
+        next gate (a vector env predicts for all its envs at once)."""
+        self._prediction_cache = ((min(self.gate_index, self.cfg.n_gates - 1), self.steps), prediction)
+
     def cost_terms(self, lambdas: np.ndarray, passing_times_s: np.ndarray) -> CostTerms:
         """MPC cost numbers for B decisions from the current state (hybrid or standard)."""
         lambdas = np.asarray(lambdas, dtype=np.float64).reshape(-1)
@@ -677,89 +694,6 @@ class SwingingGateEnv(gym.Env):
             return standard_cost_terms(self.cfg, prediction, batch=lambdas.size)
         gate_now = self._seen_pose(min(self.gate_index, self.cfg.n_gates - 1))
         return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, gate_now, prediction)
-
-    def _solve(self, terms: CostTerms, index: int, guess) -> MPCSolution:
-        return self.mpc.solve(
-            self._drone,
-            terms.reference[index],
-            terms.weight[index],
-            self.target_state(),
-            terms.terminal_weight[index],
-            guess=guess,
-        )
-
-    def _planned_guess(self, lam: float, t_p: float):
-        """Warm start for the step's solve (CasADi solvers): the planning API's solution of
-        the same decision at this step if it computed one, else the shifted previous plan."""
-        cached = getattr(self, "_planned", None)
-        if cached is not None and cached[0] == self.steps:
-            _, lams, t_ps, states, inputs, ok = cached
-            close = (np.abs(lams - lam) < 1e-6) & (np.abs(t_ps - t_p) < 1e-6) & ok
-            match = np.flatnonzero(close)
-            if match.size:
-                return states[match[0]], inputs[match[0]]
-        return self._shifted_plan()
-
-    # --- warm-start memory of the iLQR ---------------------------------------------------------------
-    def _remember(self, lam: np.ndarray, t_p: np.ndarray, inputs: np.ndarray, ok: np.ndarray) -> None:
-        """Keep this step's solutions (and the previous step's) as warm starts."""
-        if self.cfg.mpc_warm_starts == 0 or self.mpc.kind != "ilqr" or not ok.any():
-            return
-        self._rotate_memory()
-        entry = {"step": self.steps, "lam": lam[ok], "t_p": t_p[ok], "inputs": inputs[ok]}
-        if self._memory is None:
-            self._memory = entry
-            return
-        for key in ("lam", "t_p", "inputs"):
-            self._memory[key] = np.concatenate([self._memory[key], entry[key]])
-
-    def _rotate_memory(self) -> None:
-        """Keep only this step's memory and the previous step's."""
-        memory, previous = self._memory, self._memory_previous
-        if memory is not None and memory["step"] != self.steps:
-            previous = memory if memory["step"] == self.steps - 1 else None
-            memory = None
-        if previous is not None and previous["step"] != self.steps - 1:
-            previous = None
-        self._memory, self._memory_previous = memory, previous
-
-    def _warm_pool(self, lam: np.ndarray, t_p: np.ndarray):
-        """``(pool, options)`` for the iLQR: the ``mpc_warm_starts`` remembered solutions
-        nearest to each candidate in (lambda, passing instant); previous-step solutions are
-        shifted by one step (their passing instant is ``t_p - dt`` from now)."""
-        k = self.cfg.mpc_warm_starts
-        if k == 0 or self.mpc.kind != "ilqr":
-            return None
-        self._rotate_memory()
-        keys_lam, keys_tp, pools = [], [], []
-        if self._memory is not None:
-            keys_lam.append(self._memory["lam"])
-            keys_tp.append(self._memory["t_p"])
-            pools.append(self._memory["inputs"])
-        if self._memory_previous is not None:
-            prev = self._memory_previous
-            keys_lam.append(prev["lam"])
-            keys_tp.append(prev["t_p"] - self.cfg.dt_s)
-            inputs = prev["inputs"]
-            pools.append(np.concatenate([inputs[:, 1:], inputs[:, -1:]], axis=1))
-        if not pools:
-            return None
-        pool_lam = np.concatenate(keys_lam)
-        pool_tp = np.concatenate(keys_tp)
-        pool = np.concatenate(pools)
-        distance = np.abs(lam[:, None] - pool_lam[None, :]) + np.abs(t_p[:, None] - pool_tp[None, :]) / max(
-            self.cfg.prediction_horizon_s, 1e-9
-        )
-        k = min(k, pool.shape[0])
-        options = (
-            np.argpartition(distance, k - 1, axis=1)[:, :k]
-            if k < pool.shape[0]
-            else np.tile(np.arange(pool.shape[0]), (lam.size, 1))
-        )
-        return pool, options.astype(np.int64)
-
-    def _shifted_plan(self):
-        return None if self._plan is None else self.mpc.shift(*self._plan)
 
     def plan(self, lambdas: Any, passing_times_s: Any) -> PlanResult:
         """Solve the MPC for B decisions from the current state without advancing time.
@@ -778,31 +712,16 @@ class SwingingGateEnv(gym.Env):
         t_p = np.clip(t_p.reshape(-1), 0.0, self.cfg.prediction_horizon_s)
         if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(t_p))):
             raise ValueError("plan() needs finite lambdas and passing times")
-        batch = lam.size
         self._tell_mpc()
         terms = self.cost_terms(lam, t_p)
         horizon = self.cfg.horizon_steps
-        states = np.empty((batch, horizon + 1, 10))
-        inputs = np.empty((batch, horizon, 4))
-        ok = np.zeros(batch, dtype=bool)
-        times = np.zeros(batch)
-        warm = self._warm_pool(lam, t_p)
-        solutions = self.mpc.solve_many(
-            self._drone,
-            terms.reference,
-            terms.weight,
-            self.target_state(),
-            terms.terminal_weight,
-            guess=self._shifted_plan(),
-            order=np.lexsort((t_p, lam)),
-            max_iter=self.cfg.mpc_plan_max_iter,
-            **({} if warm is None else {"warm_pool": warm, "tol": self.cfg.mpc_plan_tol}),
+        solutions = self.mpc.plan_candidates(
+            self._slot, self.steps, self._drone, terms, self.target_state(), lam, t_p
         )
-        for index, solution in enumerate(solutions):
-            states[index], inputs[index] = solution.states, solution.inputs
-            ok[index], times[index] = solution.ok, solution.solve_time_s
-        self._planned = (self.steps, lam.copy(), t_p.copy(), states, inputs, ok)
-        self._remember(lam, t_p, inputs, ok)
+        states = np.stack([solution.states for solution in solutions])
+        inputs = np.stack([solution.inputs for solution in solutions])
+        ok = np.array([solution.ok for solution in solutions], dtype=bool)
+        times = np.array([solution.solve_time_s for solution in solutions])
         prediction = self.gate_prediction()[: horizon + 1]
         normals = self.gates[min(self.gate_index, self.cfg.n_gates - 1)].model.normals(prediction)
         reward, crossed, error = trajectory_reward(
@@ -816,38 +735,40 @@ class SwingingGateEnv(gym.Env):
             self.mpc.set_model(
                 self.wind.acceleration if self._has_wind else None,
                 self.thrust_factor * self.cfg.thrust_max_mps2,
+                slot=self._slot,
             )
 
     def _step_decision(
         self, lam: float, t_p: float, clipped: bool
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        cfg = self.cfg
+        ((solution, u),) = self.mpc.solve_steps([self._step_problem(lam, t_p)])
+        return self._advance(solution, u, lam, t_p, clipped)
+
+    def _step_problem(self, lam: float, t_p: float) -> StepProblem:
+        """This step's MPC problem for the decision ``(lambda, t_p)`` (natural units)."""
         self._tell_mpc()
         terms = self.cost_terms(np.array([lam]), np.array([t_p]))
-        warm = self._warm_pool(np.array([lam]), np.array([t_p]))
-        if warm is None:
-            solution = self._solve(terms, 0, self._planned_guess(lam, t_p))
-        else:
-            solution = self.mpc.solve(
-                self._drone,
-                terms.reference[0],
-                terms.weight[0],
-                self.target_state(),
-                terms.terminal_weight[0],
-                guess=self._shifted_plan(),
-                warm_pool=warm,
-            )
-        if solution.ok:
-            self._remember(np.array([lam]), np.array([t_p]), solution.inputs[None], np.array([True]))
-        if solution.ok:
-            self._plan = (solution.states, solution.inputs)
-            u = solution.inputs[0]
-        else:
+        return StepProblem(
+            self._slot,
+            self.steps,
+            self._drone,
+            terms.reference[0],
+            terms.weight[0],
+            self.target_state(),
+            terms.terminal_weight[0],
+            lam,
+            t_p,
+        )
+
+    def _advance(
+        self, solution: MPCSolution, u: np.ndarray, lam: float, t_p: float, clipped: bool
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply the step MPC's input ``u`` for one control step: the drone, the gates, the
+        crossing, the reward, the end; ``(obs, reward, terminated, truncated, info)``."""
+        cfg = self.cfg
+        if not solution.ok:
             self.mpc_failures += 1
             self.total_mpc_failures += 1
-            shifted = self._shifted_plan()
-            self._plan = shifted
-            u = self._u_hover if shifted is None else shifted[1][0]
         self._last_solution = solution
         self._last_decision = (lam, t_p)
 
@@ -968,13 +889,14 @@ class SwingingGateEnv(gym.Env):
         super().close()
 
 
-def make_solver(cfg: EnvConfig):
-    """The MPC solver named by ``cfg.mpc_solver``: the numba iLQR or a CasADi NLP solver."""
+def make_solver(cfg: EnvConfig, problems: int = 1) -> StepSolver:
+    """The MPC solver named by ``cfg.mpc_solver`` (the numba iLQR or a CasADi NLP solver) for
+    ``problems`` envs (a vector env's; each keeps its own warm starts)."""
     if cfg.mpc_solver == "ilqr":
         from hympc_env.fast_mpc import ILQRSolver
 
-        return ILQRSolver(cfg)
-    return MPCSolver(cfg)
+        return ILQRSolver(cfg, problems=problems)
+    return MPCSolver(cfg, problems=problems)
 
 
 def _per_gate(value: Any, n: int, name: str) -> np.ndarray:

@@ -1,0 +1,238 @@
+"""The native vector env: N swinging-gate envs stepped together, one batched MPC solve per step.
+
+``gym.make_vec("SwingingGate-v0", num_envs=64)`` returns a :class:`SwingingGateVectorEnv`
+(every registered id has it as its ``vector_entry_point``; ``vectorization_mode="sync"`` or
+``"async"`` still give Gymnasium's own vector envs over the single env).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from hympc_env.config import EnvConfig, make_config
+from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
+from hympc_env.predictors import SharedMLP
+
+
+class SwingingGateVectorEnv(gym.vector.VectorEnv):
+    r"""``num_envs`` copies of :class:`~hympc_env.SwingingGateEnv` (same config) stepped at once.
+
+    Each step solves the N step MPCs in one call of the batched iLQR
+    (:func:`hympc_env.fast_mpc.solve_problems`, threads over envs; CasADi solvers solve them
+    in turn), each env warm-started from its own previous plan and remembered solutions (the
+    solver keeps them per env, :mod:`hympc_env.mpc_problem`); then every env applies its
+    input, advances its drone and gates, detects its crossing, and is rewarded exactly as the
+    single env (the same code: :meth:`SwingingGateEnv.step` is this with N = 1).
+
+    **Equality.** With the ``oracle`` or ``constant_velocity`` predictor, env i reproduces the
+    single env reset with the same seed (``seed + i`` for ``reset(seed=seed)``) step for step,
+    across autoresets, whatever N (``tests/test_vector_env.py``).
+
+    **Gate prediction across envs.** With ``predictor="mlp"`` one predictor per gate is shared
+    by the N envs (:class:`~hympc_env.predictors.SharedMLP`): it predicts for all envs in one
+    batched roll-out and learns, once per step, from the N newest transitions together. It
+    starts from the single env's initial network (``predictor_seed``, or ``predictor_path``)
+    and returns to it on ``reset(seed=...)``, as the single env's does; autoresets keep what it
+    learned. Its learning depends on N and the envs' order, so the mlp vector env of N
+    reproduces itself (same seed, same N), not N single envs. With ``cold_predictor`` (levels
+    2 and 4: every episode starts untrained) each env keeps its own predictors.
+
+    **Autoreset.** ``autoreset_mode`` is Gymnasium's ``NextStep`` by default (the step after an
+    episode ends resets that env, ignores its action and returns reward 0) or ``SameStep``
+    (the ending step resets at once; the last observation and info are in
+    ``info["final_obs"]``, ``info["final_info"]``), declared in ``metadata["autoreset_mode"]``.
+    ``max_episode_steps`` (the registered time limit, passed by ``gym.make_vec``) truncates.
+
+    **Spaces, info, rendering.** The single env's spaces batched: actions (N, 2) in [-1, 1],
+    observations (N, 20) float32. Infos are the single env's keys as arrays with Gymnasium's
+    ``_key`` masks (a key present for some envs only, e.g. ``traversal_error_m``, is masked).
+    ``render()`` draws env 0. A NaN or infinite action raises ``ValueError`` naming the env.
+
+    Every :class:`~hympc_env.EnvConfig` field is a keyword argument, as for ``gym.make``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    env_class: type[SwingingGateEnv] = SwingingGateEnv
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        config: EnvConfig | None = None,
+        env_id: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if not isinstance(num_envs, int | np.integer) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode must be 'NextStep' or 'SameStep', got {autoreset_mode!r}"
+            ) from None
+        if mode == AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode 'Disabled' is not supported: use 'NextStep' or 'SameStep'")
+        if max_episode_steps is not None and max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be positive, got {max_episode_steps!r}")
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = max_episode_steps
+        self.autoreset_mode = mode
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.render_mode = render_mode
+        cfg = make_config(config, **self._default_kwargs(kwargs))
+        self.mpc = make_solver(cfg, problems=self.num_envs)
+        first = self.env_class(render_mode=render_mode, config=cfg, env_id=env_id, mpc=self.mpc, slot=0)
+        self.shared: list[SharedMLP] = []
+        if first.cfg.predictor == "mlp" and not first.cfg.cold_predictor:
+            self.shared = [SharedMLP(p, self.num_envs) for p in first.predictors]
+            first.predictors = [s.views[0] for s in self.shared]
+            first._predictor_initial = [None] * len(first.predictors)
+        self._shared_initial = [copy.deepcopy(s.predictor.state_dict()) for s in self.shared]
+        self.envs: list[SwingingGateEnv] = [first]
+        for i in range(1, self.num_envs):
+            self.envs.append(
+                self.env_class(
+                    config=cfg,
+                    env_id=env_id,
+                    mpc=self.mpc,
+                    slot=i,
+                    predictors=[s.views[i] for s in self.shared] if self.shared else None,
+                )
+            )
+        self.cfg = first.cfg
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._was_reset = False
+
+    @staticmethod
+    def _default_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        return kwargs
+
+    # --- Gymnasium API -------------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every env: env i with ``seed + i`` (an int), ``seed[i]`` (a list) or no seed.
+
+        With a seed, shared mlp predictors return to their initial state (as the single
+        env's). ``options`` go to every env (:meth:`SwingingGateEnv.reset`)."""
+        super().reset(seed=seed if isinstance(seed, int | None) else None)
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, int | np.integer):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset needs {self.num_envs} seeds (one per env), got {len(seeds)}")
+        if seed is not None:
+            for shared, initial in zip(self.shared, self._shared_initial, strict=True):
+                shared.flush()
+                shared.predictor.load_state_dict(copy.deepcopy(initial))
+        observations, infos = [], {}
+        for i, env in enumerate(self.envs):
+            obs, info = env.reset(seed=seeds[i], options=options)
+            observations.append(obs)
+            infos = self._add_info(infos, info, i)
+        self._autoreset[:] = False
+        self._elapsed[:] = 0
+        self._was_reset = True
+        return np.stack(observations), infos
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """One control step of every env; returns arrays (N, ...) and the infos' dict."""
+        if not self._was_reset:
+            raise RuntimeError("call reset() before step()")
+        raw = np.asarray(actions, dtype=np.float64)
+        if raw.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {raw.shape}")
+        bad = np.flatnonzero(~np.all(np.isfinite(raw), axis=1))
+        if bad.size:
+            raise ValueError(
+                f"actions must be finite: env(s) {bad.tolist()} got {raw[bad].tolist()} (NaN or infinite)"
+            )
+        clipped = np.any(np.abs(raw) > 1.0, axis=1)
+        a = np.clip(raw, -1.0, 1.0)
+        lam = 0.5 * (a[:, 0] + 1.0)
+        t_p = 0.5 * (a[:, 1] + 1.0) * self.cfg.prediction_horizon_s
+
+        n = self.num_envs
+        obs = np.empty((n, *self.single_observation_space.shape), dtype=np.float32)
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        infos: dict[str, Any] = {}
+        resetting = self._autoreset if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
+        for i in np.flatnonzero(resetting):
+            obs[i], info = self.envs[i].reset()
+            self._elapsed[i] = 0
+            infos = self._add_info(infos, info, i)
+        active = np.flatnonzero(~resetting)
+        self._predict_gates(active)
+        problems = [self.envs[i]._step_problem(float(lam[i]), float(t_p[i])) for i in active]
+        results = self.mpc.solve_steps(problems) if problems else []
+        for i, (solution, u) in zip(active, results, strict=True):
+            env = self.envs[i]
+            o, r, te, tr, info = env._advance(solution, u, float(lam[i]), float(t_p[i]), bool(clipped[i]))
+            self._elapsed[i] += 1
+            tr = tr or (self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps)
+            if self.autoreset_mode == AutoresetMode.SAME_STEP and (te or tr):
+                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, i)
+                o, info = env.reset()
+                self._elapsed[i] = 0
+            obs[i], rewards[i], terminated[i], truncated[i] = o, r, te, tr
+            infos = self._add_info(infos, info, i)
+        for shared in self.shared:
+            shared.flush()
+        self._autoreset = terminated | truncated
+        return obs, rewards, terminated, truncated, infos
+
+    def _predict_gates(self, active: np.ndarray) -> None:
+        """Shared mlp predictors: predict the next gate of every active env in one roll-out
+        per gate (the envs' step problems then read their cached prediction)."""
+        if not self.shared or active.size == 0:
+            return
+        groups: dict[int, list[int]] = {}
+        for i in active:
+            env = self.envs[i]
+            groups.setdefault(min(env.gate_index, env.cfg.n_gates - 1), []).append(int(i))
+        for gate, ids in groups.items():
+            predictions = self.shared[gate].predict(
+                [self.envs[i].predictors[gate] for i in ids], self.envs[ids[0]].n_predict
+            )
+            for i, prediction in zip(ids, predictions, strict=True):
+                self.envs[i].set_gate_prediction(prediction)
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame of env 0 (``render_mode="rgb_array"``)."""
+        return self.envs[0].render()
+
+    def close(self, **kwargs: Any) -> None:
+        for env in getattr(self, "envs", []):
+            env.close()
+        super().close(**kwargs)
+
+
+class SwingingGatesVectorEnv(SwingingGateVectorEnv):
+    """The vector env of ``SwingingGates-v0`` (three gates); see :class:`SwingingGateVectorEnv`."""
+
+    env_class = SwingingGatesEnv
+
+    @staticmethod
+    def _default_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        return {"n_gates": 3, **kwargs}
+
+
+__all__ = ["SwingingGateVectorEnv", "SwingingGatesVectorEnv"]

@@ -1,0 +1,366 @@
+"""What every MPC solver of the env shares, without CasADi: the settings (:class:`MPCConfig`),
+the input bounds, the hover guess, the plan shift, and each problem's warm-start memory.
+
+A solver (:class:`hympc_env.fast_mpc.ILQRSolver`, :class:`hympc_env.mpc.MPCSolver`) solves
+``problems`` independent MPC problems, one per env of a vector env (one for the single env).
+It owns, per problem, what the next solve starts from (:class:`WarmStarts`): the plan applied
+last (shifted by a step), the planning API's solutions of this control step, and (iLQR) the
+solutions of this step and the previous one nearest in (lambda, passing instant). The env
+only says which problem it is (its ``slot``) and which control step it is at.
+
+Units: states ``[p (m), v (m/s), q]`` in the world frame, inputs ``[c (m/s^2), w (rad/s)]``
+in the body frame, times in seconds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hympc_env.quadrotor import hover_input
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """The MPC's settings (SPEC section 4), taken from an :class:`~hympc_env.EnvConfig`'s
+    ``horizon_steps``, ``dt_s``, thrust and rate bounds, ``q_input`` and ``mpc_*`` fields
+    (:meth:`from_env`; their docstrings there say what each does)."""
+
+    solver: str = "ilqr"
+    horizon_steps: int = 50
+    dt_s: float = 0.02
+    gravity_mps2: float = 9.81
+    thrust_min_mps2: float = 2.0
+    thrust_max_mps2: float = 20.0
+    body_rate_max_radps: float = 6.0
+    q_input: tuple[float, ...] = (0.1, 0.1, 0.1, 0.1)
+    max_iter: int = 100
+    tol: float = 1e-5
+    plan_max_iter: int = 30
+    plan_tol: float = 1e-5
+    plan_chains: int = 2
+    threads: int | None = None
+    warm_starts: int = 3
+    objective_scale: float = 1e-3
+    prediction_horizon_s: float = 1.0
+    """T_p: the scale of passing instants when warm starts are matched (s)."""
+
+    @classmethod
+    def from_env(cls, cfg: Any) -> MPCConfig:
+        """The MPC settings of an env config (an :class:`MPCConfig` is returned as is)."""
+        if isinstance(cfg, MPCConfig):
+            return cfg
+        return cls(
+            solver=cfg.mpc_solver,
+            horizon_steps=cfg.horizon_steps,
+            dt_s=cfg.dt_s,
+            gravity_mps2=cfg.gravity_mps2,
+            thrust_min_mps2=cfg.thrust_min_mps2,
+            thrust_max_mps2=cfg.thrust_max_mps2,
+            body_rate_max_radps=cfg.body_rate_max_radps,
+            q_input=tuple(cfg.q_input),
+            max_iter=cfg.mpc_max_iter,
+            tol=cfg.mpc_tol,
+            plan_max_iter=cfg.mpc_plan_max_iter,
+            plan_tol=cfg.mpc_plan_tol,
+            plan_chains=cfg.mpc_plan_chains,
+            threads=cfg.mpc_threads,
+            warm_starts=cfg.mpc_warm_starts,
+            objective_scale=cfg.mpc_objective_scale,
+            prediction_horizon_s=cfg.prediction_horizon_s,
+        )
+
+
+def input_bounds(mcfg: MPCConfig, thrust_max: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(u_low, u_high)`` (4,): collective thrust in [thrust_min, thrust_max] m/s^2 (or the
+    given ``thrust_max``), body rates in +-body_rate_max rad/s."""
+    high = mcfg.thrust_max_mps2 if thrust_max is None else float(thrust_max)
+    rate = mcfg.body_rate_max_radps
+    return np.array([mcfg.thrust_min_mps2, -rate, -rate, -rate]), np.array([high, rate, rate, rate])
+
+
+def hover_guess(x0: np.ndarray, horizon: int, u_hover: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Hover in place: every state ``x0`` (H+1, 10), every input hover (H, 4)."""
+    states = np.tile(np.asarray(x0, dtype=np.float64), (horizon + 1, 1))
+    return states, np.tile(u_hover, (horizon, 1))
+
+
+def shift_plan(states: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The plan one step later: drop the first stage, repeat the last."""
+    return np.vstack([states[1:], states[-1:]]), np.vstack([inputs[1:], inputs[-1:]])
+
+
+@dataclass(frozen=True)
+class StepProblem:
+    """One env's MPC problem at a control step.
+
+    slot: which of the solver's problems (the env's index in a vector env, 0 alone).
+    step: the env's control step (warm starts remember per step).
+    x0 (10,), reference and weight (H, 10), target and terminal_weight (10,): the MPC's
+    parameters (:mod:`hympc_env.mpc_cost`); lam, t_p: the decision they encode.
+    """
+
+    slot: int
+    step: int
+    x0: np.ndarray
+    reference: np.ndarray
+    weight: np.ndarray
+    target: np.ndarray
+    terminal_weight: np.ndarray
+    lam: float
+    t_p: float
+
+    def finite(self) -> bool:
+        return bool(
+            np.all(np.isfinite(self.x0))
+            and np.all(np.isfinite(self.reference))
+            and np.all(np.isfinite(self.weight))
+            and np.all(np.isfinite(self.target))
+            and np.all(np.isfinite(self.terminal_weight))
+        )
+
+
+@dataclass
+class WarmStarts:
+    """One problem's warm-start memory (what its next solve may start from).
+
+    plan: the plan applied last ``(states (H+1, 10), inputs (H, 4))``, or None.
+    planned: the planning API's candidates of step ``planned[0]``: ``(step, lambdas, t_ps,
+    states, inputs, ok)``, or None.
+    memory, previous: remembered solutions (iLQR) of this step and of the step before:
+    ``{"step", "lam", "t_p", "inputs"}``.
+    """
+
+    plan: tuple[np.ndarray, np.ndarray] | None = None
+    planned: tuple | None = None
+    memory: dict[str, Any] | None = None
+    previous: dict[str, Any] | None = None
+    model: tuple[np.ndarray | None, float | None] = field(default=(None, None))
+    """What a privileged MPC is told: (extra acceleration (3,) m/s^2 or None, thrust max or None)."""
+
+    def shifted_plan(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return None if self.plan is None else shift_plan(*self.plan)
+
+    def planned_guess(self, step: int, lam: float, t_p: float):
+        """The planning API's solution of the same decision at this step if it computed one,
+        else the shifted previous plan (the CasADi solvers' warm start)."""
+        if self.planned is not None and self.planned[0] == step:
+            _, lams, t_ps, states, inputs, ok = self.planned
+            close = (np.abs(lams - lam) < 1e-6) & (np.abs(t_ps - t_p) < 1e-6) & ok
+            match = np.flatnonzero(close)
+            if match.size:
+                return states[match[0]], inputs[match[0]]
+        return self.shifted_plan()
+
+    def remember(
+        self, step: int, lam: np.ndarray, t_p: np.ndarray, inputs: np.ndarray, ok: np.ndarray
+    ) -> None:
+        """Keep this step's solutions (and the previous step's) as warm starts."""
+        if not ok.any():
+            return
+        self._rotate(step)
+        entry = {"step": step, "lam": lam[ok], "t_p": t_p[ok], "inputs": inputs[ok]}
+        if self.memory is None:
+            self.memory = entry
+            return
+        for key in ("lam", "t_p", "inputs"):
+            self.memory[key] = np.concatenate([self.memory[key], entry[key]])
+
+    def _rotate(self, step: int) -> None:
+        """Keep only this step's memory and the previous step's."""
+        memory, previous = self.memory, self.previous
+        if memory is not None and memory["step"] != step:
+            previous = memory if memory["step"] == step - 1 else None
+            memory = None
+        if previous is not None and previous["step"] != step - 1:
+            previous = None
+        self.memory, self.previous = memory, previous
+
+    def pool(self, step: int, lam: np.ndarray, t_p: np.ndarray, k: int, dt: float, horizon_s: float):
+        """``(pool (P, H, 4), options (B, min(k, P)))``: the ``k`` remembered solutions nearest
+        to each candidate in (lambda, passing instant), or None if there are none.
+        Previous-step solutions are shifted by one step (their passing instant is ``t_p - dt``
+        from now)."""
+        self._rotate(step)
+        keys_lam, keys_tp, pools = [], [], []
+        if self.memory is not None:
+            keys_lam.append(self.memory["lam"])
+            keys_tp.append(self.memory["t_p"])
+            pools.append(self.memory["inputs"])
+        if self.previous is not None:
+            keys_lam.append(self.previous["lam"])
+            keys_tp.append(self.previous["t_p"] - dt)
+            inputs = self.previous["inputs"]
+            pools.append(np.concatenate([inputs[:, 1:], inputs[:, -1:]], axis=1))
+        if not pools:
+            return None
+        pool_lam = np.concatenate(keys_lam)
+        pool_tp = np.concatenate(keys_tp)
+        pool = np.concatenate(pools)
+        distance = np.abs(lam[:, None] - pool_lam[None, :]) + np.abs(t_p[:, None] - pool_tp[None, :]) / max(
+            horizon_s, 1e-9
+        )
+        k = min(k, pool.shape[0])
+        options = (
+            np.argpartition(distance, k - 1, axis=1)[:, :k]
+            if k < pool.shape[0]
+            else np.tile(np.arange(pool.shape[0]), (lam.size, 1))
+        )
+        return pool, options.astype(np.int64)
+
+
+class StepSolver:
+    """What both MPC solvers share: settings, bounds, and ``problems`` warm-start memories.
+
+    Subclasses implement :meth:`solve_many` (B candidates of one problem from one state) and
+    :meth:`_solve_problems` (one solve per problem, each from its own state and guess).
+    """
+
+    kind = "base"
+
+    def __init__(self, mcfg: MPCConfig, problems: int = 1) -> None:
+        self.mcfg = mcfg
+        self.horizon = mcfg.horizon_steps
+        self.u_hover = hover_input(mcfg.gravity_mps2)
+        self.u_low, self._u_high = input_bounds(mcfg)
+        self.warm: list[WarmStarts] = [WarmStarts() for _ in range(max(1, int(problems)))]
+
+    # --- problems and their memory ------------------------------------------------------------
+    @property
+    def problems(self) -> int:
+        return len(self.warm)
+
+    @property
+    def remembers(self) -> bool:
+        """Whether solutions are remembered as warm starts (the iLQR with ``warm_starts > 0``)."""
+        return self.kind == "ilqr" and self.mcfg.warm_starts > 0
+
+    def reset_problem(self, slot: int = 0) -> None:
+        """Forget problem ``slot``'s plan and memory (a new episode); keeps its model."""
+        self.warm[slot] = WarmStarts(model=self.warm[slot].model)
+
+    def set_plan(self, slot: int, plan: tuple[np.ndarray, np.ndarray] | None) -> None:
+        """Start problem ``slot`` from this plan (its memory is cleared)."""
+        self.warm[slot] = WarmStarts(plan=plan, model=self.warm[slot].model)
+
+    def plan_of(self, slot: int = 0) -> tuple[np.ndarray, np.ndarray] | None:
+        """The plan problem ``slot`` applied last, or None."""
+        return self.warm[slot].plan
+
+    def set_model(
+        self, extra_acceleration: np.ndarray | None = None, thrust_max: float | None = None, slot: int = 0
+    ) -> None:
+        """Problem ``slot`` plans with a known constant extra acceleration (m/s^2, world
+        frame; None: none) and maximum thrust (m/s^2; None: ``thrust_max_mps2``)."""
+        extra = None if extra_acceleration is None else np.array(extra_acceleration, dtype=np.float64)
+        self.warm[slot].model = (extra, None if thrust_max is None else float(thrust_max))
+
+    def upper_bound(self, slot: int = 0) -> np.ndarray:
+        """Input upper bounds (4,) of problem ``slot`` (its thrust may be told lower)."""
+        return input_bounds(self.mcfg, self.warm[slot].model[1])[1]
+
+    @property
+    def u_high(self) -> np.ndarray:
+        """Input upper bounds of problem 0."""
+        return self.upper_bound(0)
+
+    def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hover in place: every state ``x0``, every input hover."""
+        return hover_guess(x0, self.horizon, self.u_hover)
+
+    shift = staticmethod(shift_plan)
+
+    # --- the control step -----------------------------------------------------------------------
+    def solve_steps(self, problems: Sequence[StepProblem]) -> list[tuple[Any, np.ndarray]]:
+        """Solve each env's step problem (one call for all; problems on distinct slots).
+
+        Each starts from its own memory: the lowest-objective of its shifted plan (or hover)
+        and (iLQR) its ``warm_starts`` nearest remembered solutions; without remembered ones,
+        the planning API's solution of the same decision if there is one. Updates each
+        problem's plan and memory. Returns ``(solution, input to apply (4,))`` per problem:
+        the solution's first input, or on failure the shifted plan's (hover without one).
+        """
+        mcfg = self.mcfg
+        guesses, pools = [], []
+        for p in problems:
+            warm = self.warm[p.slot]
+            pool = (
+                warm.pool(
+                    p.step, np.array([p.lam]), np.array([p.t_p]), mcfg.warm_starts, mcfg.dt_s,
+                    mcfg.prediction_horizon_s,
+                )
+                if self.remembers
+                else None
+            )  # fmt: skip
+            guesses.append(
+                warm.shifted_plan() if pool is not None else warm.planned_guess(p.step, p.lam, p.t_p)
+            )
+            pools.append(pool)
+        solutions = self._solve_problems(problems, guesses, pools)
+        out = []
+        for p, solution in zip(problems, solutions, strict=True):
+            warm = self.warm[p.slot]
+            if solution.ok:
+                if self.remembers:
+                    warm.remember(
+                        p.step, np.array([p.lam]), np.array([p.t_p]), solution.inputs[None], np.array([True])
+                    )
+                warm.plan = (solution.states, solution.inputs)
+                u = solution.inputs[0]
+            else:
+                warm.plan = warm.shifted_plan()
+                u = self.u_hover if warm.plan is None else warm.plan[1][0]
+            out.append((solution, u))
+        return out
+
+    def plan_candidates(
+        self,
+        slot: int,
+        step: int,
+        x0: np.ndarray,
+        terms: Any,
+        target: np.ndarray,
+        lam: np.ndarray,
+        t_p: np.ndarray,
+    ) -> list[Any]:
+        """The planning API: B candidate decisions of problem ``slot`` at ``step`` from ``x0``
+        (``terms``: their :class:`~hympc_env.mpc_cost.CostTerms`), solved in order of
+        (lambda, t_p) with ``plan_max_iter``; each starts from its chain predecessor, the
+        shifted plan and (iLQR) its nearest remembered solutions. The solutions are
+        remembered for the step's own solve."""
+        mcfg = self.mcfg
+        warm = self.warm[slot]
+        pool = (
+            warm.pool(step, lam, t_p, mcfg.warm_starts, mcfg.dt_s, mcfg.prediction_horizon_s)
+            if self.remembers
+            else None
+        )
+        solutions = self.solve_many(
+            x0,
+            terms.reference,
+            terms.weight,
+            target,
+            terms.terminal_weight,
+            guess=warm.shifted_plan(),
+            order=np.lexsort((t_p, lam)),
+            max_iter=mcfg.plan_max_iter,
+            slot=slot,
+            **({} if pool is None else {"warm_pool": pool, "tol": mcfg.plan_tol}),
+        )
+        states = np.stack([s.states for s in solutions])
+        inputs = np.stack([s.inputs for s in solutions])
+        ok = np.array([s.ok for s in solutions], dtype=bool)
+        warm.planned = (step, lam.copy(), t_p.copy(), states, inputs, ok)
+        if self.remembers:
+            warm.remember(step, lam, t_p, inputs, ok)
+        return solutions
+
+    # --- for subclasses ---------------------------------------------------------------------------
+    def solve_many(self, x0, reference, weight, target, terminal_weight, **kwargs) -> list[Any]:
+        raise NotImplementedError
+
+    def _solve_problems(self, problems: Sequence[StepProblem], guesses: list, pools: list) -> list[Any]:
+        raise NotImplementedError
