@@ -7,13 +7,16 @@ ratio to the single env of the same predictor, measured in the same run:
 
 * ``single``: one env, ``gym.make``;
 * ``sync N``: ``gym.make_vec(..., vectorization_mode="sync")`` (one process, envs in turn);
-* ``async N``: ``gym.make_vec(..., vectorization_mode="async")`` (a spawned process per env).
+* ``async N``: ``gym.make_vec(..., vectorization_mode="async")`` (a spawned process per env);
+* ``native N``: ``gym.make_vec(..., vectorization_mode="vector_entry_point")``, the native
+  vector env (one process, one batched iLQR solve per step over all cores, a shared mlp
+  predictor), measured over ``--native-steps`` vector steps (each is N env steps).
 
-The baseline for issue 11's native vector env (one batched MPC solve per step), which is
-not built yet; this script is where its rows will go.
+The single env and Gymnasium's vector envs use one MPC thread and one torch thread per env
+(so that the async envs use the cores); the native env uses every core for its batched solve.
 
-    python benchmarks/throughput.py                       # about 2 minutes on 2 cores
-    python benchmarks/throughput.py --n 2,4,8 --steps 400 --predictors oracle
+    python benchmarks/throughput.py                       # about 6 minutes on 2 cores
+    python benchmarks/throughput.py --n 2,4 --native 16,64 --steps 200 --predictors oracle
 """
 
 from __future__ import annotations
@@ -79,6 +82,20 @@ def vector_rate(mode: str, n: int, predictor: str, steps: int, warmup: int, seed
     return rate
 
 
+def native_rate(n: int, predictor: str, steps: int, warmup: int, seed: int) -> float:
+    """Steps/s (summed over the ``n`` envs) of the native vector env over ``steps`` vector steps."""
+    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", predictor=predictor)
+    rng = np.random.default_rng(seed)
+    envs.reset(seed=seed)
+    rate = (
+        n
+        * steps
+        / _seconds(lambda _: envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32)), steps, warmup)
+    )
+    envs.close()
+    return rate
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", default="2,4", help="comma-separated numbers of envs")
@@ -86,6 +103,9 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=30, help="steps per env before timing")
     parser.add_argument("--predictors", default="mlp,oracle")
     parser.add_argument("--modes", default="sync,async")
+    parser.add_argument("--native", default="16,64,256", help="comma-separated sizes of the native env")
+    parser.add_argument("--native-steps", type=int, default=40, help="measured vector steps (native)")
+    parser.add_argument("--native-warmup", type=int, default=5, help="vector steps before timing")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     sizes = [int(x) for x in args.n.split(",") if x]
@@ -102,7 +122,9 @@ def main() -> None:
             for n in sizes:
                 rate = vector_rate(mode, n, predictor, args.steps, args.warmup, args.seed)
                 print(f"{predictor:<10} {f'{mode} {n}':<14} {rate:9.0f} {rate / base:9.2f}", flush=True)
-    print("native vector env (issue 11): not built yet")
+        for n in [int(x) for x in args.native.split(",") if x]:
+            rate = native_rate(n, predictor, args.native_steps, args.native_warmup, args.seed)
+            print(f"{predictor:<10} {f'native {n}':<14} {rate:9.0f} {rate / base:9.2f}", flush=True)
 
 
 if __name__ == "__main__":

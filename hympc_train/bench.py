@@ -1,9 +1,13 @@
 """``hympc-train bench``: train a Stable-Baselines3 agent on the env, then evaluate it like ``eval``.
 
-Training runs ``bench.n_envs`` copies of ``hympc_env:SwingingGate-v0`` (the config's ``env``
-section, the mlp gate predictor pre-trained once by watching the gate) in a
-``SubprocVecEnv`` with the spawn start method, each wrapped in SB3's ``Monitor`` (CSV logs in
-``monitor/`` with the episode return, length, wall time and ``gates_passed``). The model is
+Training runs ``bench.n_envs`` copies of the config's env (its ``env`` section, the mlp gate
+predictor pre-trained once by watching the gate). With ``bench.vec_env: native`` (the default)
+they are one :class:`~hympc_env.envs.vector.SwingingGateVectorEnv` in this process (one batched
+MPC solve per step over every core, one gate predictor shared by the envs) behind SB3's
+``VecEnv`` API and ``VecMonitor`` (:mod:`hympc_env.sb3`); with ``subproc`` (how the PPO/SAC
+rows of docs/BENCHMARK.md were trained) a ``SubprocVecEnv`` of single envs (spawn), each in
+SB3's ``Monitor``. Either way ``monitor/`` holds CSV logs with the episode return, length,
+wall time and ``gates_passed``. The model is
 saved as ``model.zip`` with ``agent.json`` (algorithm, timesteps, wall time) next to it, and
 every ``bench.checkpoint_every`` steps into ``checkpoints/``. Then the model flies the
 evaluation episodes of ``eval`` (same seeds, same metrics, :func:`hympc_train.evaluate.evaluate`)
@@ -27,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from hympc_train.config import TrainConfig
-from hympc_train.env_setup import env_id_for, gate_predictor_path
+from hympc_train.env_setup import env_id_for, gate_predictor_path, registered_spec
 from hympc_train.evaluate import evaluate
 from hympc_train.registry import ALGOS
 
@@ -168,16 +172,35 @@ def train_agent(
     env_kwargs = {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path, "mpc_threads": 1}
     monitor_dir = run_dir / "monitor"
     start = time.perf_counter()
-    venv = make_vec_env(
-        env_id_for(cfg),
-        n_envs=n_envs,
-        seed=cfg.seed,
-        env_kwargs=env_kwargs,
-        monitor_dir=str(monitor_dir),
-        monitor_kwargs={"info_keywords": ("gates_passed",)},
-        vec_env_cls=SubprocVecEnv if n_envs > 1 else None,
-        vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None,
-    )
+    if b.vec_env == "native":
+        from hympc_env.sb3 import make_sb3_vec_env
+
+        if registered_spec(env_id_for(cfg)).vector_entry_point is None:
+            raise ValueError(
+                f"{env_id_for(cfg)} has no native vector env (vector_entry_point); "
+                "train on subprocess envs with --set bench.vec_env=subproc"
+            )
+
+        monitor_dir.mkdir(parents=True, exist_ok=True)
+        env_kwargs["mpc_threads"] = None  # one process: the batched solve uses every core
+        venv = make_sb3_vec_env(
+            env_id_for(cfg),
+            n_envs,
+            seed=cfg.seed,
+            monitor_file=str(monitor_dir / "vec.monitor.csv"),
+            **env_kwargs,
+        )
+    else:
+        venv = make_vec_env(
+            env_id_for(cfg),
+            n_envs=n_envs,
+            seed=cfg.seed,
+            env_kwargs=env_kwargs,
+            monitor_dir=str(monitor_dir),
+            monitor_kwargs={"info_keywords": ("gates_passed",)},
+            vec_env_cls=SubprocVecEnv if n_envs > 1 else None,
+            vec_env_kwargs={"start_method": "spawn"} if n_envs > 1 else None,
+        )
     try:
         from stable_baselines3.common.callbacks import CallbackList
 
@@ -206,6 +229,7 @@ def train_agent(
         "label": algo,
         "timesteps": int(model.num_timesteps),
         "n_envs": n_envs,
+        "vec_env": b.vec_env,
         "train_wall_s": wall,
         "gate_predictor": predictor_path,
         "env_id": env_id_for(cfg),

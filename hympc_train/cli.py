@@ -98,15 +98,10 @@ def _load(config: Path | None, sets: list[str] | None, **options):
         console.print(f"[red]config error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
     if cfg.env_id is not None:
-        import importlib
+        from hympc_train.env_setup import registered_spec
 
-        import gymnasium as gym
-
-        module, _, name = cfg.env_id.rpartition(":")
         try:
-            if module:
-                importlib.import_module(module)  # registers its ids, as gym.make would
-            gym.spec(name)
+            registered_spec(cfg.env_id)
         except Exception as exc:  # gymnasium's NameNotFound, ModuleNotFoundError, ...
             reason = first_line(exc)
             _fail(f"env_id {cfg.env_id!r} is not a registered env ({reason})")
@@ -395,7 +390,7 @@ def bench_(
     ),
     timesteps: int | None = typer.Option(None, help="Training steps (default: bench.timesteps)."),
     n_envs: int | None = typer.Option(
-        None, help="Parallel training envs, SubprocVecEnv (default: bench.n_envs)."
+        None, help="Parallel training envs (default: bench.n_envs; bench.vec_env says how they run)."
     ),
     eval_freq: int | None = typer.Option(
         None,

@@ -292,8 +292,12 @@ class BenchConfig(_Checked):
 
     timesteps: int = 50_000
     """Environment steps of training (summed over the parallel envs)."""
-    n_envs: int = 2
-    """Parallel training envs (``SubprocVecEnv``, spawn, ``hympc_env:SwingingGate-v0``)."""
+    n_envs: int = 16
+    """Parallel training envs (summed steps count towards ``timesteps``)."""
+    vec_env: Literal["native", "subproc"] = "native"
+    """How they run: ``native`` (one native vector env in this process, one batched MPC solve
+    per step, a gate predictor shared by the envs) or ``subproc`` (SB3's ``SubprocVecEnv`` of
+    single envs, spawned, one process each: what the PPO/SAC rows of docs/BENCHMARK.md used)."""
     learning_rate: float = 3e-4
     """Adam learning rate of every algorithm."""
     net_arch: tuple[int, ...] = (64, 64)

@@ -31,6 +31,17 @@ def env_id_for(cfg: TrainConfig, n_gates: int | None = None) -> str:
     return "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
 
 
+def registered_spec(env_id: str) -> gym.envs.registration.EnvSpec:
+    """The spec of a ``module:id`` (or plain) env id, importing the module as ``gym.make``
+    would; gymnasium's errors (NameNotFound, ModuleNotFoundError) propagate."""
+    import importlib
+
+    module, _, name = env_id.rpartition(":")
+    if module:
+        importlib.import_module(module)  # registers its ids
+    return gym.spec(name)
+
+
 def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | None = None) -> str | None:
     """Pre-train the mlp gate predictor by watching the gate (once per run folder), or copy
     the shipped one (:mod:`hympc_env.pretrained`) when it is exactly what watching would train

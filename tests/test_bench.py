@@ -27,11 +27,33 @@ def ppo_run(tmp_path_factory, search_run) -> Path:
     root = tmp_path_factory.mktemp("bench")
     result = _invoke(
         "bench", "--agent", "ppo", "--n-envs", "2", "--timesteps", "256", "--set", f"run.root={root}",
-        "--eval-freq", "128", "--set", "bench.eval_episodes=1",
+        "--eval-freq", "128", "--set", "bench.eval_episodes=1", "--set", "bench.vec_env=subproc",
         "--gate-predictor", str(search_run / "gate_predictor.pt"),
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     return run_dir_of(result.output)
+
+
+def test_bench_trains_on_the_native_vector_env_by_default(tmp_path):
+    """The real env (oracle predictor: nothing to pre-train), 4 envs in one native vector env
+    behind SB3's VecEnv and VecMonitor."""
+    result = runner.invoke(
+        app,
+        ["bench", "--agent", "ppo", "--n-envs", "4", "--timesteps", "128", "--config", str(SMOKE),
+         "--set", f"run.root={tmp_path}", "--set", "env.predictor=oracle", "--set", "eval.episodes=1"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    run = run_dir_of(result.output)
+    agent = json.loads((run / "agent.json").read_text())
+    assert agent["vec_env"] == "native" and agent["n_envs"] == 4 and agent["timesteps"] >= 128
+    (monitor,) = (run / "monitor").glob("*.monitor.csv")  # one VecMonitor for the 4 envs
+    assert monitor.read_text().splitlines()[1] == "r,l,t,gates_passed"
+
+
+def test_bench_native_on_an_env_without_a_vector_env_says_what_to_do(tmp_path):
+    result = _invoke("bench", "--agent", "ppo", "--timesteps", "64", "--set", f"run.root={tmp_path}")
+    assert result.exit_code != 0
+    assert "bench.vec_env=subproc" in result.output
 
 
 def test_bench_ppo_trains_on_subprocess_envs_and_evaluates(ppo_run):
