@@ -172,3 +172,19 @@ class QuadrotorSimulator:
 
         x_next = rk4_step(f, x, u_applied, self.dt, self.substeps)
         return normalize_quaternion(x_next)
+
+    def step_many(
+        self, x: np.ndarray, u: np.ndarray, u_high: np.ndarray, accel: np.ndarray | None = None
+    ) -> np.ndarray:
+        """:meth:`step` of N drones at once (a vector env's): states (N, 10), inputs (N, 4),
+        each drone's simulated input upper bounds (N, 4) (its thrust factor), its extra
+        acceleration (N, 3) or None. Row i is what :meth:`step` gives for drone i alone."""
+        u_applied = np.clip(np.asarray(u, dtype=np.float64), self.u_low, u_high)
+        a = None if accel is None else [accel[:, 0], accel[:, 1], accel[:, 2]]
+
+        def f(xx, uu):
+            return numpy_derivative(xx, uu, self.gravity, a)
+
+        return normalize_quaternion(
+            rk4_step(f, np.asarray(x, dtype=np.float64), u_applied, self.dt, self.substeps)
+        )

@@ -197,7 +197,9 @@ def test_mpc_failure_falls_back_and_is_reported(monkeypatch):
 
     def failing_solve(problems, guesses, pools):
         return [
-            MPCSolution(*(a * np.nan for a in core.mpc.initial_guess(p.x0)), False, "forced failure", 0.001, 0)
+            MPCSolution(
+                *(a * np.nan for a in core.mpc.initial_guess(p.x0)), False, "forced failure", 0.001, 0
+            )
             for p in problems
         ]
 

@@ -221,3 +221,26 @@ def test_three_gates_vector_env_equals_its_single_env():
         if terminated[1]:
             break
     envs.close()
+
+
+@pytest.mark.parametrize("env_id", ["SwingingGateWindy-v0", "SwingingGateCourse-v0"])
+def test_levels_vector_env_equals_the_single_env(env_id):
+    """Wind, thrust factor, sensing noise, a course's layout: drawn per env from its seed,
+    the drones simulated at once (QuadrotorSimulator.step_many) as one by one."""
+    n, seed = 2, 7
+    envs = gym.make_vec(env_id, num_envs=n, predictor="oracle")
+    singles = [gym.make(env_id, predictor="oracle") for _ in range(n)]
+    obs, _ = envs.reset(seed=seed)
+    for i, single in enumerate(singles):
+        np.testing.assert_array_equal(single.reset(seed=seed + i)[0], obs[i])
+    rng = np.random.default_rng(seed)
+    ended = np.zeros(n, dtype=bool)
+    for step in range(40):
+        actions = _actions(rng, n)
+        obs, rewards, terminated, truncated, _ = envs.step(actions)
+        for i, single in enumerate(singles):
+            expected = (single.reset()[0], 0.0, False, False) if ended[i] else single.step(actions[i])[:4]
+            np.testing.assert_array_equal(obs[i], expected[0], err_msg=f"env {i}, step {step}")
+            assert (rewards[i], terminated[i], truncated[i]) == expected[1:]
+        ended = terminated | truncated
+    envs.close()

@@ -761,10 +761,18 @@ class SwingingGateEnv(gym.Env):
         )
 
     def _advance(
-        self, solution: MPCSolution, u: np.ndarray, lam: float, t_p: float, clipped: bool
+        self,
+        solution: MPCSolution,
+        u: np.ndarray,
+        lam: float,
+        t_p: float,
+        clipped: bool,
+        drone_after: np.ndarray | None = None,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply the step MPC's input ``u`` for one control step: the drone, the gates, the
-        crossing, the reward, the end; ``(obs, reward, terminated, truncated, info)``."""
+        crossing, the reward, the end; ``(obs, reward, terminated, truncated, info)``.
+        ``drone_after``: the drone's simulated next state if already computed (a vector env
+        simulates its drones at once, :meth:`QuadrotorSimulator.step_many`)."""
         cfg = self.cfg
         if not solution.ok:
             self.mpc_failures += 1
@@ -775,7 +783,8 @@ class SwingingGateEnv(gym.Env):
         drone_before = self._drone
         gates_before = self.gate_states()
         wind = self.wind.acceleration
-        drone_after = self.sim.step(drone_before, u, wind if self._has_wind else None)
+        if drone_after is None:
+            drone_after = self.sim.step(drone_before, u, wind if self._has_wind else None)
         gates_after = self._advance_gates()
         if self._has_wind:
             self.wind.step(self._streams["wind"])

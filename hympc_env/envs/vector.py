@@ -183,9 +183,12 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._predict_gates(active)
         problems = [self.envs[i]._step_problem(float(lam[i]), float(t_p[i])) for i in active]
         results = self.mpc.solve_steps(problems) if problems else []
-        for i, (solution, u) in zip(active, results, strict=True):
+        drones = self._simulate(active, [u for _, u in results])
+        for row, (i, (solution, u)) in enumerate(zip(active, results, strict=True)):
             env = self.envs[i]
-            o, r, te, tr, info = env._advance(solution, u, float(lam[i]), float(t_p[i]), bool(clipped[i]))
+            o, r, te, tr, info = env._advance(
+                solution, u, float(lam[i]), float(t_p[i]), bool(clipped[i]), drone_after=drones[row]
+            )
             self._elapsed[i] += 1
             tr = tr or (self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps)
             if self.autoreset_mode == AutoresetMode.SAME_STEP and (te or tr):
@@ -198,6 +201,17 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
             shared.flush()
         self._autoreset = terminated | truncated
         return obs, rewards, terminated, truncated, infos
+
+    def _simulate(self, active: np.ndarray, inputs: list[np.ndarray]) -> np.ndarray:
+        """The active envs' drones after this step's inputs, simulated at once (N, 10)."""
+        if active.size == 0:
+            return np.empty((0, 10))
+        envs = [self.envs[i] for i in active]
+        first = envs[0]
+        wind = np.stack([e.wind.acceleration for e in envs]) if first._has_wind else None
+        return first.sim.step_many(
+            np.stack([e._drone for e in envs]), np.stack(inputs), np.stack([e.sim.u_high for e in envs]), wind
+        )
 
     def _predict_gates(self, active: np.ndarray) -> None:
         """Shared mlp predictors: predict the next gate of every active env in one roll-out
