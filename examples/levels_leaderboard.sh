@@ -32,7 +32,7 @@ for n in $LEVELS; do
   echo "== level $n ($id)"
   search=$(hympc-train search --config "$cfg" --workers "$WORKERS" --budget "$BUDGET" | tee /dev/stderr | folder_of)
   distill=$(hympc-train distill --data "$search" --config "$cfg" | tee /dev/stderr | folder_of)
-  bench=$(hympc-train bench --agent ppo --timesteps "$PPO_STEPS" --n-envs 2 --config "$cfg" \
+  bench=$(hympc-train bench --agent ppo --timesteps "$PPO_STEPS" --n-envs 2 --set bench.vec_env=subproc --config "$cfg" \
     --workers "$WORKERS" --episodes 20 | tee /dev/stderr | folder_of)
   {
     echo "$id:"

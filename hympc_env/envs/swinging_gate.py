@@ -207,6 +207,14 @@ class SwingingGateEnv(gym.Env):
 
         gym.make("SwingingGate-v0", predictor="oracle", thrust_factor=0.8, render_mode="rgb_array")
 
+    ## Vector env
+
+    ``gym.make_vec(id, num_envs=N)`` returns :class:`~hympc_env.envs.vector.SwingingGateVectorEnv`:
+    N of these envs stepped together, their MPCs solved in one batched call. This env's
+    :meth:`step` is the same code with N = 1: it builds its MPC problem, the solver (which
+    keeps each problem's warm starts, :mod:`hympc_env.mpc_problem`) solves it, and
+    :meth:`_advance` applies the input.
+
     ## Planning API
 
     ``env.unwrapped.plan(lambdas, passing_times_s)`` solves the MPC from the current state for
