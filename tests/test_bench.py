@@ -1,4 +1,4 @@
-"""``hympc-train bench`` (SB3 on the native vector env and on SubprocVecEnv) and outside agents on the eval protocol."""
+"""``hympc-train bench`` (SB3 on the native vector env, on SubprocVecEnv) and outside agents."""
 
 from __future__ import annotations
 
