@@ -72,6 +72,15 @@ class ConstantVelocityPredictor:
         out[:, 0:3] += times[:, None] * self._current[3:6]
         return out
 
+    @staticmethod
+    def predict_many(predictors: list[ConstantVelocityPredictor], n_steps: int) -> np.ndarray:
+        """:meth:`predict` of many predictors (same ``dt``) at once: (len, n_steps + 1, 10)."""
+        current = np.stack([p._current for p in predictors])
+        times = predictors[0].dt * np.arange(n_steps + 1)
+        out = np.repeat(current[:, None, :], n_steps + 1, axis=1)
+        out[:, :, 0:3] += times[None, :, None] * current[:, None, 3:6]
+        return out
+
 
 class OraclePredictor:
     """Known dynamics: is told the gate model and its true state (the env sets :attr:`model`

@@ -36,13 +36,14 @@ def test_every_id_makes_the_native_vector_env(env_id):
     envs.close()
 
 
-def test_env_i_reproduces_the_single_env_with_its_seed_across_autoresets():
-    """N = 4, oracle: env i equals a single env reset with seed + i, step for step, over at
-    least two episodes each (the NextStep autoreset resets with no seed, as the single env
-    continued by reset() does)."""
+@pytest.mark.parametrize("predictor", ["oracle", "constant_velocity"])
+def test_env_i_reproduces_the_single_env_with_its_seed_across_autoresets(predictor):
+    """N = 4: env i equals a single env reset with seed + i, step for step, over at least two
+    episodes each (the NextStep autoreset resets with no seed, as the single env continued by
+    reset() does). The constant-velocity predictions are made for all envs at once."""
     n, seed = 4, 20
-    envs = gym.make_vec("SwingingGate-v0", num_envs=n, predictor="oracle")
-    singles = [gym.make("SwingingGate-v0", predictor="oracle") for _ in range(n)]
+    envs = gym.make_vec("SwingingGate-v0", num_envs=n, predictor=predictor)
+    singles = [gym.make("SwingingGate-v0", predictor=predictor) for _ in range(n)]
     obs, _ = envs.reset(seed=seed)
     for i, single in enumerate(singles):
         np.testing.assert_array_equal(single.reset(seed=seed + i)[0], obs[i])
@@ -243,4 +244,20 @@ def test_levels_vector_env_equals_the_single_env(env_id):
             np.testing.assert_array_equal(obs[i], expected[0], err_msg=f"env {i}, step {step}")
             assert (rewards[i], terminated[i], truncated[i]) == expected[1:]
         ended = terminated | truncated
+    envs.close()
+
+
+def test_casadi_vector_env_equals_its_single_env():
+    """The CasADi solver solves the problems in turn; each keeps its own warm start."""
+    envs = gym.make_vec("SwingingGate-v0", num_envs=2, predictor="oracle", mpc_solver="fatrop")
+    single = gym.make("SwingingGate-v0", predictor="oracle", mpc_solver="fatrop")
+    obs, _ = envs.reset(seed=2)
+    np.testing.assert_array_equal(single.reset(seed=3)[0], obs[1])
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        actions = _actions(rng, 2)
+        obs, rewards, *_ = envs.step(actions)
+        expected = single.step(actions[1])
+        np.testing.assert_array_equal(obs[1], expected[0])
+        assert rewards[1] == expected[1]
     envs.close()

@@ -17,7 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
-from hympc_env.predictors import SharedMLP
+from hympc_env.predictors import ConstantVelocityPredictor, SharedMLP
 
 
 class SwingingGateVectorEnv(gym.vector.VectorEnv):
@@ -214,18 +214,23 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         )
 
     def _predict_gates(self, active: np.ndarray) -> None:
-        """Shared mlp predictors: predict the next gate of every active env in one roll-out
-        per gate (the envs' step problems then read their cached prediction)."""
-        if not self.shared or active.size == 0:
+        """Shared mlp and constant-velocity predictors: predict the next gate of every active
+        env at once, per gate (the envs' step problems then read their cached prediction).
+        Oracles predict per env (each integrates its own gate model, compiled)."""
+        batched = bool(self.shared) or self.cfg.predictor == "constant_velocity"
+        if not batched or active.size == 0:
             return
         groups: dict[int, list[int]] = {}
         for i in active:
             env = self.envs[i]
             groups.setdefault(min(env.gate_index, env.cfg.n_gates - 1), []).append(int(i))
         for gate, ids in groups.items():
-            predictions = self.shared[gate].predict(
-                [self.envs[i].predictors[gate] for i in ids], self.envs[ids[0]].n_predict
-            )
+            views = [self.envs[i].predictors[gate] for i in ids]
+            n_steps = self.envs[ids[0]].n_predict
+            if self.shared:
+                predictions = self.shared[gate].predict(views, n_steps)
+            else:
+                predictions = ConstantVelocityPredictor.predict_many(views, n_steps)
             for i, prediction in zip(ids, predictions, strict=True):
                 self.envs[i].set_gate_prediction(prediction)
 
