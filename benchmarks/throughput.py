@@ -82,18 +82,41 @@ def vector_rate(mode: str, n: int, predictor: str, steps: int, warmup: int, seed
     return rate
 
 
-def native_rate(n: int, predictor: str, steps: int, warmup: int, seed: int) -> float:
-    """Steps/s (summed over the ``n`` envs) of the native vector env over ``steps`` vector steps."""
+def _timed(obj, name: str, totals: dict[str, float], key: str) -> None:
+    """Wrap ``obj.name`` so that its wall time adds up in ``totals[key]``."""
+    inner = getattr(obj, name)
+
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            totals[key] += time.perf_counter() - start
+
+    setattr(obj, name, wrapper)
+
+
+def native_rate(n: int, predictor: str, steps: int, warmup: int, seed: int) -> tuple[float, dict[str, float]]:
+    """Steps/s (summed over the ``n`` envs) of the native vector env over ``steps`` vector
+    steps, and the shares of the wall time in the batched MPC solve and in the gate
+    predictors' batched roll-outs and learning (the rest: per-env Python, simulation, infos)."""
     envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", predictor=predictor)
+    totals = {"mpc": 0.0, "predictor": 0.0}
+    _timed(envs.mpc, "_solve_problems", totals, "mpc")
+    _timed(envs, "_predict_gates", totals, "predictor")
+    for shared in envs.shared:
+        _timed(shared, "flush", totals, "predictor")
     rng = np.random.default_rng(seed)
     envs.reset(seed=seed)
-    rate = (
-        n
-        * steps
-        / _seconds(lambda _: envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32)), steps, warmup)
-    )
+
+    def step(k: int) -> None:
+        if k == warmup:
+            totals.update(mpc=0.0, predictor=0.0)
+        envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
+
+    wall = _seconds(step, steps, warmup)
     envs.close()
-    return rate
+    return n * steps / wall, {key: value / wall for key, value in totals.items()}
 
 
 def main() -> None:
@@ -114,7 +137,10 @@ def main() -> None:
         f"numpy {np.__version__}, gymnasium {gym.__version__}"
     )
     print(f"{args.steps} measured steps per env after {args.warmup}; random actions, autoreset")
-    print(f"{'predictor':<10} {'configuration':<14} {'steps/s':>9} {'x single':>9}")
+    print(
+        f"{'predictor':<10} {'configuration':<14} {'steps/s':>9} {'x single':>9}"
+        "  native: time in MPC / predictor"
+    )
     for predictor in args.predictors.split(","):
         base = single_rate(predictor, args.steps, args.warmup, args.seed)
         print(f"{predictor:<10} {'single':<14} {base:9.0f} {1.0:9.2f}", flush=True)
@@ -123,8 +149,12 @@ def main() -> None:
                 rate = vector_rate(mode, n, predictor, args.steps, args.warmup, args.seed)
                 print(f"{predictor:<10} {f'{mode} {n}':<14} {rate:9.0f} {rate / base:9.2f}", flush=True)
         for n in [int(x) for x in args.native.split(",") if x]:
-            rate = native_rate(n, predictor, args.native_steps, args.native_warmup, args.seed)
-            print(f"{predictor:<10} {f'native {n}':<14} {rate:9.0f} {rate / base:9.2f}", flush=True)
+            rate, share = native_rate(n, predictor, args.native_steps, args.native_warmup, args.seed)
+            print(
+                f"{predictor:<10} {f'native {n}':<14} {rate:9.0f} {rate / base:9.2f}"
+                f"  {share['mpc']:4.0%} / {share['predictor']:4.0%}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

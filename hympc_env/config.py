@@ -264,8 +264,9 @@ class EnvConfig:
     """iLQR iteration limit per planning candidate (the step's own solve uses mpc_max_iter);
     a candidate stopped early keeps its improved, feasible plan."""
     mpc_threads: int | None = None
-    """Threads the iLQR uses for a batch of planning candidates (None: all cores). Parallel
-    worker processes should use 1 each. Results do not depend on it."""
+    """Threads the iLQR uses for a batch of planning candidates and for a vector env's step
+    problems (None: all cores). Parallel worker processes should use 1 each. Results do not
+    depend on it."""
     mpc_plan_chains: int = 2
     """The planning API splits a batch into this many warm-start chains (run in parallel
     threads); part of the solver's definition, so results depend on it."""

@@ -814,101 +814,17 @@ def _solve_problem(
 
 
 @nb.njit(cache=True)
-def _solve_problems_serial(
-    x0s,
-    refs,
-    Ws,
-    xts,
-    wts,
-    qu,
-    uh,
-    ulo,
-    uhis,
-    a_exts,
-    dt,
-    U,
-    X,
-    max_iter,
-    tol,
-    costs,
-    iters,
-    conv,
-    pool,
-    options,
-):
-    for b in range(x0s.shape[0]):
-        _solve_problem(
-            b,
-            x0s,
-            refs,
-            Ws,
-            xts,
-            wts,
-            qu,
-            uh,
-            ulo,
-            uhis,
-            a_exts,
-            dt,
-            U,
-            X,
-            max_iter,
-            tol,
-            costs,
-            iters,
-            conv,
-            pool,
-            options,
-        )
+def _solve_problems_serial(args):
+    """:func:`_solve_problem` for every problem in turn; ``args`` its arguments after ``b``."""
+    for b in range(args[0].shape[0]):
+        _solve_problem(b, *args)
 
 
 @nb.njit(cache=True, parallel=True)
-def _solve_problems_parallel(
-    x0s,
-    refs,
-    Ws,
-    xts,
-    wts,
-    qu,
-    uh,
-    ulo,
-    uhis,
-    a_exts,
-    dt,
-    U,
-    X,
-    max_iter,
-    tol,
-    costs,
-    iters,
-    conv,
-    pool,
-    options,
-):
-    for b in nb.prange(x0s.shape[0]):
-        _solve_problem(
-            b,
-            x0s,
-            refs,
-            Ws,
-            xts,
-            wts,
-            qu,
-            uh,
-            ulo,
-            uhis,
-            a_exts,
-            dt,
-            U,
-            X,
-            max_iter,
-            tol,
-            costs,
-            iters,
-            conv,
-            pool,
-            options,
-        )
+def _solve_problems_parallel(args):
+    """:func:`_solve_problem` for every problem, in parallel threads."""
+    for b in nb.prange(args[0].shape[0]):
+        _solve_problem(b, *args)
 
 
 def solve_problems(
@@ -983,11 +899,11 @@ def solve_problems(
     )
     if threads == 1:  # no parallel region: idle worker threads would spin on the other core
         with _first_call(_solve_problems_serial):
-            _solve_problems_serial(*args)
+            _solve_problems_serial(args)
     else:
         nb.set_num_threads(threads)
         with _first_call(_solve_problems_parallel):
-            _solve_problems_parallel(*args)
+            _solve_problems_parallel(args)
     return states, inputs, costs, iters, conv
 
 
