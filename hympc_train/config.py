@@ -146,6 +146,7 @@ class EvalConfig(_Checked):
         "seed": ">= 0",
         "tp_grid_step_s": "> 0",
         "workers": ">= 1",
+        "vector_envs": ">= 0",
     }
 
     episodes: int = 20
@@ -158,6 +159,11 @@ class EvalConfig(_Checked):
     """``(lambda, t_p in s)`` of the ``constant`` policy."""
     workers: int = 1
     """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
+    vector_envs: int = 0
+    """Fly up to this many episodes at once in one native vector env (one batched MPC solve
+    per step, each env with its own predictors and policy; the same results as one by one).
+    0: one episode per worker (``workers``). Used for ``eval --policy/--agent``; not with
+    traces or the Ray backend. docs/PERFORMANCE.md says when it is faster."""
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -20,9 +20,9 @@ import numpy as np
 from hympc_train.config import TrainConfig
 from hympc_train.env_setup import env_id_for, gate_predictor_path
 from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
-from hympc_train.policies import PolicySpec, policy_env_overrides
+from hympc_train.policies import PolicySpec, make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
-from hympc_train.rollout import EpisodeResult, episode_seed
+from hympc_train.rollout import EpisodeResult, episode_seed, run_episodes_vector
 
 
 def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
@@ -106,6 +106,21 @@ def episode_job(
     )
 
 
+def _episodes(cfg: TrainConfig, job, seeds, workers: int, backend: str, address: str | None):
+    """The episodes' results, in order: in one native vector env of ``eval.vector_envs`` envs
+    when that is set (and the job records no trace and runs locally), else per worker."""
+    if cfg.eval.vector_envs > 0 and not job.record_trace and backend == "local":
+        return run_episodes_vector(
+            job.env_id,
+            job.env_kwargs,
+            lambda: make_policy(job.policy),
+            seeds,
+            cfg.eval.vector_envs,
+            reset_options=job.reset_options or None,
+        )
+    return run_episodes(job, seeds, workers, backend, address)
+
+
 def evaluation_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:
     """``(episode, seed)`` of the evaluation episodes: the same for every policy."""
     return [(k, episode_seed(cfg.eval.seed, k)) for k in range(episodes)]
@@ -156,7 +171,7 @@ def evaluate(
     log = run_dir / f"eval_episodes_{label}.jsonl"
     with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
         task = bar.add_task(f"eval {label}", total=n_episodes)
-        for result in run_episodes(job, seeds, workers, backend, address):
+        for result in _episodes(cfg, job, seeds, workers, backend, address):
             results.append(result)
             f.write(json.dumps(result.summary()) + "\n")
             f.flush()

@@ -9,6 +9,7 @@ state).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -79,6 +80,105 @@ class EpisodeResult:
         }
 
 
+def _episode_result(
+    core,
+    policy: Policy,
+    episode: int,
+    seed: int,
+    info: dict[str, Any],
+    steps: int,
+    decision_s: float,
+    wall_s: float,
+) -> EpisodeResult:
+    """The :class:`EpisodeResult` of an episode whose last step returned ``info``."""
+    errors = np.asarray(info["gate_errors_m"], dtype=float)
+    radius = core.cfg.success_radius_m
+    gate_success = [bool(e < radius) for e in errors]
+    return EpisodeResult(
+        episode=episode,
+        seed=seed,
+        policy=policy.name,
+        success=all(gate_success),
+        gate_errors_m=[float(e) for e in errors],
+        gate_times_s=[float(t) for t in info["gate_times_s"]],
+        gate_success=gate_success,
+        crash=bool(info.get("crash", False)),
+        steps=steps,
+        mpc_failures=int(info["mpc_failures"]),
+        decision_wall_s=decision_s / max(steps, 1),
+        wall_s=wall_s,
+    )
+
+
+def run_episodes_vector(
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    make_policy: Callable[[], Policy],
+    episodes: list[tuple[int, int]],
+    n_envs: int,
+    reset_options: dict[str, Any] | None = None,
+) -> Iterator[EpisodeResult]:
+    """Fly ``(episode, seed)`` pairs up to ``n_envs`` at a time in one native vector env
+    (:class:`~hympc_env.envs.vector.SwingingGateVectorEnv`, each env with its own predictors
+    and its own policy from ``make_policy``): one batched MPC solve per step for all flying
+    envs. Each episode is exactly what :func:`run_episode` flies for it (env i is the single
+    env reset with the episode's seed); results are yielded in the given order.
+    """
+    pending = list(episodes)
+    n_envs = max(1, min(int(n_envs), len(pending)))
+    if not pending:
+        return
+    venv = gym.make_vec(
+        env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", share_predictor=False, **env_kwargs
+    )
+    policies = [make_policy() for _ in range(n_envs)]
+    flying: dict[int, dict[str, Any]] = {}
+    done: dict[int, EpisodeResult] = {}
+    order = [episode for episode, _ in pending]
+    queue = list(reversed(pending))
+    next_out = 0
+
+    def start(i: int) -> None:
+        episode, seed = queue.pop()
+        t0 = time.perf_counter()
+        obs, _ = venv.reset_env(i, seed=seed, options=reset_options)
+        policies[i].reset(venv.envs[i], seed)
+        flying[i] = {"episode": episode, "seed": seed, "obs": obs, "steps": 0, "decision_s": 0.0, "start": t0}
+
+    try:
+        for i in range(n_envs):
+            start(i)
+        while flying:
+            ids = sorted(flying)
+            actions = np.empty((len(ids), 2), dtype=np.float32)
+            for row, i in enumerate(ids):
+                core, state = venv.envs[i], flying[i]
+                t0 = time.perf_counter()
+                lam, t_p, _ = policies[i].decide(core, state["obs"])
+                state["decision_s"] += time.perf_counter() - t0
+                actions[row] = core.decision_to_action(lam, t_p)
+            for i, (obs, _, terminated, truncated, info) in zip(
+                ids, venv.step_envs(ids, actions), strict=True
+            ):
+                state = flying[i]
+                state["obs"] = obs
+                state["steps"] += 1
+                if terminated or truncated:
+                    wall = time.perf_counter() - state["start"]
+                    done[state["episode"]] = _episode_result(
+                        venv.envs[i], policies[i], state["episode"], state["seed"], info, state["steps"],
+                        state["decision_s"], wall,
+                    )  # fmt: skip
+                    del flying[i]
+                    if queue:
+                        start(i)
+            while next_out < len(order) and order[next_out] in done:
+                yield done.pop(order[next_out])
+                next_out += 1
+    finally:
+        venv.close()
+
+
 def run_episode(
     env: gym.Env,
     policy: Policy,
@@ -133,22 +233,8 @@ def run_episode(
             trace["time_s"].append(core.time_s)
         if terminated or truncated:
             break
-    errors = np.asarray(info["gate_errors_m"], dtype=float)
-    radius = core.cfg.success_radius_m
-    gate_success = [bool(e < radius) for e in errors]
-    result = EpisodeResult(
-        episode=episode,
-        seed=seed,
-        policy=policy.name,
-        success=all(gate_success),
-        gate_errors_m=[float(e) for e in errors],
-        gate_times_s=[float(t) for t in info["gate_times_s"]],
-        gate_success=gate_success,
-        crash=bool(info.get("crash", False)),
-        steps=steps,
-        mpc_failures=int(info["mpc_failures"]),
-        decision_wall_s=decision_s / max(steps, 1),
-        wall_s=time.perf_counter() - start,
+    result = _episode_result(
+        core, policy, episode, seed, info, steps, decision_s, time.perf_counter() - start
     )
     if record_samples:
         n = len(rows["lam"])
@@ -160,7 +246,7 @@ def run_episode(
             "episode": np.full(n, episode, dtype=np.int64),
             "seed": np.full(n, seed, dtype=np.int64),
             "success": np.full(n, result.success, dtype=bool),
-            "traversal_error_m": np.full(n, float(errors[0]), dtype=np.float64),
+            "traversal_error_m": np.full(n, float(result.gate_errors_m[0]), dtype=np.float64),
         }
     if record_trace:
         result.trace = {k: np.asarray(v, dtype=np.float64) for k, v in trace.items()}

@@ -261,3 +261,21 @@ def test_casadi_vector_env_equals_its_single_env():
         np.testing.assert_array_equal(obs[1], expected[0])
         assert rewards[1] == expected[1]
     envs.close()
+
+
+def test_step_envs_steps_only_the_given_envs_and_needs_their_reset():
+    envs = gym.make_vec("SwingingGate-v0", num_envs=3, predictor="oracle", max_episode_steps=2)
+    with pytest.raises(RuntimeError, match="never reset"):
+        envs.step_envs([0], np.zeros((1, 2)))
+    envs.reset_env(0, seed=4)
+    envs.reset_env(2, seed=6)
+    (first,) = envs.step_envs([2], np.zeros((1, 2)))
+    assert envs.envs[0].steps == 0 and envs.envs[2].steps == 1
+    single = gym.make("SwingingGate-v0", predictor="oracle")
+    single.reset(seed=6)
+    np.testing.assert_array_equal(first[0], single.step(np.zeros(2))[0])
+    (second,) = envs.step_envs([2], np.zeros((1, 2)))
+    assert second[3]  # truncated at max_episode_steps
+    with pytest.raises(RuntimeError, match="reset_env"):
+        envs.step_envs([2], np.zeros((1, 2)))
+    envs.close()

@@ -41,7 +41,8 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
     and returns to it on ``reset(seed=...)``, as the single env's does; autoresets keep what it
     learned. Its learning depends on N and the envs' order, so the mlp vector env of N
     reproduces itself (same seed, same N), not N single envs. With ``cold_predictor`` (levels
-    2 and 4: every episode starts untrained) each env keeps its own predictors.
+    2 and 4: every episode starts untrained) or ``share_predictor=False`` each env keeps its
+    own predictors, and env i is again exactly the single env.
 
     **Autoreset.** ``autoreset_mode`` is Gymnasium's ``NextStep`` by default (the step after an
     episode ends resets that env, ignores its action and returns reward 0) or ``SameStep``
@@ -68,6 +69,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         config: EnvConfig | None = None,
         env_id: str | None = None,
+        share_predictor: bool = True,
         **kwargs: Any,
     ) -> None:
         if not isinstance(num_envs, int | np.integer) or num_envs < 1:
@@ -91,7 +93,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self.mpc = make_solver(cfg, problems=self.num_envs)
         first = self.env_class(render_mode=render_mode, config=cfg, env_id=env_id, mpc=self.mpc, slot=0)
         self.shared: list[SharedMLP] = []
-        if first.cfg.predictor == "mlp" and not first.cfg.cold_predictor:
+        if share_predictor and first.cfg.predictor == "mlp" and not first.cfg.cold_predictor:
             self.shared = [SharedMLP(p, self.num_envs) for p in first.predictors]
             first.predictors = [s.views[0] for s in self.shared]
             first._predictor_initial = [None] * len(first.predictors)
@@ -155,19 +157,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         """One control step of every env; returns arrays (N, ...) and the infos' dict."""
         if not self._was_reset:
             raise RuntimeError("call reset() before step()")
-        raw = np.asarray(actions, dtype=np.float64)
-        if raw.shape != (self.num_envs, 2):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {raw.shape}")
-        bad = np.flatnonzero(~np.all(np.isfinite(raw), axis=1))
-        if bad.size:
-            raise ValueError(
-                f"actions must be finite: env(s) {bad.tolist()} got {raw[bad].tolist()} (NaN or infinite)"
-            )
-        clipped = np.any(np.abs(raw) > 1.0, axis=1)
-        a = np.clip(raw, -1.0, 1.0)
-        lam = 0.5 * (a[:, 0] + 1.0)
-        t_p = 0.5 * (a[:, 1] + 1.0) * self.cfg.prediction_horizon_s
-
+        lam, t_p, clipped = self._decisions(actions, self.num_envs)
         n = self.num_envs
         obs = np.empty((n, *self.single_observation_space.shape), dtype=np.float32)
         rewards = np.zeros(n)
@@ -180,27 +170,83 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
             self._elapsed[i] = 0
             infos = self._add_info(infos, info, i)
         active = np.flatnonzero(~resetting)
+        for i, (o, r, te, tr, info) in zip(active, self._step_active(active, lam, t_p, clipped), strict=True):
+            if self.autoreset_mode == AutoresetMode.SAME_STEP and (te or tr):
+                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, i)
+                o, info = self.envs[i].reset()
+                self._elapsed[i] = 0
+            obs[i], rewards[i], terminated[i], truncated[i] = o, r, te, tr
+            infos = self._add_info(infos, info, i)
+        self._autoreset = terminated | truncated
+        return obs, rewards, terminated, truncated, infos
+
+    def _decisions(self, actions: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(lambda, t_p, clipped)`` (n,) of n actions, validated as the single env does."""
+        raw = np.asarray(actions, dtype=np.float64)
+        if raw.shape != (n, 2):
+            raise ValueError(f"actions must have shape ({n}, 2), got {raw.shape}")
+        bad = np.flatnonzero(~np.all(np.isfinite(raw), axis=1))
+        if bad.size:
+            raise ValueError(
+                f"actions must be finite: env(s) {bad.tolist()} got {raw[bad].tolist()} (NaN or infinite)"
+            )
+        a = np.clip(raw, -1.0, 1.0)
+        return (
+            0.5 * (a[:, 0] + 1.0),
+            0.5 * (a[:, 1] + 1.0) * self.cfg.prediction_horizon_s,
+            np.any(np.abs(raw) > 1.0, axis=1),
+        )
+
+    def _step_active(
+        self, active: np.ndarray, lam: np.ndarray, t_p: np.ndarray, clipped: np.ndarray
+    ) -> list[tuple]:
+        """Step the envs ``active`` (decisions indexed by env): predictions, one batched MPC
+        solve, one simulation of their drones, then each env's crossing, reward and end;
+        ``(obs, reward, terminated, truncated, info)`` per env, with the time limit."""
         self._predict_gates(active)
         problems = [self.envs[i]._step_problem(float(lam[i]), float(t_p[i])) for i in active]
         results = self.mpc.solve_steps(problems) if problems else []
         drones = self._simulate(active, [u for _, u in results])
+        out = []
         for row, (i, (solution, u)) in enumerate(zip(active, results, strict=True)):
-            env = self.envs[i]
-            o, r, te, tr, info = env._advance(
+            o, r, te, tr, info = self.envs[i]._advance(
                 solution, u, float(lam[i]), float(t_p[i]), bool(clipped[i]), drone_after=drones[row]
             )
             self._elapsed[i] += 1
             tr = tr or (self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps)
-            if self.autoreset_mode == AutoresetMode.SAME_STEP and (te or tr):
-                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, i)
-                o, info = env.reset()
-                self._elapsed[i] = 0
-            obs[i], rewards[i], terminated[i], truncated[i] = o, r, te, tr
-            infos = self._add_info(infos, info, i)
+            out.append((o, r, te, tr, info))
         for shared in self.shared:
             shared.flush()
-        self._autoreset = terminated | truncated
-        return obs, rewards, terminated, truncated, infos
+        return out
+
+    # --- per-env episodes (hympc-train eval flies its seeds through these) ------------------------
+    def reset_env(self, index: int, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Reset env ``index`` alone now (``(obs, info)`` of the single env); the others keep
+        flying. For callers that give every episode its own seed (evaluation)."""
+        obs, info = self.envs[index].reset(seed=seed, options=options)
+        self._elapsed[index] = 0
+        self._autoreset[index] = False
+        self._was_reset = True
+        return obs, info
+
+    def step_envs(self, indices: Any, actions: Any) -> list[tuple]:
+        """Step only the envs ``indices`` with ``actions`` (len, 2), without autoreset:
+        ``(obs, reward, terminated, truncated, info)`` of each, as the single env's ``step``
+        returns them (truncated at ``max_episode_steps``). An env whose episode ended must be
+        :meth:`reset_env` before it is stepped again."""
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        fresh = [int(i) for i in indices if self.envs[i]._drone is None]
+        if fresh:
+            raise RuntimeError(f"env(s) {fresh} were never reset; call reset() or reset_env() first")
+        ended = [int(i) for i in indices if self.envs[i]._terminated or self._autoreset[i]]
+        if ended:
+            raise RuntimeError(f"env(s) {ended} ended their episode; call reset_env() first")
+        lam, t_p, clipped = np.zeros(self.num_envs), np.zeros(self.num_envs), np.zeros(self.num_envs, bool)
+        lam[indices], t_p[indices], clipped[indices] = self._decisions(actions, indices.size)
+        out = self._step_active(indices, lam, t_p, clipped)
+        for i, result in zip(indices, out, strict=True):
+            self._autoreset[i] = result[2] or result[3]
+        return out
 
     def _simulate(self, active: np.ndarray, inputs: list[np.ndarray]) -> np.ndarray:
         """The active envs' drones after this step's inputs, simulated at once (N, 10)."""
