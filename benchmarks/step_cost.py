@@ -1,0 +1,133 @@
+"""What bounds the native vector env's steps/s: the cost of one step's MPC solve and of the mlp
+gate predictor's roll-out, per env, measured on problems of a running vector env.
+
+It steps ``SwingingGate-v0``'s native vector env (N = 64, oracle predictor, seeded random
+actions) for a few steps, captures the N step problems that the batched iLQR is given, and
+times, in this run:
+
+* the batched solve of those N problems with the iteration limit capped at 1, 2, 4, 8 and at
+  the env's own (``mpc_max_iter``), one thread: ms per problem and mean iterations, hence the
+  cost of one iLQR iteration (H = 50 stages) and of a whole step solve;
+* the exact RK4 Jacobians of one horizon (a third of an iteration);
+* the mlp predictor's batched roll-out for N gates (``SharedMLP``: 50 steps of the
+  20-256-256-10 network), ms per env and the multiply-add rate it reaches.
+
+From these: the steps/s that the MPC alone, and the predictor alone, would allow on this
+machine's cores. ::
+
+    python benchmarks/step_cost.py     # about 30 s
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import gymnasium as gym
+import numba as nb
+import numpy as np
+
+import hympc_env  # noqa: F401  (registers the envs)
+from hympc_env import fast_mpc
+from hympc_env.predictors import MLPPredictor
+
+N = 64
+
+
+def capture_problems(seed: int = 0, warmup: int = 10):
+    """The arguments of the batched solve at step ``warmup + 1`` of a vector env of N."""
+    envs = gym.make_vec("SwingingGate-v0", num_envs=N, predictor="oracle", mpc_threads=1)
+    rng = np.random.default_rng(seed)
+    envs.reset(seed=seed)
+    for _ in range(warmup):
+        envs.step(rng.uniform(-1, 1, (N, 2)).astype(np.float32))
+    captured = {}
+    inner = fast_mpc.solve_problems
+
+    def spy(*args, **kwargs):
+        captured["args"], captured["kwargs"] = args, dict(kwargs)
+        return inner(*args, **kwargs)
+
+    fast_mpc.solve_problems = spy
+    try:
+        envs.step(rng.uniform(-1, 1, (N, 2)).astype(np.float32))
+    finally:
+        fast_mpc.solve_problems = inner
+        envs.close()
+    return captured["args"], captured["kwargs"]
+
+
+def time_solves(args, kwargs, max_iter: int, repeats: int = 5) -> tuple[float, float]:
+    """(s per problem, mean iterations) of the captured batch with ``max_iter``, one thread."""
+    kwargs = {**kwargs, "max_iter": max_iter, "threads": 1}
+    fast_mpc.solve_problems(*args, **kwargs)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        out = fast_mpc.solve_problems(*args, **kwargs)
+    return (time.perf_counter() - start) / repeats / N, float(out[3].mean())
+
+
+@nb.njit(cache=True)
+def _jacobians(X, U, a_ext, dt, A, B, repeats):
+    fx, fu, kk, zs, dz, kd, acc = fast_mpc._jac_workspace()
+    for _ in range(repeats):
+        for k in range(U.shape[0]):
+            fast_mpc._rk4_jac_ws(X[k], U[k], a_ext, dt, A[k], B[k], fx, fu, kk, zs, dz, kd, acc)
+
+
+def time_jacobians(horizon: int = 50, dt: float = 0.02, repeats: int = 2000) -> float:
+    """Seconds for the RK4 Jacobians of one horizon (H stages)."""
+    x0 = np.zeros(10)
+    x0[6], x0[2] = 1.0, 1.5
+    U = np.tile(np.array([9.81, 0.1, 0.2, 0.0]), (horizon, 1))
+    X = np.empty((horizon + 1, 10))
+    a_ext = np.array([0.0, 0.0, -9.81])
+    for k in range(horizon):
+        X[k + 1] = fast_mpc.rk4_step(X[k] if k else x0, U[k], 9.81, dt)
+    X[0] = x0
+    A, B = np.empty((horizon, 10, 10)), np.empty((horizon, 10, 4))
+    _jacobians(X, U, a_ext, dt, A, B, 1)
+    start = time.perf_counter()
+    _jacobians(X, U, a_ext, dt, A, B, repeats)
+    return (time.perf_counter() - start) / repeats
+
+
+def time_predictor(repeats: int = 10) -> tuple[float, float]:
+    """(s per env, multiply-adds per env) of the mlp roll-out for N gates (50 steps)."""
+    predictor = MLPPredictor(0.02, hidden=256)
+    rng = np.random.default_rng(0)
+    previous, current = rng.normal(size=(N, 10)), rng.normal(size=(N, 10))
+    predictor.predict_batch(previous, current, 50)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        predictor.predict_batch(previous, current, 50)
+    macs = 50 * (20 * 256 + 256 * 256 + 256 * 10)
+    return (time.perf_counter() - start) / repeats / N, macs
+
+
+def main() -> None:
+    cores = os.cpu_count() or 1
+    print(f"cpu_count={cores}; step problems of the native vector env (N={N}, oracle, random actions)")
+    args, kwargs = capture_problems()
+    rows = [(m, *time_solves(args, kwargs, m)) for m in (1, 2, 4, 8, kwargs["max_iter"])]
+    print(f"{'max_iter':>8} {'ms/problem':>11} {'iterations':>11}")
+    for max_iter, seconds, iterations in rows:
+        print(f"{max_iter:>8} {seconds * 1e3:11.3f} {iterations:11.2f}")
+    per_iteration = (rows[3][1] - rows[0][1]) / (rows[3][2] - rows[0][2])
+    full_s, full_it = rows[-1][1], rows[-1][2]
+    jac = time_jacobians()
+    print(
+        f"one iLQR iteration (H = 50): {per_iteration * 1e6:.0f} us, of which the RK4 Jacobians {jac * 1e6:.0f} us"
+    )
+    print(f"the step solve: {full_s * 1e3:.2f} ms per env ({full_it:.1f} iterations)")
+    print(f"  -> the MPC alone allows at most {cores / full_s:.0f} steps/s on {cores} cores")
+    pred_s, macs = time_predictor()
+    print(
+        f"mlp roll-out (50 steps, N={N} at once): {pred_s * 1e3:.2f} ms per env, "
+        f"{macs / 1e6:.1f} M multiply-adds, {macs / pred_s / 1e9:.1f} GMAC/s"
+    )
+    print(f"  -> the mlp predictor alone allows at most {1 / pred_s:.0f} steps/s (numpy's BLAS, all cores)")
+
+
+if __name__ == "__main__":
+    main()
