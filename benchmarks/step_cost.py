@@ -116,9 +116,7 @@ def main() -> None:
     per_iteration = (rows[3][1] - rows[0][1]) / (rows[3][2] - rows[0][2])
     full_s, full_it = rows[-1][1], rows[-1][2]
     jac = time_jacobians()
-    print(
-        f"one iLQR iteration (H = 50): {per_iteration * 1e6:.0f} us, of which the RK4 Jacobians {jac * 1e6:.0f} us"
-    )
+    print(f"one iLQR iteration (H = 50): {per_iteration * 1e6:.0f} us; the RK4 Jacobians: {jac * 1e6:.0f} us")
     print(f"the step solve: {full_s * 1e3:.2f} ms per env ({full_it:.1f} iterations)")
     print(f"  -> the MPC alone allows at most {cores / full_s:.0f} steps/s on {cores} cores")
     pred_s, macs = time_predictor()
