@@ -4,7 +4,8 @@ iLQR by default; CasADi with fatrop or IPOPT as the reference, ``mpc_solver``).
 Importing the package registers ``SwingingGate-v0`` (one gate) and ``SwingingGates-v0``
 (three gates), level 0, and the ids of the levels 1-4 of SPEC section 10
 (:mod:`hympc_env.levels`). ``gym.make("hympc_env:SwingingGate-v0")`` imports it on demand,
-which is what spawned worker processes need.
+which is what spawned worker processes need. Every id's ``vector_entry_point`` is the native
+vector env (:mod:`hympc_env.envs.vector`): ``gym.make_vec(id, num_envs=N)``.
 """
 
 from __future__ import annotations
