@@ -125,9 +125,59 @@ def _rk4_jac(x, u, a_ext, dt, A, B):
 def _rk4_jac_ws(x, u, a_ext, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
     """:func:`_rk4_jac` with caller-provided scratch (see :func:`_jac_workspace`).
 
-    Uses the model's structure: only rows 3-9 of the derivative depend on the quaternion
-    and the inputs, and rows 0-2 copy the velocity.
+    Forward mode through the four RK4 stages, on the 8 columns of ``[x, u]`` that need it
+    (quaternion and inputs). The position and velocity columns are known: neither moves
+    anything but the position, so ``A[:, 0:3] = I`` and ``A[:, 3:6]`` is ``I`` on the
+    velocity rows and ``sum_s w_s`` (= dt) on the position rows; they are written with the
+    same floating-point operations the full forward mode does (:func:`_rk4_jac_dense`, equal
+    bit for bit). Only rows 3-9 of the derivative depend on the quaternion and the inputs,
+    and rows 0-2 copy the velocity.
     """
+    nz = NX + NU
+    for i in range(NX):
+        z[i] = x[i]
+        for j in range(6, nz):
+            dz[i, j] = 1.0 if i == j else 0.0  # d z_stage / d [x, u]
+            acc_j[i, j] = 0.0
+    weights = (1.0, 2.0, 2.0, 1.0)
+    steps = (0.5, 0.5, 1.0, 0.0)
+    velocity_weight = 0.0
+    for s in range(4):
+        _deriv(z, u, a_ext, kk)
+        _deriv_jac(z, u, fx, fu)
+        for j in range(6, nz):
+            for i in range(3):
+                kd[i, j] = dz[3 + i, j]
+            for i in range(3, NX):
+                kd[i, j] = (
+                    fx[i, 6] * dz[6, j] + fx[i, 7] * dz[7, j] + fx[i, 8] * dz[8, j] + fx[i, 9] * dz[9, j]
+                )
+        for i in range(3, NX):
+            for j in range(NU):
+                kd[i, NX + j] += fu[i, j]
+        w = weights[s] * dt / 6.0
+        a = steps[s] * dt
+        velocity_weight += w * 1.0
+        for i in range(NX):
+            for j in range(6, nz):
+                acc_j[i, j] += w * kd[i, j]
+                dz[i, j] = (1.0 if i == j else 0.0) + a * kd[i, j]
+            z[i] = x[i] + a * kk[i]
+    for i in range(NX):
+        for j in range(6):
+            A[i, j] = 1.0 if i == j else 0.0
+        for j in range(6, NX):
+            A[i, j] = (1.0 if i == j else 0.0) + acc_j[i, j]
+        for j in range(NU):
+            B[i, j] = acc_j[i, NX + j]
+    for m in range(3):
+        A[m, 3 + m] = 0.0 + velocity_weight
+
+
+@nb.njit(cache=True)
+def _rk4_jac_dense(x, u, a_ext, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
+    """The forward-mode RK4 Jacobian over all 14 columns of ``[x, u]``: the reference that
+    :func:`_rk4_jac_ws` (which skips the 6 columns it knows) equals bit for bit (tests)."""
     nz = NX + NU
     for i in range(NX):
         z[i] = x[i]

@@ -38,6 +38,23 @@ def test_model_and_jacobians_match_casadi(casadi_jacobian):
         np.testing.assert_allclose(b, ju, atol=1e-9)
 
 
+def test_structured_jacobians_equal_the_full_forward_mode_bit_for_bit():
+    """The Jacobian that skips the position and velocity columns writes exactly what the full
+    forward mode computes (so skipping them changed no solve), at rest and in flight."""
+    rng = np.random.default_rng(1)
+    for k in range(300):
+        x = rng.normal(size=10) * (10.0 if k % 3 else 0.01)
+        u = rng.normal(size=4) * 6.0
+        if k % 5 == 0:
+            x[3:6], u[1:] = 0.0, 0.0  # hover-like: many exact zeros
+        a_ext = np.array([0.0, 0.0, -G]) + (rng.normal(size=3) if k % 2 else 0.0)
+        out = [(np.empty((10, 10)), np.empty((10, 4))) for _ in range(2)]
+        fast_mpc._rk4_jac_ws(x, u, a_ext, DT, *out[0], *fast_mpc._jac_workspace())
+        fast_mpc._rk4_jac_dense(x, u, a_ext, DT, *out[1], *fast_mpc._jac_workspace())
+        for mine, full in zip(out[0], out[1], strict=True):
+            np.testing.assert_array_equal(mine.view(np.int64), full.view(np.int64))
+
+
 def test_reaches_static_waypoint_and_respects_bounds():
     cfg = EnvConfig()
     solver = ILQRSolver(cfg)
