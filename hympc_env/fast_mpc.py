@@ -1109,9 +1109,10 @@ class ILQRSolver(StepSolver):
         from hympc_env.mpc import MPCSolution
 
         out: list = [None] * len(problems)
-        live = [i for i, p in enumerate(problems) if p.finite()]
+        finite = [p.finite() for p in problems]
+        live = [i for i, ok in enumerate(finite) if ok]
         for i, p in enumerate(problems):
-            if i not in live:
+            if not finite[i]:
                 states, inputs = guesses[i] if guesses[i] is not None else self.initial_guess(p.x0)
                 out[i] = MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
         if not live:
