@@ -1,5 +1,6 @@
 """Env throughput for RL training, in one run on this machine: steps per second of the single
-env and of Gymnasium's vector envs over it, with the mlp and the oracle gate predictor.
+env, of Gymnasium's vector envs over it and of the native vector env, with the mlp and the
+oracle gate predictor, each in the default environment and with the thread pools pinned.
 
 Every configuration steps ``SwingingGate-v0`` with random actions (seeded) and autoreset for
 ``--steps`` steps per env after a warm-up, and prints steps/s (summed over the envs) and the
@@ -10,33 +11,37 @@ ratio to the single env of the same predictor, measured in the same run:
 * ``async N``: ``gym.make_vec(..., vectorization_mode="async")`` (a spawned process per env);
 * ``native N``: ``gym.make_vec(..., vectorization_mode="vector_entry_point")``, the native
   vector env (one process, one batched iLQR solve per step over all cores, a shared mlp
-  predictor), measured over ``--native-steps`` vector steps (each is N env steps).
+  predictor), measured over ``--native-steps`` vector steps (each is N env steps);
+  ``native N f32`` the same with ``predictor_rollout="float32"``.
 
-The single env and Gymnasium's vector envs use one MPC thread and one torch thread per env
-(so that the async envs use the cores); the native env uses every core for its batched solve.
+Each configuration runs in a fresh process, twice, one right after the other: in the
+**default** environment (no thread variables: what a user gets) and **pinned**
+(``OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1``, the best setting by hand
+before the env decided its threads, :mod:`hympc_env.threads`). The env's own defaults are
+used (``step_threads=1``; the native env's MPC on every core), except that the single env and
+Gymnasium's vector envs get ``mpc_threads=1`` (one MPC thread per env, so that the async envs
+use the cores). For the native rows the last columns are the shares of the wall time spent in
+the batched MPC solve and in the shared mlp predictor (its roll-outs and its learning).
 
-    python benchmarks/throughput.py                       # about 6 minutes on 2 cores
+    python benchmarks/throughput.py                       # about 10 minutes on 2 cores
     python benchmarks/throughput.py --n 2,4 --native 16,64 --steps 200 --predictors oracle
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import subprocess
+import sys
 import time
 
-import gymnasium as gym
 import numpy as np
 
-import hympc_env  # noqa: F401  (registers the envs)
-
 ENV_ID = "hympc_env:SwingingGate-v0"
-
-
-def _kwargs(predictor: str) -> dict:
-    # One MPC thread and one torch thread per env: the vector envs then use the cores.
-    return {"predictor": predictor, "mpc_threads": 1, "torch_threads": 1}
+PINNED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+THREAD_VARIABLES = (*PINNED, "NUMBA_NUM_THREADS", "OMP_WAIT_POLICY", "GOMP_SPINCOUNT")
 
 
 def _seconds(step, steps: int, warmup: int) -> float:
@@ -49,9 +54,11 @@ def _seconds(step, steps: int, warmup: int) -> float:
     return time.perf_counter() - start
 
 
-def single_rate(predictor: str, steps: int, warmup: int, seed: int) -> float:
+def single_rate(predictor: str, steps: int, warmup: int, seed: int) -> dict:
     """Steps/s of one env with random actions and resets at episode ends."""
-    env = gym.make(ENV_ID, **_kwargs(predictor))
+    import gymnasium as gym
+
+    env = gym.make(ENV_ID, predictor=predictor, mpc_threads=1)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
 
@@ -62,24 +69,27 @@ def single_rate(predictor: str, steps: int, warmup: int, seed: int) -> float:
 
     rate = steps / _seconds(step, steps, warmup)
     env.close()
-    return rate
+    return {"rate": rate}
 
 
-def vector_rate(mode: str, n: int, predictor: str, steps: int, warmup: int, seed: int) -> float:
+def vector_rate(mode: str, n: int, predictor: str, steps: int, warmup: int, seed: int) -> dict:
     """Steps/s (summed over the ``n`` envs) of a Gymnasium vector env (autoreset)."""
+    import gymnasium as gym
+
     vector_kwargs = {"context": "spawn"} if mode == "async" else {}
     envs = gym.make_vec(
-        ENV_ID, num_envs=n, vectorization_mode=mode, vector_kwargs=vector_kwargs, **_kwargs(predictor)
+        ENV_ID,
+        num_envs=n,
+        vectorization_mode=mode,
+        vector_kwargs=vector_kwargs,
+        predictor=predictor,
+        mpc_threads=1,
     )
     rng = np.random.default_rng(seed)
     envs.reset(seed=seed)
-    rate = (
-        n
-        * steps
-        / _seconds(lambda _: envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32)), steps, warmup)
-    )
+    wall = _seconds(lambda _: envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32)), steps, warmup)
     envs.close()
-    return rate
+    return {"rate": n * steps / wall}
 
 
 def _timed(obj, name: str, totals: dict[str, float], key: str) -> None:
@@ -96,32 +106,78 @@ def _timed(obj, name: str, totals: dict[str, float], key: str) -> None:
     setattr(obj, name, wrapper)
 
 
-def native_rate(n: int, predictor: str, steps: int, warmup: int, seed: int) -> tuple[float, dict[str, float]]:
+def native_rate(n: int, predictor: str, rollout: str, steps: int, warmup: int, seed: int) -> dict:
     """Steps/s (summed over the ``n`` envs) of the native vector env over ``steps`` vector
-    steps, and the shares of the wall time in the batched MPC solve and in the gate
-    predictors' batched roll-outs and learning (the rest: per-env Python, simulation, infos)."""
-    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", predictor=predictor)
-    totals = {"mpc": 0.0, "predictor": 0.0}
+    steps, and the shares of its wall time in the batched MPC solve and in the shared mlp
+    predictor (roll-outs and learning; the rest: per-env Python, simulation, infos)."""
+    import gymnasium as gym
+
+    envs = gym.make_vec(
+        ENV_ID,
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        predictor=predictor,
+        predictor_rollout=rollout,
+    )
+    totals = {"mpc": 0.0, "rollout": 0.0, "learning": 0.0}
     _timed(envs.mpc, "_solve_problems", totals, "mpc")
-    _timed(envs, "_predict_gates", totals, "predictor")
     for shared in envs.shared:
-        _timed(shared, "flush", totals, "predictor")
+        _timed(shared.predictor, "predict_batch", totals, "rollout")
+        _timed(shared.predictor, "learn_batch", totals, "learning")
     rng = np.random.default_rng(seed)
     envs.reset(seed=seed)
 
     def step(k: int) -> None:
         if k == warmup:
-            totals.update(mpc=0.0, predictor=0.0)
+            totals.update(mpc=0.0, rollout=0.0, learning=0.0)
         envs.step(rng.uniform(-1, 1, (n, 2)).astype(np.float32))
 
     wall = _seconds(step, steps, warmup)
     envs.close()
-    return n * steps / wall, {key: value / wall for key, value in totals.items()}
+    return {"rate": n * steps / wall, **{key: value / wall for key, value in totals.items()}}
+
+
+def measure(spec: dict) -> dict:
+    """One configuration (``spec``: kind, n, predictor, rollout, steps, warmup, seed)."""
+    import hympc_env  # noqa: F401  (registers the envs)
+
+    kind, predictor = spec["kind"], spec["predictor"]
+    if kind == "single":
+        return single_rate(predictor, spec["steps"], spec["warmup"], spec["seed"])
+    if kind == "native":
+        return native_rate(
+            spec["n"], predictor, spec["rollout"], spec["native_steps"], spec["native_warmup"], spec["seed"]
+        )
+    return vector_rate(kind, spec["n"], predictor, spec["steps"], spec["warmup"], spec["seed"])
+
+
+def run_in_process(spec: dict, pinned: bool) -> dict:
+    """:func:`measure` in a fresh Python process, in the default or the pinned environment."""
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+    if pinned:
+        env.update(PINNED)
+    out = subprocess.run(
+        [sys.executable, __file__, "--measure", json.dumps(spec)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if out.returncode != 0:
+        raise RuntimeError(f"measuring {spec} failed:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _label(spec: dict) -> str:
+    if spec["kind"] == "single":
+        return "single"
+    suffix = " f32" if spec.get("rollout") == "float32" else ""
+    return f"{spec['kind']} {spec['n']}{suffix}"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", default="2,4", help="comma-separated numbers of envs")
+    parser.add_argument("--n", default="2,4", help="comma-separated numbers of envs (sync, async)")
     parser.add_argument("--steps", type=int, default=300, help="measured steps per env")
     parser.add_argument("--warmup", type=int, default=30, help="steps per env before timing")
     parser.add_argument("--predictors", default="mlp,oracle")
@@ -129,32 +185,74 @@ def main() -> None:
     parser.add_argument("--native", default="16,64,256", help="comma-separated sizes of the native env")
     parser.add_argument("--native-steps", type=int, default=40, help="measured vector steps (native)")
     parser.add_argument("--native-warmup", type=int, default=5, help="vector steps before timing")
+    parser.add_argument(
+        "--float32", default="64", help="native sizes also measured with predictor_rollout=float32 (mlp)"
+    )
+    parser.add_argument("--environments", default="default,pinned", help="default, pinned or both")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--measure", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.measure:
+        print(json.dumps(measure(json.loads(args.measure))))
+        return
+    import gymnasium as gym
+
+    environments = [e for e in args.environments.split(",") if e]
+    bad = set(environments) - {"default", "pinned"}
+    if bad:
+        parser.error(f"--environments: unknown {sorted(bad)}; use default and/or pinned")
     sizes = [int(x) for x in args.n.split(",") if x]
+    natives = [int(x) for x in args.native.split(",") if x]
+    f32 = [int(x) for x in args.float32.split(",") if x]
+    common = {
+        "steps": args.steps,
+        "warmup": args.warmup,
+        "native_steps": args.native_steps,
+        "native_warmup": args.native_warmup,
+        "seed": args.seed,
+        "rollout": "exact",
+    }
     print(
         f"machine: {platform.machine()}, cpu_count={os.cpu_count()}, python {platform.python_version()}, "
         f"numpy {np.__version__}, gymnasium {gym.__version__}"
     )
-    print(f"{args.steps} measured steps per env after {args.warmup}; random actions, autoreset")
     print(
-        f"{'predictor':<10} {'configuration':<14} {'steps/s':>9} {'x single':>9}"
-        "  native: time in MPC / predictor"
+        f"{args.steps} measured steps per env after {args.warmup} ({args.native_steps} vector steps "
+        f"after {args.native_warmup} for native); random actions, autoreset; each row's environments "
+        "measured one after the other in fresh processes"
     )
+    header = f"{'predictor':<10} {'configuration':<15}"
+    for name in environments:
+        header += f" {name + ' steps/s':>17} {'x single':>8}"
+    if len(environments) == 2:
+        header += f" {'default/pinned':>14}"
+    print(header + "  native (default): time in MPC / predictor (roll-out + learning)")
     for predictor in args.predictors.split(","):
-        base = single_rate(predictor, args.steps, args.warmup, args.seed)
-        print(f"{predictor:<10} {'single':<14} {base:9.0f} {1.0:9.2f}", flush=True)
-        for mode in args.modes.split(","):
-            for n in sizes:
-                rate = vector_rate(mode, n, predictor, args.steps, args.warmup, args.seed)
-                print(f"{predictor:<10} {f'{mode} {n}':<14} {rate:9.0f} {rate / base:9.2f}", flush=True)
-        for n in [int(x) for x in args.native.split(",") if x]:
-            rate, share = native_rate(n, predictor, args.native_steps, args.native_warmup, args.seed)
-            print(
-                f"{predictor:<10} {f'native {n}':<14} {rate:9.0f} {rate / base:9.2f}"
-                f"  {share['mpc']:4.0%} / {share['predictor']:4.0%}",
-                flush=True,
-            )
+        specs = [{"kind": "single", "predictor": predictor}]
+        specs += [
+            {"kind": m, "n": n, "predictor": predictor} for m in args.modes.split(",") if m for n in sizes
+        ]
+        specs += [{"kind": "native", "n": n, "predictor": predictor} for n in natives]
+        if predictor == "mlp":
+            specs += [{"kind": "native", "n": n, "predictor": predictor, "rollout": "float32"} for n in f32]
+        base: dict[str, float] = {}
+        for spec in specs:
+            spec = {**common, **spec}
+            results = {name: run_in_process(spec, name == "pinned") for name in environments}
+            if spec["kind"] == "single":
+                base = {name: r["rate"] for name, r in results.items()}
+            line = f"{predictor:<10} {_label(spec):<15}"
+            for name in environments:
+                line += f" {results[name]['rate']:17.0f} {results[name]['rate'] / base[name]:8.2f}"
+            if len(environments) == 2:
+                line += f" {results['default']['rate'] / results['pinned']['rate']:14.2f}"
+            first = results[environments[0]]
+            if spec["kind"] == "native":
+                line += (
+                    f"  {first['mpc']:4.0%} / {first['rollout'] + first['learning']:4.0%}"
+                    f" ({first['rollout']:.0%} + {first['learning']:.0%})"
+                )
+            print(line, flush=True)
 
 
 if __name__ == "__main__":

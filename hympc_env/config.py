@@ -21,6 +21,7 @@ import numpy as np
 PredictorKind = Literal["mlp", "oracle", "constant_velocity"]
 CostMode = Literal["hybrid", "standard"]
 SolverKind = Literal["ilqr", "fatrop", "ipopt"]
+RolloutKind = Literal["exact", "float32"]
 
 
 class ConfigError(ValueError):
@@ -264,8 +265,15 @@ class EnvConfig:
     """iLQR iteration limit per planning candidate (the step's own solve uses mpc_max_iter);
     a candidate stopped early keeps its improved, feasible plan."""
     mpc_threads: int | None = None
-    """Threads the iLQR uses for a batch of planning candidates and for a vector env's step
-    problems (None: all cores). Parallel worker processes should use 1 each. Results do not
+    """numba threads the iLQR uses for a batch of planning candidates and for a vector env's
+    step problems (None: all cores). Parallel worker processes should use 1 each. Results do
+    not depend on it. See ``step_threads`` and :mod:`hympc_env.threads`."""
+    step_threads: int | None = 1
+    """Threads of numpy's BLAS and of torch inside every call of the env (reset, step, plan;
+    set on entry, restored on return, so the process's own settings are untouched outside).
+    1 (default): the predictor's products and learning are small, and more threads leave
+    idle workers spinning on the cores the MPC's numba threads need (:mod:`hympc_env.threads`
+    has the figures). None leaves both libraries as the process set them. Results do not
     depend on it."""
     mpc_plan_chains: int = 2
     """The planning API splits a batch into this many warm-start chains (run in parallel
@@ -301,10 +309,12 @@ class EnvConfig:
     (the gate's initial condition is the one at the end of the warm-up)."""
     predictor_seed: int = 0
     """Seed of the mlp predictor's initial weights and replay sampling (gate k uses seed + k)."""
-    torch_threads: int | None = 1
-    """Intra-op threads torch may use in this process (set at env construction). The
-    predictor's small network runs fastest on one; more threads only contend. None leaves
-    torch's setting alone."""
+    predictor_rollout: RolloutKind = "exact"
+    """How the mlp predictor rolls its network out over the horizon: 'exact' (float64, the
+    floats every recorded episode was flown with) or 'float32' (the products and the ELU in
+    single precision, the recursion in double: about half the roll-out's time; not
+    bit-identical, its agreement with 'exact' is in docs/PERFORMANCE.md). Learning is float64
+    either way."""
     predictor_path: str | None = None
     """Load mlp predictor weights from this file at construction."""
 
@@ -445,7 +455,7 @@ _ENV_RANGES = {
         "reward_success_radius_m",
         "wind_gust_time_s",
         "mpc_threads",
-        "torch_threads",
+        "step_threads",
         "arm_length_m",
         "gate_spacing_m",
         "gate_theta_max_rad",

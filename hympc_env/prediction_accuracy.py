@@ -23,6 +23,7 @@ import numpy as np
 
 from hympc_env.gate_models import GateModel
 from hympc_env.predictors import GatePredictor
+from hympc_env.threads import limited
 
 
 def draw_swings(model: GateModel, n: int, seed: int) -> list[np.ndarray]:
@@ -44,8 +45,14 @@ def prediction_rmse(
     """Position RMSE (m) of ``predictor`` at each look-ahead in ``horizons_s`` (s).
 
     ``predictor`` is left as it was: a learning predictor (one with ``state_dict``) is
-    restored after each swing, any other one is watched through a deep copy.
+    restored after each swing, any other one is watched through a deep copy. It learns and
+    predicts with one BLAS and torch thread, as inside the env (:mod:`hympc_env.threads`).
     """
+    with limited(1):
+        return _prediction_rmse(predictor, model, swings, dt, substeps, horizons_s, swing_s, query_every)
+
+
+def _prediction_rmse(predictor, model, swings, dt, substeps, horizons_s, swing_s, query_every):
     steps = [int(round(h / dt)) for h in horizons_s]
     if min(steps) < 1:
         raise ValueError(f"horizons_s must be at least one step ({dt} s), got {list(horizons_s)}")

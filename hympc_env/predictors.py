@@ -25,6 +25,7 @@ import numpy as np
 
 from hympc_env.config import first_line
 from hympc_env.gate_models import GateModel
+from hympc_env.mlp_kernels import bias_elu, welford_rows
 
 
 class GatePredictor(Protocol):
@@ -125,10 +126,11 @@ class _RunningNormalizer:
         self.std_floor = std_floor
 
     def update(self, value: np.ndarray) -> None:
-        self.count += 1
-        delta = value - self.mean
-        self.mean += delta / self.count
-        self.m2 += delta * (value - self.mean)
+        self.update_rows(np.asarray(value, dtype=np.float64).reshape(1, -1))
+
+    def update_rows(self, rows: np.ndarray) -> None:
+        """Welford's update by each row of ``rows`` (Q, size) in turn (compiled)."""
+        self.count = int(welford_rows(self.count, self.mean, self.m2, np.ascontiguousarray(rows)))
 
     @property
     def std(self) -> np.ndarray:
@@ -144,6 +146,88 @@ class _RunningNormalizer:
         self.m2 = np.asarray(state["m2"], dtype=np.float64).copy()
 
 
+class _ReplayMemory:
+    """The newest ``capacity`` transitions (inputs (20,), targets (10,)) in arrival order,
+    held in two arrays (row ``i`` of :meth:`inputs` is the i-th oldest kept)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = int(capacity)
+        self._in = np.empty((2 * self.capacity + 64, 20))
+        self._out = np.empty((2 * self.capacity + 64, 10))
+        self._start = 0
+        self._len = 0
+
+    def __len__(self) -> int:
+        return self._len
+
+    def extend(self, inputs: np.ndarray, targets: np.ndarray) -> None:
+        """Append Q transitions (oldest first), dropping the oldest beyond the capacity."""
+        q = inputs.shape[0]
+        if q > self.capacity:
+            inputs, targets, q = inputs[-self.capacity :], targets[-self.capacity :], self.capacity
+        end = self._start + self._len
+        if end + q > self._in.shape[0]:  # compact: keep what stays, at the front
+            keep = min(self._len, self.capacity - q)
+            self._in[:keep] = self._in[end - keep : end]
+            self._out[:keep] = self._out[end - keep : end]
+            self._start, self._len, end = 0, keep, keep
+        self._in[end : end + q] = inputs
+        self._out[end : end + q] = targets
+        self._len += q
+        if self._len > self.capacity:
+            self._start += self._len - self.capacity
+            self._len = self.capacity
+
+    def rows(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inputs and targets of the transitions ``idx`` (positions, oldest = 0)."""
+        idx = np.asarray(idx) + self._start
+        return self._in[idx], self._out[idx]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies (n, 20) and (n, 10) of everything kept, oldest first."""
+        sl = slice(self._start, self._start + self._len)
+        return self._in[sl].copy(), self._out[sl].copy()
+
+    def load(self, inputs: np.ndarray, targets: np.ndarray) -> None:
+        self._start = self._len = 0
+        if len(inputs):
+            self.extend(np.asarray(inputs, dtype=np.float64), np.asarray(targets, dtype=np.float64))
+
+
+_ZERO32 = np.float32(0.0)
+_ONE32 = np.float32(1.0)
+
+
+def _rollout32(previous, current, out, n_steps, ctx) -> None:
+    """Rows ``out[:, 1:]`` of a float32 roll-out (see :meth:`MLPPredictor.predict_batch`)."""
+    weights, scale, shift, out_std, out_mean = ctx
+    n = current.shape[0]
+    last = len(weights) - 1
+    hidden = [np.empty((n, w.shape[1]), dtype=np.float32) for w, _ in weights[:last]]
+    negative = [np.empty_like(h) for h in hidden]
+    x = np.empty((n, 20), dtype=np.float32)
+    for k in range(n_steps):
+        x[:, :10], x[:, 10:] = previous, current
+        x *= scale
+        x += shift
+        h = x
+        for i, (wt, b) in enumerate(weights[:last]):
+            z, neg = hidden[i], negative[i]
+            np.matmul(h, wt, out=z)
+            z += b
+            np.minimum(z, _ZERO32, out=neg)
+            np.exp(neg, out=neg)
+            neg -= _ONE32
+            np.maximum(z, _ZERO32, out=z)
+            z += neg
+            h = z
+        increment = h @ weights[last][0] + weights[last][1]
+        nxt = current + (increment * out_std + out_mean)
+        _normalize_quat(nxt)
+        out[:, k + 1] = nxt
+        previous, current = current, nxt
+
+
 class MLPPredictor:
     """Online-learned gate model ``f_w(x_{t-d}, x_t) -> x_{t+d}`` (SPEC section 5).
 
@@ -155,6 +239,8 @@ class MLPPredictor:
         replay: past transitions mixed into each gradient step with the newest one.
         seed: seeds the network initialisation and replay sampling (deterministic).
         memory: size of the replay memory (transitions).
+        rollout: ``"exact"`` (float64) or ``"float32"`` (the roll-out's products and ELU in
+            single precision, :meth:`predict_batch`); learning is float64 either way.
     """
 
     knows_truth = False
@@ -168,9 +254,13 @@ class MLPPredictor:
         replay: int = 32,
         seed: int = 0,
         memory: int = 20000,
+        rollout: str = "exact",
     ) -> None:
         import torch
 
+        if rollout not in ("exact", "float32"):
+            raise ValueError(f"rollout must be 'exact' or 'float32', got {rollout!r}")
+        self.rollout = rollout
         self._torch = torch
         self.dt = dt
         self.updates_per_step = updates_per_step
@@ -197,8 +287,7 @@ class MLPPredictor:
         self.rng = np.random.default_rng(seed)
         self.in_norm = _RunningNormalizer(20, std_floor=1e-3)
         self.out_norm = _RunningNormalizer(10, std_floor=1e-4)
-        self._inputs: list[np.ndarray] = []
-        self._targets: list[np.ndarray] = []
+        self._memory = _ReplayMemory(memory)
         self._previous: np.ndarray | None = None
         self._current: np.ndarray | None = None
         self.updates = 0
@@ -217,6 +306,9 @@ class MLPPredictor:
 
     def predict(self, n_steps: int) -> np.ndarray:
         assert self._current is not None, "call reset() first"
+        if self.rollout == "float32":
+            previous = self._previous if self._previous is not None else self._current
+            return self.predict_batch(previous[None], self._current[None], n_steps)[0]
         out = np.empty((n_steps + 1, 10))
         out[0] = self._current
         previous = self._previous if self._previous is not None else self._current
@@ -241,23 +333,19 @@ class MLPPredictor:
         q = inputs.shape[0]
         if q == 0:
             return
-        for x, y in zip(inputs, targets, strict=True):
-            self.in_norm.update(x)
-            self.out_norm.update(y)
-            self._inputs.append(x)
-            self._targets.append(y)
-        if len(self._inputs) > self.memory:
-            del (
-                self._inputs[: len(self._inputs) - self.memory],
-                self._targets[: len(self._targets) - self.memory],
-            )
-        n = len(self._inputs)
+        inputs = np.ascontiguousarray(inputs, dtype=np.float64)
+        targets = np.ascontiguousarray(targets, dtype=np.float64)
+        self.in_norm.update_rows(inputs)
+        self.out_norm.update_rows(targets)
+        self._memory.extend(inputs, targets)
+        n = len(self._memory)
         q = min(q, n)
         for _ in range(self.updates_per_step):
             extra = self.rng.integers(0, n, size=min(self.replay, n - q)) if n > q else []
             idx = np.concatenate([np.arange(n - q, n), np.asarray(extra, dtype=int)]).astype(int)
-            x = (np.stack([self._inputs[i] for i in idx]) - self.in_norm.mean) / self.in_norm.std
-            y = (np.stack([self._targets[i] for i in idx]) - self.out_norm.mean) / self.out_norm.std
+            rows_in, rows_out = self._memory.rows(idx)
+            x = (rows_in - self.in_norm.mean) / self.in_norm.std
+            y = (rows_out - self.out_norm.mean) / self.out_norm.std
             loss = torch.mean((self.net(torch.from_numpy(x)) - torch.from_numpy(y)) ** 2)
             self.optimizer.zero_grad()
             loss.backward()
@@ -269,32 +357,61 @@ class MLPPredictor:
         """Copy the weights and normalisers for the fast numpy roll-out."""
         layers = [m for m in self.net if isinstance(m, self._torch.nn.Linear)]
         self._weights = [(m.weight.detach().numpy().copy(), m.bias.detach().numpy().copy()) for m in layers]
+        if self.rollout == "float32":
+            self._weights32 = [(w.T.astype(np.float32), b.astype(np.float32)) for w, b in self._weights]
         self._in_mean, self._in_std = self.in_norm.mean.copy(), self.in_norm.std
         self._out_mean, self._out_std = self.out_norm.mean.copy(), self.out_norm.std
 
     def _increment(self, inputs: np.ndarray) -> np.ndarray:
         h = (inputs - self._in_mean) / self._in_std
+        last = len(self._weights) - 1
         for i, (w, b) in enumerate(self._weights):
-            h = w @ h + b
-            if i < len(self._weights) - 1:
-                h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))
+            if i < last:
+                h = w @ h
+                bias_elu(h[None], b)  # h + b, then ELU (compiled, the same floats)
+            else:
+                h = w @ h + b
         return h * self._out_std + self._out_mean
 
-    def predict_batch(self, previous: np.ndarray, current: np.ndarray, n_steps: int) -> np.ndarray:
+    def predict_batch(
+        self, previous: np.ndarray, current: np.ndarray, n_steps: int, threads: int | None = 1
+    ) -> np.ndarray:
         """Roll-outs (N, n_steps + 1, 10) of N gates from their previous and current states
-        (N, 10) each, one matrix product per layer and step for all N."""
-        out = np.empty((current.shape[0], n_steps + 1, 10))
+        (N, 10) each, one matrix product per layer and step for all N (numpy's BLAS).
+
+        ``rollout="exact"``: float64, the hidden layers' bias and ELU compiled
+        (:func:`~hympc_env.mlp_kernels.bias_elu`, on up to ``threads`` numba threads, None: all;
+        the floats do not depend on it). ``"float32"``: the network in single precision with
+        ``ELU(z) = max(z, 0) + exp(min(z, 0)) - 1`` (numpy's vectorised exp), the states
+        and their recursion in float64."""
+        if self.rollout == "float32":
+            return self._predict_batch32(previous, current, n_steps)
+        n = current.shape[0]
+        out = np.empty((n, n_steps + 1, 10))
         out[:, 0] = current
+        last = len(self._weights) - 1
+        hidden = [np.empty((n, w.shape[0])) for w, _ in self._weights[:last]]
+        transposed = [w.T for w, _ in self._weights]
         for k in range(n_steps):
             h = (np.concatenate([previous, current], axis=1) - self._in_mean) / self._in_std
-            for i, (w, b) in enumerate(self._weights):
-                h = h @ w.T + b
-                if i < len(self._weights) - 1:
-                    h = np.where(h > 0, h, np.expm1(np.minimum(h, 0.0)))
+            for i, (_, b) in enumerate(self._weights[:last]):
+                np.matmul(h, transposed[i], out=hidden[i])
+                h = bias_elu(hidden[i], b, threads)
+            h = h @ transposed[last] + self._weights[last][1]
             nxt = current + (h * self._out_std + self._out_mean)
             _normalize_quat(nxt)
             out[:, k + 1] = nxt
             previous, current = current, nxt
+        return out
+
+    def _predict_batch32(self, previous: np.ndarray, current: np.ndarray, n_steps: int) -> np.ndarray:
+        out = np.empty((current.shape[0], n_steps + 1, 10))
+        out[:, 0] = current
+        scale = (1.0 / self._in_std).astype(np.float32)
+        shift = (-self._in_mean / self._in_std).astype(np.float32)
+        _rollout32(
+            previous, current, out, n_steps, (self._weights32, scale, shift, self._out_std, self._out_mean)
+        )
         return out
 
     # --- persistence --------------------------------------------------------------------------------
@@ -304,12 +421,18 @@ class MLPPredictor:
             "optimizer": self.optimizer.state_dict(),
             "in_norm": self.in_norm.state(),
             "out_norm": self.out_norm.state(),
-            "inputs": np.asarray(self._inputs),
-            "targets": np.asarray(self._targets),
+            **dict(zip(("inputs", "targets"), self._memory_arrays(), strict=True)),
             "rng": self.rng.bit_generator.state,
             "updates": self.updates,
             "dt": self.dt,
         }
+
+    def _memory_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The replay memory as saved: (n, 20) and (n, 10) arrays (an empty memory as (0,),
+        the format of files written before the memory was held in arrays)."""
+        if not len(self._memory):
+            return np.asarray([]), np.asarray([])
+        return self._memory.arrays()
 
     def load_state_dict(self, state: dict) -> None:
         if abs(float(state["dt"]) - self.dt) > 1e-12:
@@ -318,8 +441,9 @@ class MLPPredictor:
         self.optimizer.load_state_dict(state["optimizer"])
         self.in_norm.load(state["in_norm"])
         self.out_norm.load(state["out_norm"])
-        self._inputs = list(np.asarray(state["inputs"]).reshape(-1, 20))
-        self._targets = list(np.asarray(state["targets"]).reshape(-1, 10))
+        self._memory.load(
+            np.asarray(state["inputs"]).reshape(-1, 20), np.asarray(state["targets"]).reshape(-1, 10)
+        )
         self.rng.bit_generator.state = state["rng"]
         self.updates = int(state["updates"])
         self._sync_numpy()
@@ -349,8 +473,10 @@ class SharedMLP:
     order of the envs, so a vector env of N reproduces itself, not N single envs.
     """
 
-    def __init__(self, predictor: MLPPredictor, n_envs: int) -> None:
+    def __init__(self, predictor: MLPPredictor, n_envs: int, threads: int | None = None) -> None:
         self.predictor = predictor
+        self.threads = threads
+        """numba threads of the roll-out's compiled ELU (None: all; results do not depend on it)."""
         self._inputs: list[np.ndarray] = []
         self._targets: list[np.ndarray] = []
         self.views = [SharedMLPView(self) for _ in range(n_envs)]
@@ -371,7 +497,7 @@ class SharedMLP:
         self.flush()
         current = np.stack([v.current for v in views])
         previous = np.stack([v.current if v.previous is None else v.previous for v in views])
-        return self.predictor.predict_batch(previous, current, n_steps)
+        return self.predictor.predict_batch(previous, current, n_steps, self.threads)
 
 
 class SharedMLPView:

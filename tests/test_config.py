@@ -212,16 +212,16 @@ def test_every_env_field_is_a_config_key_and_a_gym_keyword():
 
 
 @pytest.mark.parametrize("threads", [0, -2])
-def test_torch_threads_must_be_positive(threads):
-    with pytest.raises(ConfigError, match="torch_threads"):
-        make_config(torch_threads=threads)
+def test_step_threads_must_be_positive(threads):
+    with pytest.raises(ConfigError, match="step_threads"):
+        make_config(step_threads=threads)
 
 
-def test_torch_threads_accepts_none_and_positive():
-    assert make_config(torch_threads=None).torch_threads is None
-    assert make_config(torch_threads=2).torch_threads == 2
-    with pytest.raises(ConfigError, match="torch_threads"):
-        make_config(torch_threads=1.5)
+def test_step_threads_accepts_none_and_positive():
+    assert make_config(step_threads=None).step_threads is None
+    assert make_config(step_threads=2).step_threads == 2
+    with pytest.raises(ConfigError, match="step_threads"):
+        make_config(step_threads=1.5)
 
 
 def test_exponent_floats_that_pyyaml_reads_as_strings_are_floats():

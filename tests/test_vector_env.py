@@ -164,9 +164,9 @@ def test_the_shared_predictor_learns_the_envs_newest_transitions_in_one_step():
     learner = envs.shared[0].predictor
     envs.reset(seed=0)
     envs.step(np.zeros((n, 2), np.float32))  # first observation: no transition yet
-    memory, updates = len(learner._inputs), learner.updates
+    memory, updates = len(learner._memory), learner.updates
     envs.step(np.zeros((n, 2), np.float32))
-    assert len(learner._inputs) == memory + n  # one transition per env
+    assert len(learner._memory) == memory + n  # one transition per env
     assert learner.updates == updates + envs.cfg.predictor_updates_per_step  # one batched step
     envs.close()
 

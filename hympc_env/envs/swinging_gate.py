@@ -25,6 +25,7 @@ from hympc_env.predictors import (
 )
 from hympc_env.quadrotor import QuadrotorSimulator, hover_state
 from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
+from hympc_env.threads import in_step_threads
 from hympc_env.timing import WallTime
 from hympc_env.traversal import find_crossings
 
@@ -311,10 +312,6 @@ class SwingingGateEnv(gym.Env):
             return OraclePredictor(self.gates[index].model, cfg.dt_s, cfg.sim_substeps)
         if cfg.predictor == "constant_velocity":
             return ConstantVelocityPredictor(cfg.dt_s)
-        if cfg.torch_threads is not None:
-            import torch
-
-            torch.set_num_threads(cfg.torch_threads)
         predictor = MLPPredictor(
             cfg.dt_s,
             hidden=cfg.predictor_hidden,
@@ -322,12 +319,14 @@ class SwingingGateEnv(gym.Env):
             updates_per_step=cfg.predictor_updates_per_step,
             replay=cfg.predictor_replay,
             seed=cfg.predictor_seed + index,
+            rollout=cfg.predictor_rollout,
         )
         if cfg.predictor_path is not None:
             n_files = 1 if self._shared_predictor_file else cfg.n_gates
             predictor.load(predictor_file(cfg.predictor_path, index, n_files))
         return predictor
 
+    @in_step_threads
     def copy_flight_state(self, other: SwingingGateEnv) -> None:
         """Put this env at ``other``'s flight state: drone, gates, time, next gate, current plan.
 
@@ -355,12 +354,14 @@ class SwingingGateEnv(gym.Env):
         self._prediction_cache = None
         self._reset_predictors_at_current_gates()
 
+    @in_step_threads
     def reset_predictors(self) -> None:
         """Return learned predictors to their state at construction (initial or loaded)."""
         for predictor, initial in zip(self.predictors, self._predictor_initial, strict=True):
             if initial is not None:
                 predictor.load_state_dict(copy.deepcopy(initial))
 
+    @in_step_threads
     def watch_gates(self, seconds: float, seed: int, swing_s: float = 5.0) -> int:
         """Let the predictors watch the gates swing before any flight (online learning only).
 
@@ -425,6 +426,7 @@ class SwingingGateEnv(gym.Env):
         return step * np.arange(n + 1)
 
     # --- Gymnasium API -------------------------------------------------------------------------------
+    @in_step_threads
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -499,6 +501,7 @@ class SwingingGateEnv(gym.Env):
         self._done = False
         return self._observation(), self._info_base()
 
+    @in_step_threads
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._drone is None:
             raise RuntimeError("call reset() before step()")
@@ -703,6 +706,7 @@ class SwingingGateEnv(gym.Env):
         gate_now = self._seen_pose(min(self.gate_index, self.cfg.n_gates - 1))
         return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, gate_now, prediction)
 
+    @in_step_threads
     def plan(self, lambdas: Any, passing_times_s: Any) -> PlanResult:
         """Solve the MPC for B decisions from the current state without advancing time.
 

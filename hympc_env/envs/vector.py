@@ -18,6 +18,7 @@ from gymnasium.vector.utils import batch_space
 from hympc_env.config import EnvConfig, make_config
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
 from hympc_env.predictors import ConstantVelocityPredictor, SharedMLP
+from hympc_env.threads import in_step_threads
 
 
 class SwingingGateVectorEnv(gym.vector.VectorEnv):
@@ -94,7 +95,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         first = self.env_class(render_mode=render_mode, config=cfg, env_id=env_id, mpc=self.mpc, slot=0)
         self.shared: list[SharedMLP] = []
         if share_predictor and first.cfg.predictor == "mlp" and not first.cfg.cold_predictor:
-            self.shared = [SharedMLP(p, self.num_envs) for p in first.predictors]
+            self.shared = [SharedMLP(p, self.num_envs, cfg.mpc_threads) for p in first.predictors]
             first.predictors = [s.views[0] for s in self.shared]
             first._predictor_initial = [None] * len(first.predictors)
         self._shared_initial = [copy.deepcopy(s.predictor.state_dict()) for s in self.shared]
@@ -123,6 +124,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         return kwargs
 
     # --- Gymnasium API -------------------------------------------------------------------------
+    @in_step_threads
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -153,6 +155,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._was_reset = True
         return np.stack(observations), infos
 
+    @in_step_threads
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One control step of every env; returns arrays (N, ...) and the infos' dict."""
         if not self._was_reset:
@@ -220,6 +223,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         return out
 
     # --- per-env episodes (hympc-train eval flies its seeds through these) ------------------------
+    @in_step_threads
     def reset_env(self, index: int, seed: int | None = None, options: dict[str, Any] | None = None):
         """Reset env ``index`` alone now (``(obs, info)`` of the single env); the others keep
         flying. For callers that give every episode its own seed (evaluation)."""
@@ -229,6 +233,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._was_reset = True
         return obs, info
 
+    @in_step_threads
     def step_envs(self, indices: Any, actions: Any) -> list[tuple]:
         """Step only the envs ``indices`` with ``actions`` (len, 2), without autoreset:
         ``(obs, reward, terminated, truncated, info)`` of each, as the single env's ``step``

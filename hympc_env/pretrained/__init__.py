@@ -28,8 +28,8 @@ KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "p
 """Artefact kind -> file name."""
 SHARES = {"SwingingGates-v0": "SwingingGate-v0"}
 """Ids that use another id's artefacts (the paper flies the single-gate ones through three gates)."""
-_NOT_HASHED = ("predictor_path", "mpc_threads", "torch_threads")
-"""Env fields that do not change what watching the gate trains."""
+_NOT_HASHED = ("predictor_path", "mpc_threads", "step_threads", "predictor_rollout")
+"""Env fields that do not change what watching the gate trains (it learns, it does not roll out)."""
 
 
 def _bare(env_id: str) -> str:

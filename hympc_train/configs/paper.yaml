@@ -41,6 +41,7 @@ env:
   mpc_tol: 1.0e-5
   mpc_plan_max_iter: 30
   mpc_threads: null
+  step_threads: 1
   mpc_plan_chains: 2
   mpc_plan_tol: 1.0e-5
   mpc_warm_starts: 3
@@ -54,7 +55,7 @@ env:
   predictor_replay: 32
   predictor_warmup_s: 0.0
   predictor_seed: 0
-  torch_threads: 1
+  predictor_rollout: exact
   predictor_path: null
   reward_spread_per_s2: 10.0
   reward_success_radius_m: 0.3
