@@ -10,7 +10,8 @@ times, in this run:
   cost of one iLQR iteration (H = 50 stages) and of a whole step solve;
 * the exact RK4 Jacobians of one horizon (a third of an iteration);
 * the mlp predictor's batched roll-out for N gates (``SharedMLP``: 50 steps of the
-  20-256-256-10 network), ms per env and the multiply-add rate it reaches.
+  20-256-256-10 network; ``predictor_rollout`` exact and float32), ms per env and the
+  multiply-add rate it reaches, and its learning step on N transitions.
 
 From these: the steps/s that the MPC alone, and the predictor alone, would allow on this
 machine's cores. ::
@@ -30,6 +31,7 @@ import numpy as np
 import hympc_env  # noqa: F401  (registers the envs)
 from hympc_env import fast_mpc
 from hympc_env.predictors import MLPPredictor
+from hympc_env.threads import limited
 
 N = 64
 
@@ -92,17 +94,27 @@ def time_jacobians(horizon: int = 50, dt: float = 0.02, repeats: int = 2000) -> 
     return (time.perf_counter() - start) / repeats
 
 
-def time_predictor(repeats: int = 10) -> tuple[float, float]:
-    """(s per env, multiply-adds per env) of the mlp roll-out for N gates (50 steps)."""
-    predictor = MLPPredictor(0.02, hidden=256)
+def time_predictor(rollout: str, repeats: int = 10) -> tuple[float, float, float]:
+    """(s per env of the roll-out, multiply-adds per env, s per env of the learning step) of
+    the mlp predictor for N gates: the 50-step roll-out as the shared predictor runs it, and
+    one learning step on N new transitions; BLAS and torch on one thread, as inside a step."""
+    predictor = MLPPredictor(0.02, hidden=256, rollout=rollout)
     rng = np.random.default_rng(0)
     previous, current = rng.normal(size=(N, 10)), rng.normal(size=(N, 10))
-    predictor.predict_batch(previous, current, 50)
-    start = time.perf_counter()
-    for _ in range(repeats):
-        predictor.predict_batch(previous, current, 50)
+    inputs, targets = rng.normal(size=(N, 20)), 0.1 * rng.normal(size=(N, 10))
+    with limited(1):
+        predictor.predict_batch(previous, current, 50, None)
+        predictor.learn_batch(inputs, targets)
+        start = time.perf_counter()
+        for _ in range(repeats):
+            predictor.predict_batch(previous, current, 50, None)
+        rollout_s = (time.perf_counter() - start) / repeats / N
+        start = time.perf_counter()
+        for _ in range(repeats):
+            predictor.learn_batch(inputs, targets)
+        learn_s = (time.perf_counter() - start) / repeats / N
     macs = 50 * (20 * 256 + 256 * 256 + 256 * 10)
-    return (time.perf_counter() - start) / repeats / N, macs
+    return rollout_s, macs, learn_s
 
 
 def main() -> None:
@@ -119,12 +131,14 @@ def main() -> None:
     print(f"one iLQR iteration (H = 50): {per_iteration * 1e6:.0f} us; the RK4 Jacobians: {jac * 1e6:.0f} us")
     print(f"the step solve: {full_s * 1e3:.2f} ms per env ({full_it:.1f} iterations)")
     print(f"  -> the MPC alone allows at most {cores / full_s:.0f} steps/s on {cores} cores")
-    pred_s, macs = time_predictor()
-    print(
-        f"mlp roll-out (50 steps, N={N} at once): {pred_s * 1e3:.2f} ms per env, "
-        f"{macs / 1e6:.1f} M multiply-adds, {macs / pred_s / 1e9:.1f} GMAC/s"
-    )
-    print(f"  -> the mlp predictor alone allows at most {1 / pred_s:.0f} steps/s (numpy's BLAS, all cores)")
+    for rollout in ("exact", "float32"):
+        pred_s, macs, learn_s = time_predictor(rollout)
+        print(
+            f"mlp roll-out ({rollout}, 50 steps, N={N} at once): {pred_s * 1e3:.2f} ms per env, "
+            f"{macs / 1e6:.1f} M multiply-adds, {macs / pred_s / 1e9:.1f} GMAC/s; "
+            f"learning {learn_s * 1e3:.3f} ms per env"
+        )
+        print(f"  -> the mlp predictor alone allows at most {1 / (pred_s + learn_s):.0f} steps/s")
 
 
 if __name__ == "__main__":

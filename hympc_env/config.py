@@ -288,7 +288,12 @@ class EnvConfig:
     mpc_objective_scale: float = 1e-3
     """The MPC objective is multiplied by this before solving (conditioning)."""
     mpc_max_iter: int = 100
-    """Iteration limit of the MPC solver."""
+    """Iteration limit of the step's MPC solve (the planning API's candidates use
+    ``mpc_plan_max_iter``). 100 lets the iLQR converge (about 9 iterations a step from its
+    warm start); a small cap (1-5) is a faster, real-time-iteration-like MPC that users may
+    choose for RL training: docs/PERFORMANCE.md ("Iterations per step") measures its speed
+    and what it does to success. The registered ids keep 100: another MPC is another
+    benchmark."""
 
     # --- gate prediction (SPEC section 5) --------------------------------------------------------
     predictor: PredictorKind = "mlp"

@@ -59,6 +59,17 @@ def test_bias_elu_is_numpys_expression_bit_for_bit(scale, threads):
     assert np.array_equal(got.view(np.int64), expected.view(np.int64))  # signs of zeros, NaN bits
 
 
+def test_bias_elu_falls_back_to_numpy_where_the_c_library_differs(monkeypatch):
+    from hympc_env import mlp_kernels
+
+    assert mlp_kernels.compiled_elu_matches_numpy() in (True, False)
+    monkeypatch.setattr(mlp_kernels, "compiled_elu_matches_numpy", lambda: False)
+    rng = np.random.default_rng(4)
+    z, b = rng.normal(size=(40, 17)), rng.normal(size=17)
+    expected = _numpy_elu(z + b)
+    assert np.array_equal(bias_elu(z, b, 2), expected)
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.lists(st.integers(1, 9), min_size=1, max_size=8), st.integers(0, 2**31))
 def test_welford_rows_is_the_row_by_row_update(sizes, seed):

@@ -8,6 +8,14 @@ only when a change is *meant* to alter level 0 (which also bumps the ids to -v1)
 
     python tests/reference/record_level0.py
 
+The floats of numpy's transcendental functions (``sin``, ``cos``, ``expm1``, ...) depend on
+the CPU: where it has AVX-512 (numpy's ``AVX512_SKX`` dispatch), numpy computes them with
+Intel's SVML, elsewhere with the C library, and they differ in the last bit. So there is one
+reference per kind of machine (:func:`reference_file`): ``level0_episodes.npz`` was recorded
+on an Intel Xeon with AVX-512 (at commit 89490ae), ``level0_episodes_x86_v3.npz`` on an AMD
+EPYC with AVX2 and no AVX-512 (at commit b3753c3, before the thread and predictor changes of
+issue 20, with that commit's code). The script writes the file of the machine it runs on.
+
 Each case is (env id, env kwargs, seed, reset options, how actions are chosen):
 ``random`` actions come from ``np.random.default_rng(seed + 1000)`` in [-1.2, 1.2] (so some
 are clipped); ``watch`` first lets the predictors watch the gates for 2 s
@@ -25,7 +33,31 @@ import numpy as np
 
 import hympc_env  # noqa: F401  (registers the ids)
 
-OUT = Path(__file__).with_name("level0_episodes.npz")
+HERE = Path(__file__).parent
+REFERENCES = {"avx512_skx": "level0_episodes.npz", "x86_v3": "level0_episodes_x86_v3.npz"}
+"""numpy's SIMD level -> the reference recorded on such a machine."""
+
+
+def simd_level() -> str | None:
+    """``"avx512_skx"`` where numpy uses SVML (AVX-512), ``"x86_v3"`` on AVX2 machines
+    without AVX-512, None elsewhere (no reference recorded)."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+    except ImportError:  # numpy < 2
+        from numpy.core._multiarray_umath import __cpu_features__ as features
+    if features.get("AVX512_SKX"):
+        return "avx512_skx"
+    if features.get("AVX2") and features.get("FMA3"):
+        return "x86_v3"
+    return None
+
+
+def reference_file() -> Path | None:
+    """The reference for this machine's kind (None where none was recorded)."""
+    level = simd_level()
+    return None if level is None else HERE / REFERENCES[level]
+
+
 SMALL_MLP = {"predictor_hidden": 32, "predictor_replay": 4, "mpc_threads": 1}
 
 CASES: list[tuple[str, str, dict, int, dict | None, str]] = [
@@ -107,8 +139,11 @@ def main() -> None:
         for key, value in episode.items():
             arrays[f"{name}/{key}"] = value
         print(f"{name}: {episode['reward'].size} steps, return {episode['reward'].sum():.3f}")
-    np.savez_compressed(OUT, **arrays)
-    print(f"wrote {OUT}")
+    out = reference_file()
+    if out is None:
+        raise SystemExit("no reference kind for this CPU (neither AVX-512 nor AVX2 with FMA)")
+    np.savez_compressed(out, **arrays)
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
