@@ -1,0 +1,46 @@
+"""Levels 1-4 stay exactly as recorded before the batched step (issue 21): replay them.
+
+``tests/reference/levels_episodes_<kind>.npz`` was written by
+``tests/reference/record_levels.py`` (single envs with random actions and with the planning
+API, native vector envs of 4 across autoresets); every observation, reward, end and
+traversal figure must come out bit for bit the same. One recording per kind of CPU (numpy's
+SIMD level, see ``record_level0.py``); elsewhere the test is skipped.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REFERENCE = Path(__file__).parent / "reference"
+_spec = importlib.util.spec_from_file_location("record_levels", REFERENCE / "record_levels.py")
+record = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(record)
+FILE = record.reference_file()
+STORED = np.load(FILE) if FILE is not None and FILE.is_file() else None
+
+
+def _check(name: str, episode: dict[str, np.ndarray]) -> None:
+    if STORED is None:
+        pytest.skip("no levels recording for this kind of CPU (numpy's SIMD level)")
+    stored_keys = sorted(k.split("/", 1)[1] for k in STORED.files if k.startswith(f"{name}/"))
+    assert sorted(episode) == stored_keys
+    for key, value in episode.items():
+        expected = STORED[f"{name}/{key}"]
+        assert value.shape == expected.shape, f"{name}/{key}: {value.shape} != {expected.shape}"
+        assert np.array_equal(value, expected, equal_nan=True), f"{name}/{key} differs from the reference"
+
+
+@pytest.mark.parametrize("case", record.CASES, ids=[c[0] for c in record.CASES])
+def test_level_episode_is_bit_for_bit_unchanged(case):
+    name, env_id, kwargs, seed, options, mode = case
+    _check(name, record.level0.fly(env_id, kwargs, seed, options, mode))
+
+
+@pytest.mark.parametrize("case", record.VECTOR_CASES, ids=[c[0] for c in record.VECTOR_CASES])
+def test_level_vector_env_is_bit_for_bit_unchanged(case):
+    name, env_id, kwargs, seed = case
+    _check(name, record.fly_vector(env_id, kwargs, seed))
