@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import time
 
 import numpy as np
@@ -38,14 +39,7 @@ def agreement(env_id: str, swings: int, swing_seed: int, swing_s: float, every: 
         env.watch_gates(watch, seed=seed)
     cfg, model = env.cfg, env.gates[0].model
     exact = env.predictors[0]
-    fast = MLPPredictor(
-        cfg.dt_s,
-        hidden=cfg.predictor_hidden,
-        lr=cfg.predictor_lr,
-        updates_per_step=cfg.predictor_updates_per_step,
-        replay=cfg.predictor_replay,
-        rollout="float32",
-    )
+    fast = MLPPredictor.from_config(dataclasses.replace(cfg, predictor_rollout="float32"))
     fast.load_state_dict(copy.deepcopy(exact.state_dict()))
     horizons = {0.5: int(round(0.5 / cfg.dt_s)), 1.0: int(round(1.0 / cfg.dt_s))}
     n_max = max(horizons.values())

@@ -293,6 +293,20 @@ class MLPPredictor:
         self.updates = 0
         self._sync_numpy()
 
+    @classmethod
+    def from_config(cls, cfg, index: int = 0) -> MLPPredictor:
+        """The predictor of gate ``index`` that an env with :class:`~hympc_env.EnvConfig`
+        ``cfg`` builds (``predictor_*`` fields; seed ``predictor_seed + index``), untrained."""
+        return cls(
+            cfg.dt_s,
+            hidden=cfg.predictor_hidden,
+            lr=cfg.predictor_lr,
+            updates_per_step=cfg.predictor_updates_per_step,
+            replay=cfg.predictor_replay,
+            seed=cfg.predictor_seed + index,
+            rollout=cfg.predictor_rollout,
+        )
+
     # --- episode interface ----------------------------------------------------------------------
     def reset(self, gate_state: np.ndarray, model_state: np.ndarray | None = None) -> None:
         self._previous = None

@@ -29,10 +29,4 @@ def test_level0_episode_is_bit_for_bit_unchanged(case):
     if STORED is None:
         pytest.skip("no level-0 recording for this kind of CPU (numpy's SIMD level)")
     name, env_id, kwargs, seed, options, mode = case
-    episode = record.fly(env_id, kwargs, seed, options, mode)
-    stored_keys = sorted(k.split("/", 1)[1] for k in STORED.files if k.startswith(f"{name}/"))
-    assert sorted(episode) == stored_keys
-    for key, value in episode.items():
-        expected = STORED[f"{name}/{key}"]
-        assert value.shape == expected.shape, f"{name}/{key}: {value.shape} != {expected.shape}"
-        assert np.array_equal(value, expected, equal_nan=True), f"{name}/{key} differs from the reference"
+    record.check(STORED, name, record.fly(env_id, kwargs, seed, options, mode))

@@ -26,12 +26,7 @@ STORED = np.load(FILE) if FILE is not None and FILE.is_file() else None
 def _check(name: str, episode: dict[str, np.ndarray]) -> None:
     if STORED is None:
         pytest.skip("no levels recording for this kind of CPU (numpy's SIMD level)")
-    stored_keys = sorted(k.split("/", 1)[1] for k in STORED.files if k.startswith(f"{name}/"))
-    assert sorted(episode) == stored_keys
-    for key, value in episode.items():
-        expected = STORED[f"{name}/{key}"]
-        assert value.shape == expected.shape, f"{name}/{key}: {value.shape} != {expected.shape}"
-        assert np.array_equal(value, expected, equal_nan=True), f"{name}/{key} differs from the reference"
+    record.level0.check(STORED, name, episode)
 
 
 @pytest.mark.parametrize("case", record.CASES, ids=[c[0] for c in record.CASES])

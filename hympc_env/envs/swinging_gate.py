@@ -312,15 +312,7 @@ class SwingingGateEnv(gym.Env):
             return OraclePredictor(self.gates[index].model, cfg.dt_s, cfg.sim_substeps)
         if cfg.predictor == "constant_velocity":
             return ConstantVelocityPredictor(cfg.dt_s)
-        predictor = MLPPredictor(
-            cfg.dt_s,
-            hidden=cfg.predictor_hidden,
-            lr=cfg.predictor_lr,
-            updates_per_step=cfg.predictor_updates_per_step,
-            replay=cfg.predictor_replay,
-            seed=cfg.predictor_seed + index,
-            rollout=cfg.predictor_rollout,
-        )
+        predictor = MLPPredictor.from_config(cfg, index)
         if cfg.predictor_path is not None:
             n_files = 1 if self._shared_predictor_file else cfg.n_gates
             predictor.load(predictor_file(cfg.predictor_path, index, n_files))

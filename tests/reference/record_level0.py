@@ -139,11 +139,25 @@ def main() -> None:
         for key, value in episode.items():
             arrays[f"{name}/{key}"] = value
         print(f"{name}: {episode['reward'].size} steps, return {episode['reward'].sum():.3f}")
-    out = reference_file()
+    write(reference_file(), arrays)
+
+
+def write(out: Path | None, arrays: dict[str, np.ndarray]) -> None:
+    """Save a recording (``out`` None: this CPU has no reference kind)."""
     if out is None:
         raise SystemExit("no reference kind for this CPU (neither AVX-512 nor AVX2 with FMA)")
     np.savez_compressed(out, **arrays)
     print(f"wrote {out}")
+
+
+def check(stored, name: str, episode: dict[str, np.ndarray]) -> None:
+    """Assert that ``episode`` is case ``name`` of the recording ``stored``, bit for bit."""
+    stored_keys = sorted(k.split("/", 1)[1] for k in stored.files if k.startswith(f"{name}/"))
+    assert sorted(episode) == stored_keys
+    for key, value in episode.items():
+        expected = stored[f"{name}/{key}"]
+        assert value.shape == expected.shape, f"{name}/{key}: {value.shape} != {expected.shape}"
+        assert np.array_equal(value, expected, equal_nan=True), f"{name}/{key} differs from the reference"
 
 
 if __name__ == "__main__":

@@ -105,11 +105,7 @@ def main() -> None:
         run = fly_vector(env_id, kwargs, seed)
         arrays.update({f"{name}/{k}": v for k, v in run.items()})
         print(f"{name}: {int(run['ends'].any(axis=1).sum())} episode ends, return {run['reward'].sum():.3f}")
-    out = reference_file()
-    if out is None:
-        raise SystemExit("no reference kind for this CPU (neither AVX-512 nor AVX2 with FMA)")
-    np.savez_compressed(out, **arrays)
-    print(f"wrote {out}")
+    level0.write(reference_file(), arrays)
 
 
 if __name__ == "__main__":
