@@ -33,7 +33,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from hympc_env.mpc_problem import MPCConfig, StepSolver
+from hympc_env.mpc_problem import MPCConfig, MPCSolution, StepSolver
 
 NX, NU = 10, 4
 
@@ -999,8 +999,8 @@ class ILQRSolver(StepSolver):
 
     A solve is ``ok`` when its result is finite; ``status`` says whether the iteration
     converged (``"converged"``) or stopped at the iteration limit (``"max_iter"``), in which
-    case the improved, feasible plan is still used. :meth:`set_model` tells a problem's model a
-    known extra acceleration and maximum thrust (the privileged reference of SPEC section 10).
+    case the improved, feasible plan is still used. Each problem carries its model (a known
+    extra acceleration and maximum thrust: the privileged reference of SPEC section 10).
     """
 
     kind = "ilqr"
@@ -1023,9 +1023,6 @@ class ILQRSolver(StepSolver):
         self.chains = mcfg.plan_chains
         self.q_input = np.asarray(mcfg.q_input, dtype=np.float64)
 
-    def _acceleration(self, slot: int) -> np.ndarray:
-        return _external_acceleration(self.mcfg.gravity_mps2, self.warm[slot].model[0])
-
     def solve_many(
         self,
         x0,
@@ -1039,17 +1036,17 @@ class ILQRSolver(StepSolver):
         warm_pool=None,
         n_chains=None,
         tol=None,
-        slot=0,
+        extra_acceleration=None,
+        thrust_max=None,
     ):
-        """Solve B candidates of problem ``slot`` (leading axis of ``reference``, ``weight``,
-        ``terminal_weight``) from ``x0``; candidates in ``order`` form ``n_chains`` chains
-        (default ``plan_chains``). Each starts from the lowest-objective of ``guess`` (states,
-        inputs; default hover), its chain predecessor's solution and, with ``warm_pool =
-        (pool (P, H, 4), options (B, K))``, the pool entries listed for it. ``max_iter`` and
-        ``tol`` override the solver's iteration limit and relative tolerance.
-        Returns a list of :class:`~hympc_env.mpc.MPCSolution` in the original order."""
-        from hympc_env.mpc import MPCSolution
-
+        """Solve B candidates (leading axis of ``reference``, ``weight``, ``terminal_weight``)
+        from ``x0``; candidates in ``order`` form ``n_chains`` chains (default
+        ``plan_chains``). Each starts from the lowest-objective of ``guess`` (states, inputs;
+        default hover), its chain predecessor's solution and, with ``warm_pool = (pool (P, H,
+        4), options (B, K))``, the pool entries listed for it. ``max_iter`` and ``tol``
+        override the solver's iteration limit and relative tolerance; ``extra_acceleration``
+        (3,) and ``thrust_max`` the model (None: the SPEC's).
+        Returns a list of :class:`~hympc_env.mpc_problem.MPCSolution` in the original order."""
         x0 = np.asarray(x0, dtype=np.float64)
         batch = np.shape(reference)[0]
         inputs_guess = (guess if guess is not None else self.initial_guess(x0))[1]
@@ -1075,7 +1072,7 @@ class ILQRSolver(StepSolver):
             self.q_input,
             self.u_hover,
             self.u_low,
-            self.upper_bound(slot),
+            self.upper_bound(thrust_max),
             self.mcfg.gravity_mps2,
             self.mcfg.dt_s,
             order=order,
@@ -1085,12 +1082,23 @@ class ILQRSolver(StepSolver):
             tol=self.tol if tol is None else float(tol),
             pool=None if warm_pool is None else warm_pool[0],
             options=None if warm_pool is None else warm_pool[1],
-            extra_acceleration=self.warm[slot].model[0],
+            extra_acceleration=extra_acceleration,
         )
         per_solve = (time.perf_counter() - start) * min(self.threads, chains, batch) / batch
         return _solutions(states, inputs, cost, iters, conv, per_solve)
 
-    def solve(self, x0, reference, weight, target, terminal_weight, guess=None, warm_pool=None, slot=0):
+    def solve(
+        self,
+        x0,
+        reference,
+        weight,
+        target,
+        terminal_weight,
+        guess=None,
+        warm_pool=None,
+        extra_acceleration=None,
+        thrust_max=None,
+    ):
         """One problem; see :meth:`solve_many` (``warm_pool`` options of shape (1, K))."""
         return self.solve_many(
             x0,
@@ -1100,26 +1108,25 @@ class ILQRSolver(StepSolver):
             np.asarray(terminal_weight)[None],
             guess=guess,
             warm_pool=warm_pool,
-            slot=slot,
+            extra_acceleration=extra_acceleration,
+            thrust_max=thrust_max,
         )[0]
 
-    def _solve_problems(self, problems, guesses, pools):
+    def _solve_problems(self, batch, guesses, pools):
         """All problems' step solves in one :func:`solve_problems` call (problems with
         non-finite parameters are not solved: they fail with their guess)."""
-        from hympc_env.mpc import MPCSolution
-
-        out: list = [None] * len(problems)
-        finite = [p.finite() for p in problems]
-        live = [i for i, ok in enumerate(finite) if ok]
-        for i, p in enumerate(problems):
-            if not finite[i]:
-                states, inputs = guesses[i] if guesses[i] is not None else self.initial_guess(p.x0)
-                out[i] = MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
-        if not live:
+        out: list = [None] * batch.size
+        finite = batch.finite()
+        live = np.flatnonzero(finite)
+        for i in np.flatnonzero(~finite):
+            states, inputs = guesses[i] if guesses[i] is not None else self.initial_guess(batch.x0[i])
+            out[i] = MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
+        if not live.size:
             return out
-        uhis = np.stack([self.upper_bound(problems[i].slot) for i in live])
+        uhis = np.tile(self._u_high, (live.size, 1))
+        uhis[:, 0] = batch.thrust_max[live]
         u_guess = np.stack(
-            [(guesses[i] if guesses[i] is not None else self.initial_guess(problems[i].x0))[1] for i in live]
+            [(guesses[i] if guesses[i] is not None else self.initial_guess(batch.x0[i]))[1] for i in live]
         )
         pool_parts, option_rows, offset = [], [], 0
         width = max((pools[i][1].shape[1] for i in live if pools[i] is not None), default=0)
@@ -1131,19 +1138,20 @@ class ILQRSolver(StepSolver):
                 option[: chosen.shape[1]] = chosen[0] + offset
                 offset += entries.shape[0]
             option_rows.append(option)
+        gravity = np.array([0.0, 0.0, -float(self.mcfg.gravity_mps2)])
         start = time.perf_counter()
         states, inputs, cost, iters, conv = solve_problems(
-            np.stack([problems[i].x0 for i in live]),
-            np.stack([problems[i].reference for i in live]),
-            np.stack([problems[i].weight for i in live]),
-            np.stack([problems[i].target for i in live]),
-            np.stack([problems[i].terminal_weight for i in live]),
+            batch.x0[live],
+            batch.reference[live],
+            batch.weight[live],
+            batch.target[live],
+            batch.terminal_weight[live],
             u_guess,
             self.q_input,
             self.u_hover,
             self.u_low,
             uhis,
-            np.stack([self._acceleration(problems[i].slot) for i in live]),
+            gravity + batch.extra_acceleration[live],
             self.mcfg.dt_s,
             threads=self.threads,
             max_iter=self.max_iter,
@@ -1151,16 +1159,14 @@ class ILQRSolver(StepSolver):
             pool=np.concatenate(pool_parts) if pool_parts else None,
             options=np.stack(option_rows) if width else None,
         )
-        per_solve = (time.perf_counter() - start) * min(self.threads, len(live)) / len(live)
+        per_solve = (time.perf_counter() - start) * min(self.threads, live.size) / live.size
         for row, solution in enumerate(_solutions(states, inputs, cost, iters, conv, per_solve)):
             out[live[row]] = solution
         return out
 
 
 def _solutions(states, inputs, cost, iters, conv, per_solve: float) -> list:
-    """:class:`~hympc_env.mpc.MPCSolution` per problem of a kernel's result."""
-    from hympc_env.mpc import MPCSolution
-
+    """:class:`~hympc_env.mpc_problem.MPCSolution` per problem of a kernel's result."""
     out = []
     for b in range(states.shape[0]):
         finite = bool(np.isfinite(cost[b]) and np.all(np.isfinite(states[b])))

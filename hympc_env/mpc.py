@@ -11,41 +11,20 @@ the inputs. The objective is the diagonal quadratic of :mod:`hympc_env.mpc_cost`
 
 with the scale ``s = mpc_objective_scale``. Parameters: ``x0`` (10), ``r`` (H x 10),
 ``W`` (H x 10), ``x_target`` (10), ``w_H`` (10) and a known extra acceleration ``a`` (3,
-m/s^2, zero unless a privileged policy is told the wind, :meth:`MPCSolver.set_model`). One
+m/s^2, zero unless a privileged policy is told the wind: the problem's model). One
 solver is built per env and reused for every policy, every candidate and every step.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from hympc_env.config import EnvConfig
-from hympc_env.mpc_problem import MPCConfig, StepProblem, StepSolver
+from hympc_env.mpc_problem import MPCConfig, MPCSolution, ProblemBatch, StepSolver
 from hympc_env.quadrotor import INPUT_DIM, STATE_DIM, casadi_dynamics
-
-
-@dataclass(frozen=True)
-class MPCSolution:
-    """One MPC solve.
-
-    states: (H+1, 10) predicted drone states at ``0, d, ..., H d``.
-    inputs: (H, 4) planned inputs; ``inputs[0]`` is applied.
-    ok: whether the solver reported success.
-    status: the solver's return status text.
-    solve_time_s: wall time of the solve (s).
-    iterations: solver iterations (-1 if unknown).
-    """
-
-    states: np.ndarray
-    inputs: np.ndarray
-    ok: bool
-    status: str
-    solve_time_s: float
-    iterations: int
 
 
 class MPCSolver(StepSolver):
@@ -117,11 +96,10 @@ class MPCSolver(StepSolver):
         self._accel = np.zeros(3)
         self._thrust_bound = float(self._u_high[0])
 
-    def _use_model(self, slot: int) -> np.ndarray:
-        """Put problem ``slot``'s model into the NLP's parameters and bounds; its input bounds."""
-        extra, _ = self.warm[slot].model
-        self._accel = np.zeros(3) if extra is None else extra
-        upper = self.upper_bound(slot)
+    def _use_model(self, extra_acceleration: np.ndarray | None, thrust_max: float | None) -> np.ndarray:
+        """Put a problem's model into the NLP's parameters and bounds; its input bounds."""
+        self._accel = np.zeros(3) if extra_acceleration is None else np.asarray(extra_acceleration, float)
+        upper = self.upper_bound(thrust_max)
         if upper[0] != self._thrust_bound:
             self._thrust_bound = float(upper[0])
             for k in range(self.horizon):
@@ -187,10 +165,11 @@ class MPCSolver(StepSolver):
         guess=None,
         order=None,
         max_iter=None,
-        slot=0,
+        extra_acceleration=None,
+        thrust_max=None,
         **_,
     ):
-        """Solve B candidates of problem ``slot`` one after another in ``order``, each
+        """Solve B candidates one after another in ``order``, each
         warm-started from the previous successful solution (the first from ``guess``); results
         in input order. (``max_iter`` and the iLQR's warm-start options are accepted for
         interface parity; the NLP solver keeps its own limit.)"""
@@ -198,7 +177,9 @@ class MPCSolver(StepSolver):
         order = range(batch) if order is None else order
         out: list[MPCSolution | None] = [None] * batch
         for b in order:
-            solution = self.solve(x0, reference[b], weight[b], target, terminal_weight[b], guess, slot=slot)
+            solution = self.solve(
+                x0, reference[b], weight[b], target, terminal_weight[b], guess, extra_acceleration, thrust_max
+            )
             out[b] = solution
             if solution.ok:
                 guess = (solution.states, solution.inputs)
@@ -212,14 +193,15 @@ class MPCSolver(StepSolver):
         target: np.ndarray,
         terminal_weight: np.ndarray,
         guess: tuple[np.ndarray, np.ndarray] | None = None,
-        slot: int = 0,
+        extra_acceleration: np.ndarray | None = None,
+        thrust_max: float | None = None,
     ) -> MPCSolution:
         """Solve from state ``x0`` with per-step ``reference``/``weight`` (H, 10), terminal
         ``target`` and ``terminal_weight`` (10,). ``guess`` warm-starts the primal variables
-        (states (H+1, 10), inputs (H, 4)); by default hover in place. Problem ``slot``'s model
-        (:meth:`set_model`) is used."""
+        (states (H+1, 10), inputs (H, 4)); by default hover in place. ``extra_acceleration``
+        (3,) and ``thrust_max``: the model (None: the SPEC's)."""
         x0 = np.asarray(x0, dtype=np.float64)
-        upper = self._use_model(slot)
+        upper = self._use_model(extra_acceleration, thrust_max)
         if guess is None:
             guess = self.initial_guess(x0)
         states0, inputs0 = guess
@@ -256,9 +238,21 @@ class MPCSolver(StepSolver):
         states, inputs = self.unpack(z)
         return MPCSolution(states, inputs, ok, status, elapsed, iterations)
 
-    def _solve_problems(self, problems: list[StepProblem], guesses: list, pools: list) -> list[MPCSolution]:
+    def _solve_problems(self, batch: ProblemBatch, guesses: list, pools: list) -> list[MPCSolution]:
         """One NLP solve per problem, in turn (CasADi has no batched solve)."""
         return [
-            self.solve(p.x0, p.reference, p.weight, p.target, p.terminal_weight, guess, slot=p.slot)
-            for p, guess in zip(problems, guesses, strict=True)
+            self.solve(
+                batch.x0[i],
+                batch.reference[i],
+                batch.weight[i],
+                batch.target[i],
+                batch.terminal_weight[i],
+                guesses[i],
+                batch.extra_acceleration[i],
+                float(batch.thrust_max[i]),
+            )
+            for i in range(batch.size)
         ]
+
+
+__all__ = ["MPCSolution", "MPCSolver"]

@@ -14,9 +14,8 @@ in the body frame, times in seconds.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -94,32 +93,93 @@ def shift_plan(states: np.ndarray, inputs: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 @dataclass(frozen=True)
-class StepProblem:
-    """One env's MPC problem at a control step.
+class MPCSolution:
+    """One MPC solve.
 
-    slot: which of the solver's problems (the env's index in a vector env, 0 alone).
-    step: the env's control step (warm starts remember per step).
-    x0 (10,), reference and weight (H, 10), target and terminal_weight (10,): the MPC's
-    parameters (:mod:`hympc_env.mpc_cost`); lam, t_p: the decision they encode.
+    states: (H+1, 10) predicted drone states at ``0, d, ..., H d``.
+    inputs: (H, 4) planned inputs; ``inputs[0]`` is applied.
+    ok: whether the solver reported success.
+    status: the solver's return status text.
+    solve_time_s: wall time of the solve (s).
+    iterations: solver iterations (-1 if unknown).
     """
 
-    slot: int
-    step: int
+    states: np.ndarray
+    inputs: np.ndarray
+    ok: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+
+
+class ProblemBatch(NamedTuple):
+    """The step MPC problems of N envs, as arrays with a leading axis N: what a solver solves.
+
+    slots (N,): each problem's warm-start memory in the solver (the env's index in a vector
+    env, 0 alone); steps (N,): each env's control step (warm starts remember per step).
+    x0 (N, 10), reference and weight (N, H, 10), target and terminal_weight (N, 10): the MPC's
+    parameters (:mod:`hympc_env.mpc_cost`); lam, t_p (N,): the decisions they encode.
+    extra_acceleration (N, 3) and thrust_max (N,): the model each problem plans with, a known
+    constant acceleration (m/s^2, world frame; zeros unless a privileged MPC is told the wind)
+    and the maximum collective thrust (m/s^2; lower where a privileged MPC is told a weaker
+    motor), SPEC section 10.
+    """
+
+    slots: np.ndarray
+    steps: np.ndarray
     x0: np.ndarray
     reference: np.ndarray
     weight: np.ndarray
     target: np.ndarray
     terminal_weight: np.ndarray
-    lam: float
-    t_p: float
+    lam: np.ndarray
+    t_p: np.ndarray
+    extra_acceleration: np.ndarray
+    thrust_max: np.ndarray
 
-    def finite(self) -> bool:
-        return bool(
-            np.all(np.isfinite(self.x0))
-            and np.all(np.isfinite(self.reference))
-            and np.all(np.isfinite(self.weight))
-            and np.all(np.isfinite(self.target))
-            and np.all(np.isfinite(self.terminal_weight))
+    @property
+    def size(self) -> int:
+        return int(self.slots.shape[0])
+
+    def finite(self) -> np.ndarray:
+        """(N,) whether each problem's parameters are all finite."""
+        n = self.size
+        return (
+            np.isfinite(self.x0).reshape(n, -1).all(axis=1)
+            & np.isfinite(self.reference).reshape(n, -1).all(axis=1)
+            & np.isfinite(self.weight).reshape(n, -1).all(axis=1)
+            & np.isfinite(self.target).reshape(n, -1).all(axis=1)
+            & np.isfinite(self.terminal_weight).reshape(n, -1).all(axis=1)
+            & np.isfinite(self.extra_acceleration).reshape(n, -1).all(axis=1)
+            & np.isfinite(self.thrust_max)
+        )
+
+
+class SolutionBatch(NamedTuple):
+    """A solver's answer to a :class:`ProblemBatch`, row for row.
+
+    states (N, H+1, 10), inputs (N, H, 4): each solution; ok (N,), status (N strings),
+    solve_time_s (N,), iterations (N,); applied (N, 4): the input each env applies now (the
+    solution's first, or on failure the shifted previous plan's, hover without one).
+    """
+
+    states: np.ndarray
+    inputs: np.ndarray
+    ok: np.ndarray
+    status: tuple[str, ...]
+    solve_time_s: np.ndarray
+    iterations: np.ndarray
+    applied: np.ndarray
+
+    def solution(self, row: int) -> MPCSolution:
+        """Row ``row`` as an :class:`MPCSolution`."""
+        return MPCSolution(
+            self.states[row],
+            self.inputs[row],
+            bool(self.ok[row]),
+            self.status[row],
+            float(self.solve_time_s[row]),
+            int(self.iterations[row]),
         )
 
 
@@ -138,8 +198,6 @@ class WarmStarts:
     planned: tuple | None = None
     memory: dict[str, Any] | None = None
     previous: dict[str, Any] | None = None
-    model: tuple[np.ndarray | None, float | None] = field(default=(None, None))
-    """What a privileged MPC is told: (extra acceleration (3,) m/s^2 or None, thrust max or None)."""
 
     def shifted_plan(self) -> tuple[np.ndarray, np.ndarray] | None:
         return None if self.plan is None else shift_plan(*self.plan)
@@ -239,33 +297,25 @@ class StepSolver:
         return self.kind == "ilqr" and self.mcfg.warm_starts > 0
 
     def reset_problem(self, slot: int = 0) -> None:
-        """Forget problem ``slot``'s plan and memory (a new episode); keeps its model."""
-        self.warm[slot] = WarmStarts(model=self.warm[slot].model)
+        """Forget problem ``slot``'s plan and memory (a new episode)."""
+        self.warm[slot] = WarmStarts()
 
     def set_plan(self, slot: int, plan: tuple[np.ndarray, np.ndarray] | None) -> None:
         """Start problem ``slot`` from this plan (its memory is cleared)."""
-        self.warm[slot] = WarmStarts(plan=plan, model=self.warm[slot].model)
+        self.warm[slot] = WarmStarts(plan=plan)
 
     def plan_of(self, slot: int = 0) -> tuple[np.ndarray, np.ndarray] | None:
         """The plan problem ``slot`` applied last, or None."""
         return self.warm[slot].plan
 
-    def set_model(
-        self, extra_acceleration: np.ndarray | None = None, thrust_max: float | None = None, slot: int = 0
-    ) -> None:
-        """Problem ``slot`` plans with a known constant extra acceleration (m/s^2, world
-        frame; None: none) and maximum thrust (m/s^2; None: ``thrust_max_mps2``)."""
-        extra = None if extra_acceleration is None else np.array(extra_acceleration, dtype=np.float64)
-        self.warm[slot].model = (extra, None if thrust_max is None else float(thrust_max))
-
-    def upper_bound(self, slot: int = 0) -> np.ndarray:
-        """Input upper bounds (4,) of problem ``slot`` (its thrust may be told lower)."""
-        return input_bounds(self.mcfg, self.warm[slot].model[1])[1]
+    def upper_bound(self, thrust_max: float | None = None) -> np.ndarray:
+        """Input upper bounds (4,) with this maximum thrust (None: ``thrust_max_mps2``)."""
+        return input_bounds(self.mcfg, thrust_max)[1]
 
     @property
     def u_high(self) -> np.ndarray:
-        """Input upper bounds of problem 0."""
-        return self.upper_bound(0)
+        """Input upper bounds (4,) of the SPEC's model (a problem may be told a lower thrust)."""
+        return self._u_high
 
     def initial_guess(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Hover in place: every state ``x0``, every input hover."""
@@ -274,47 +324,58 @@ class StepSolver:
     shift = staticmethod(shift_plan)
 
     # --- the control step -----------------------------------------------------------------------
-    def solve_steps(self, problems: Sequence[StepProblem]) -> list[tuple[Any, np.ndarray]]:
+    def solve_steps(self, batch: ProblemBatch) -> SolutionBatch:
         """Solve each env's step problem (one call for all; problems on distinct slots).
 
         Each starts from its own memory: the lowest-objective of its shifted plan (or hover)
         and (iLQR) its ``warm_starts`` nearest remembered solutions; without remembered ones,
         the planning API's solution of the same decision if there is one. Updates each
-        problem's plan and memory. Returns ``(solution, input to apply (4,))`` per problem:
-        the solution's first input, or on failure the shifted plan's (hover without one).
+        problem's plan and memory. A failed solve applies the shifted previous plan's first
+        input (hover without one), SPEC section 4.
         """
         mcfg = self.mcfg
         guesses, pools = [], []
-        for p in problems:
-            warm = self.warm[p.slot]
+        for row in range(batch.size):
+            warm = self.warm[int(batch.slots[row])]
+            step, lam, t_p = int(batch.steps[row]), batch.lam[row : row + 1], batch.t_p[row : row + 1]
             pool = (
-                warm.pool(
-                    p.step, np.array([p.lam]), np.array([p.t_p]), mcfg.warm_starts, mcfg.dt_s,
-                    mcfg.prediction_horizon_s,
-                )
+                warm.pool(step, lam, t_p, mcfg.warm_starts, mcfg.dt_s, mcfg.prediction_horizon_s)
                 if self.remembers
                 else None
-            )  # fmt: skip
+            )
             guesses.append(
-                warm.shifted_plan() if pool is not None else warm.planned_guess(p.step, p.lam, p.t_p)
+                warm.shifted_plan()
+                if pool is not None
+                else warm.planned_guess(step, float(lam[0]), float(t_p[0]))
             )
             pools.append(pool)
-        solutions = self._solve_problems(problems, guesses, pools)
-        out = []
-        for p, solution in zip(problems, solutions, strict=True):
-            warm = self.warm[p.slot]
+        solutions = self._solve_problems(batch, guesses, pools)
+        applied = np.empty((batch.size, len(self.u_hover)))
+        for row, solution in enumerate(solutions):
+            warm = self.warm[int(batch.slots[row])]
             if solution.ok:
                 if self.remembers:
                     warm.remember(
-                        p.step, np.array([p.lam]), np.array([p.t_p]), solution.inputs[None], np.array([True])
+                        int(batch.steps[row]),
+                        batch.lam[row : row + 1],
+                        batch.t_p[row : row + 1],
+                        solution.inputs[None],
+                        np.array([True]),
                     )
                 warm.plan = (solution.states, solution.inputs)
-                u = solution.inputs[0]
+                applied[row] = solution.inputs[0]
             else:
                 warm.plan = warm.shifted_plan()
-                u = self.u_hover if warm.plan is None else warm.plan[1][0]
-            out.append((solution, u))
-        return out
+                applied[row] = self.u_hover if warm.plan is None else warm.plan[1][0]
+        return SolutionBatch(
+            np.stack([s.states for s in solutions]) if solutions else np.empty((0, self.horizon + 1, 10)),
+            np.stack([s.inputs for s in solutions]) if solutions else np.empty((0, self.horizon, 4)),
+            np.array([s.ok for s in solutions], dtype=bool),
+            tuple(s.status for s in solutions),
+            np.array([s.solve_time_s for s in solutions], dtype=np.float64),
+            np.array([s.iterations for s in solutions], dtype=np.int64),
+            applied,
+        )
 
     def plan_candidates(
         self,
@@ -325,12 +386,15 @@ class StepSolver:
         target: np.ndarray,
         lam: np.ndarray,
         t_p: np.ndarray,
-    ) -> list[Any]:
+        extra_acceleration: np.ndarray | None = None,
+        thrust_max: float | None = None,
+    ) -> list[MPCSolution]:
         """The planning API: B candidate decisions of problem ``slot`` at ``step`` from ``x0``
         (``terms``: their :class:`~hympc_env.mpc_cost.CostTerms`), solved in order of
         (lambda, t_p) with ``plan_max_iter``; each starts from its chain predecessor, the
         shifted plan and (iLQR) its nearest remembered solutions. The solutions are
-        remembered for the step's own solve."""
+        remembered for the step's own solve. ``extra_acceleration`` and ``thrust_max``: the
+        model the candidates plan with (:class:`ProblemBatch`; None: the SPEC's)."""
         mcfg = self.mcfg
         warm = self.warm[slot]
         pool = (
@@ -347,7 +411,8 @@ class StepSolver:
             guess=warm.shifted_plan(),
             order=np.lexsort((t_p, lam)),
             max_iter=mcfg.plan_max_iter,
-            slot=slot,
+            extra_acceleration=extra_acceleration,
+            thrust_max=thrust_max,
             **({} if pool is None else {"warm_pool": pool, "tol": mcfg.plan_tol}),
         )
         states = np.stack([s.states for s in solutions])
@@ -362,5 +427,5 @@ class StepSolver:
     def solve_many(self, x0, reference, weight, target, terminal_weight, **kwargs) -> list[Any]:
         raise NotImplementedError
 
-    def _solve_problems(self, problems: Sequence[StepProblem], guesses: list, pools: list) -> list[Any]:
+    def _solve_problems(self, batch: ProblemBatch, guesses: list, pools: list) -> list[MPCSolution]:
         raise NotImplementedError

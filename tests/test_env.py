@@ -12,7 +12,7 @@ from gymnasium.utils.env_checker import check_env
 import hympc_env
 from hympc_env import ConfigError, action_to_decision, decision_to_action
 from hympc_env.flight_check import fly_best_passing_time
-from hympc_env.mpc import MPCSolution
+from hympc_env.mpc_problem import MPCSolution
 from hympc_env.timing import WallTime
 
 ENV_IDS = ["SwingingGate-v0", "SwingingGates-v0"]
@@ -195,12 +195,12 @@ def test_mpc_failure_falls_back_and_is_reported(monkeypatch):
     env.step(np.zeros(2, np.float32))  # one good plan to fall back on
     planned = core._plan[1].copy()
 
-    def failing_solve(problems, guesses, pools):
+    def failing_solve(batch, guesses, pools):
         return [
             MPCSolution(
-                *(a * np.nan for a in core.mpc.initial_guess(p.x0)), False, "forced failure", 0.001, 0
+                *(a * np.nan for a in core.mpc.initial_guess(batch.x0[i])), False, "forced failure", 0.001, 0
             )
-            for p in problems
+            for i in range(batch.size)
         ]
 
     monkeypatch.setattr(core.mpc, "_solve_problems", failing_solve)

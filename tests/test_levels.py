@@ -63,11 +63,12 @@ def test_wind_pushes_the_drone_but_the_mpc_model_does_not_know_it():
     windy.reset(seed=3)
     windy.copy_flight_state(calm)  # same drone and gates, wind kept (the copy sets the wind)
     windy.wind.mean = windy.wind.acceleration = np.array([4.0, 0.0, 0.0])
-    assert windy.mpc.warm[0].model[0] is None
+    assert not np.any(windy.mpc_model()[0])
     action = np.array([-1.0, 0.2], np.float32)
     _, _, _, _, info_calm = calm.step(action)
     _, _, _, _, info_windy = windy.step(action)
-    assert windy.mpc.warm[0].model[0] is None  # unprivileged: the model stays the SPEC's
+    assert not np.any(windy.mpc_model()[0])  # unprivileged: the model stays the SPEC's
+    assert windy.mpc_model()[1] == windy.cfg.thrust_max_mps2
     np.testing.assert_allclose(windy.planned_states, calm.planned_states, rtol=0, atol=1e-12)
     dv = windy.drone_state[3:6] - calm.drone_state[3:6]
     np.testing.assert_allclose(dv, [4.0 * 0.02, 0.0, 0.0], atol=1e-9)  # a = 4 m/s^2 for one step
@@ -85,16 +86,29 @@ def test_privileged_mpc_is_told_the_wind_and_the_thrust_factor():
         mpc_threads=1,
     ).unwrapped
     env.reset(seed=0)
+    told = []  # the model every solve of the step and of the planning API is given
+    inner_steps, inner_plan = env.mpc.solve_steps, env.mpc.plan_candidates
+
+    def spy_steps(batch):
+        told.append(("step", batch.extra_acceleration[0].copy(), float(batch.thrust_max[0])))
+        return inner_steps(batch)
+
+    def spy_plan(*args):
+        told.append(("plan", np.array(args[7]), float(args[8])))
+        return inner_plan(*args)
+
+    env.mpc.solve_steps, env.mpc.plan_candidates = spy_steps, spy_plan
     wind_now = env.wind.acceleration.copy()
     env.plan(0.0, [0.2, 0.4])  # planning is told the wind of this step too
-    np.testing.assert_array_equal(env.mpc.warm[0].model[0], wind_now)
     env.step(np.zeros(2, np.float32))
-    np.testing.assert_array_equal(env.mpc.warm[0].model[0], wind_now)
     env.plan(0.0, [0.2, 0.4])
-    np.testing.assert_array_equal(env.mpc.warm[0].model[0], env.wind.acceleration)
+    assert [t[0] for t in told] == ["plan", "step", "plan"]
+    np.testing.assert_array_equal(told[0][1], wind_now)
+    np.testing.assert_array_equal(told[1][1], wind_now)
+    np.testing.assert_array_equal(told[2][1], env.wind.acceleration)
     assert not np.array_equal(env.wind.acceleration, wind_now)  # the gust moved on
     assert 0.7 <= env.thrust_factor <= 0.8
-    assert env.mpc.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)
+    assert all(t[2] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2) for t in told)
     assert env.sim.u_high[0] == pytest.approx(env.thrust_factor * env.cfg.thrust_max_mps2)
     # the iLQR's model with the known wind is the simulator's with that wind
     from hympc_env.fast_mpc import rk4_step

@@ -13,9 +13,8 @@ from hympc_env import pretrained
 from hympc_env.config import ConfigError, EnvConfig, make_config
 from hympc_env.disturbances import Wind, noisy_poses
 from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
-from hympc_env.mpc import MPCSolution, MPCSolver
 from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
-from hympc_env.mpc_problem import StepProblem, StepSolver
+from hympc_env.mpc_problem import MPCSolution, ProblemBatch, StepSolver
 from hympc_env.predictors import (
     ConstantVelocityPredictor,
     GatePredictor,
@@ -716,11 +715,10 @@ class SwingingGateEnv(gym.Env):
         t_p = np.clip(t_p.reshape(-1), 0.0, self.cfg.prediction_horizon_s)
         if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(t_p))):
             raise ValueError("plan() needs finite lambdas and passing times")
-        self._tell_mpc()
         terms = self.cost_terms(lam, t_p)
         horizon = self.cfg.horizon_steps
         solutions = self.mpc.plan_candidates(
-            self._slot, self.steps, self._drone, terms, self.target_state(), lam, t_p
+            self._slot, self.steps, self._drone, terms, self.target_state(), lam, t_p, *self.mpc_model()
         )
         states = np.stack([solution.states for solution in solutions])
         inputs = np.stack([solution.inputs for solution in solutions])
@@ -733,35 +731,40 @@ class SwingingGateEnv(gym.Env):
         )
         return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
 
-    def _tell_mpc(self) -> None:
-        """A privileged MPC is told the current wind and the thrust factor (SPEC section 10)."""
-        if self.cfg.privileged:
-            self.mpc.set_model(
-                self.wind.acceleration if self._has_wind else None,
-                self.thrust_factor * self.cfg.thrust_max_mps2,
-                slot=self._slot,
-            )
+    def mpc_model(self) -> tuple[np.ndarray, float]:
+        """What the MPC's model is told at this step: a known extra acceleration (3,) m/s^2 in
+        the world frame and the maximum collective thrust (m/s^2). The SPEC's model knows
+        neither wind nor a weaker motor; a privileged MPC (SPEC section 10) is told the current
+        wind (held constant over its horizon) and the episode's thrust factor."""
+        cfg = self.cfg
+        if cfg.privileged:
+            extra = self.wind.acceleration.copy() if self._has_wind else np.zeros(3)
+            return extra, self.thrust_factor * cfg.thrust_max_mps2
+        return np.zeros(3), cfg.thrust_max_mps2
 
     def _step_decision(
         self, lam: float, t_p: float, clipped: bool
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        ((solution, u),) = self.mpc.solve_steps([self._step_problem(lam, t_p)])
-        return self._advance(solution, u, lam, t_p, clipped)
+        solved = self.mpc.solve_steps(self.step_problem(lam, t_p))
+        return self._advance(solved.solution(0), solved.applied[0], lam, t_p, clipped)
 
-    def _step_problem(self, lam: float, t_p: float) -> StepProblem:
-        """This step's MPC problem for the decision ``(lambda, t_p)`` (natural units)."""
-        self._tell_mpc()
+    def step_problem(self, lam: float, t_p: float) -> ProblemBatch:
+        """This step's MPC problem for the decision ``(lambda, t_p)`` (natural units), a batch
+        of one (:class:`~hympc_env.mpc_problem.ProblemBatch`)."""
         terms = self.cost_terms(np.array([lam]), np.array([t_p]))
-        return StepProblem(
-            self._slot,
-            self.steps,
-            self._drone,
-            terms.reference[0],
-            terms.weight[0],
-            self.target_state(),
-            terms.terminal_weight[0],
-            lam,
-            t_p,
+        extra, thrust_max = self.mpc_model()
+        return ProblemBatch(
+            np.array([self._slot]),
+            np.array([self.steps]),
+            self._drone[None],
+            terms.reference,
+            terms.weight,
+            self.target_state()[None],
+            terms.terminal_weight,
+            np.array([lam], dtype=np.float64),
+            np.array([t_p], dtype=np.float64),
+            extra[None],
+            np.array([thrust_max], dtype=np.float64),
         )
 
     def _advance(
@@ -909,6 +912,8 @@ def make_solver(cfg: EnvConfig, problems: int = 1) -> StepSolver:
         from hympc_env.fast_mpc import ILQRSolver
 
         return ILQRSolver(cfg, problems=problems)
+    from hympc_env.mpc import MPCSolver  # CasADi, imported only for its solvers
+
     return MPCSolver(cfg, problems=problems)
 
 

@@ -17,6 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
+from hympc_env.mpc_problem import ProblemBatch
 from hympc_env.predictors import ConstantVelocityPredictor, SharedMLP
 from hympc_env.threads import in_step_threads
 
@@ -207,13 +208,27 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         solve, one simulation of their drones, then each env's crossing, reward and end;
         ``(obs, reward, terminated, truncated, info)`` per env, with the time limit."""
         self._predict_gates(active)
-        problems = [self.envs[i]._step_problem(float(lam[i]), float(t_p[i])) for i in active]
-        results = self.mpc.solve_steps(problems) if problems else []
-        drones = self._simulate(active, [u for _, u in results])
+        if active.size == 0:
+            return []
+        batch = ProblemBatch(
+            *(
+                np.concatenate(parts)
+                for parts in zip(
+                    *(self.envs[i].step_problem(float(lam[i]), float(t_p[i])) for i in active), strict=True
+                )
+            )
+        )
+        solved = self.mpc.solve_steps(batch)
+        drones = self._simulate(active, list(solved.applied))
         out = []
-        for row, (i, (solution, u)) in enumerate(zip(active, results, strict=True)):
+        for row, i in enumerate(active):
             o, r, te, tr, info = self.envs[i]._advance(
-                solution, u, float(lam[i]), float(t_p[i]), bool(clipped[i]), drone_after=drones[row]
+                solved.solution(row),
+                solved.applied[row],
+                float(lam[i]),
+                float(t_p[i]),
+                bool(clipped[i]),
+                drone_after=drones[row],
             )
             self._elapsed[i] += 1
             tr = tr or (self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps)
