@@ -43,12 +43,20 @@ class CostTerms:
 
 def interpolate_states(states: np.ndarray, dt: float, times: np.ndarray) -> np.ndarray:
     """States (T, 10) sampled at ``0, dt, ...`` evaluated at ``times`` (B,) by linear
-    interpolation (clamped to the sampled range), quaternions renormalised."""
+    interpolation (clamped to the sampled range), quaternions renormalised. With states
+    (B, T, 10), row b is evaluated at ``times[b]`` (one trajectory per time)."""
+    states = np.asarray(states, dtype=np.float64)
     times = np.asarray(times, dtype=np.float64).reshape(-1)
-    pos = np.clip(times / dt, 0.0, states.shape[0] - 1.0)
-    lo = np.minimum(np.floor(pos).astype(int), states.shape[0] - 2)
+    n_samples = states.shape[-2]
+    pos = np.clip(times / dt, 0.0, n_samples - 1.0)
+    lo = np.minimum(np.floor(pos).astype(int), n_samples - 2)
     frac = (pos - lo)[:, None]
-    out = (1.0 - frac) * states[lo] + frac * states[lo + 1]
+    if states.ndim == 2:
+        before, after = states[lo], states[lo + 1]
+    else:
+        rows = np.arange(states.shape[0])
+        before, after = states[rows, lo], states[rows, lo + 1]
+    out = (1.0 - frac) * before + frac * after
     quat = out[:, 6:10]
     out[:, 6:10] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
     return out
@@ -70,6 +78,8 @@ def hybrid_cost_terms(
 
     gate_now: (10,) gate state x^g_{t0} observed now.
     gate_prediction: (P+1, 10) predicted gate states at ``0, d, ..., T_p``.
+    Or one gate per decision (B envs at once): gate_now (B, 10), gate_prediction (B, P+1, 10);
+    row b is then exactly what env b's own call gives.
     """
     lam = np.clip(np.asarray(lam, dtype=np.float64).reshape(-1), 0.0, 1.0)
     t_p = np.asarray(passing_time_s, dtype=np.float64).reshape(-1)
@@ -83,7 +93,9 @@ def hybrid_cost_terms(
     w_follow = xi_f[:, :, None] * q_f  # (B, H, 10)
     w_pass = xi_p[:, :, None] * q_p
     weight = w_follow + w_pass
-    weighted_ref = w_follow * np.asarray(gate_now)[None, None, :] + w_pass * gate_pass[:, None, :]
+    gate_now = np.asarray(gate_now, dtype=np.float64)
+    now = gate_now[None, None, :] if gate_now.ndim == 1 else gate_now[:, None, :]
+    weighted_ref = w_follow * now + w_pass * gate_pass[:, None, :]
     safe = weight > 1e-12
     reference = np.where(safe, weighted_ref / np.where(safe, weight, 1.0), gate_pass[:, None, :])
     terminal = (1.0 - lam)[:, None] * np.asarray(cfg.q_target, dtype=np.float64)

@@ -544,8 +544,29 @@ class SwingingGateEnv(gym.Env):
         return getattr(self, "_done", False)
 
     def gate_states(self) -> np.ndarray:
-        """True poses (n_gates, 10) of all gates (what traversal and rendering use)."""
-        return np.stack([gate.pose() for gate in self.gates])
+        """True poses (n_gates, 10) of all gates (what traversal and rendering use), read-only.
+
+        Computed once per change of the gates (a gate's state array or model is replaced
+        whenever it changes, so their identities say whether the poses are current)."""
+        key = tuple((gate.model, gate.state) for gate in self.gates)
+        cached = getattr(self, "_poses_cache", None)
+        if cached is None or any(
+            m is not cm or st is not cst for (m, st), (cm, cst) in zip(key, cached[0], strict=True)
+        ):
+            poses = np.stack([gate.pose() for gate in self.gates])
+            poses.flags.writeable = False
+            cached = self._poses_cache = (key, poses)
+        return cached[1]
+
+    @property
+    def slot(self) -> int:
+        """This env's problem in its solver (its index in a vector env, 0 alone)."""
+        return self._slot
+
+    def gate_now(self) -> np.ndarray:
+        """The next gate's pose (10,) the MPC's references start from: observed (with the
+        level's sensing noise), or the truth for a predictor that is told it (the oracle)."""
+        return self._seen_pose(min(self.gate_index, self.cfg.n_gates - 1))
 
     def observed_gate_states(self) -> np.ndarray:
         """Poses (n_gates, 10) the controller sees: the truth plus sensing noise (SPEC section 10)."""
@@ -672,8 +693,14 @@ class SwingingGateEnv(gym.Env):
         at its rest height, at rest, level."""
         i = min(self.gate_index if index is None else index, self.cfg.n_gates - 1)
         model = self.gates[i].model
-        rest = model.rest_pose()
-        return hover_state(rest[:3] + self.cfg.target_behind_gate_m * model.normals(rest))
+        cached = getattr(self, "_target_cache", None)
+        if cached is None or cached[0] is not model:
+            rest = model.rest_pose()
+            cached = self._target_cache = (
+                model,
+                hover_state(rest[:3] + self.cfg.target_behind_gate_m * model.normals(rest)),
+            )
+        return cached[1].copy()
 
     def gate_prediction(self) -> np.ndarray:
         """Predicted states (max(H, P)+1, 10) of the next gate from now (cached per step)."""
@@ -694,8 +721,7 @@ class SwingingGateEnv(gym.Env):
         prediction = self.gate_prediction()
         if self.cfg.cost_mode == "standard":
             return standard_cost_terms(self.cfg, prediction, batch=lambdas.size)
-        gate_now = self._seen_pose(min(self.gate_index, self.cfg.n_gates - 1))
-        return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, gate_now, prediction)
+        return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, self.gate_now(), prediction)
 
     @in_step_threads
     def plan(self, lambdas: Any, passing_times_s: Any) -> PlanResult:

@@ -17,6 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
+from hympc_env.mpc_cost import hybrid_cost_terms
 from hympc_env.mpc_problem import ProblemBatch
 from hympc_env.predictors import ConstantVelocityPredictor, SharedMLP
 from hympc_env.threads import in_step_threads
@@ -210,15 +211,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._predict_gates(active)
         if active.size == 0:
             return []
-        batch = ProblemBatch(
-            *(
-                np.concatenate(parts)
-                for parts in zip(
-                    *(self.envs[i].step_problem(float(lam[i]), float(t_p[i])) for i in active), strict=True
-                )
-            )
-        )
-        solved = self.mpc.solve_steps(batch)
+        solved = self.mpc.solve_steps(self._problems(active, lam[active], t_p[active]))
         drones = self._simulate(active, list(solved.applied))
         out = []
         for row, i in enumerate(active):
@@ -236,6 +229,40 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         for shared in self.shared:
             shared.flush()
         return out
+
+    def _problems(self, active: np.ndarray, lam: np.ndarray, t_p: np.ndarray) -> ProblemBatch:
+        """The step problems of the envs ``active`` for their decisions, built at once: the
+        hybrid cost terms of all of them in one call (row i is env i's own), the standard
+        MPC's per env."""
+        envs = [self.envs[i] for i in active]
+        if self.cfg.cost_mode == "standard":
+            rows = [e.cost_terms(lam[r : r + 1], t_p[r : r + 1]) for r, e in enumerate(envs)]
+            reference = np.concatenate([t.reference for t in rows])
+            weight = np.concatenate([t.weight for t in rows])
+            terminal = np.concatenate([t.terminal_weight for t in rows])
+        else:
+            terms = hybrid_cost_terms(
+                self.cfg,
+                lam,
+                t_p,
+                np.stack([e.gate_now() for e in envs]),
+                np.stack([e.gate_prediction() for e in envs]),
+            )
+            reference, weight, terminal = terms.reference, terms.weight, terms.terminal_weight
+        models = [e.mpc_model() for e in envs]
+        return ProblemBatch(
+            np.array([e.slot for e in envs]),
+            np.array([e.steps for e in envs]),
+            np.stack([e.drone_state for e in envs]),
+            reference,
+            weight,
+            np.stack([e.target_state() for e in envs]),
+            terminal,
+            np.asarray(lam, dtype=np.float64),
+            np.asarray(t_p, dtype=np.float64),
+            np.stack([m[0] for m in models]),
+            np.array([m[1] for m in models], dtype=np.float64),
+        )
 
     # --- per-env episodes (hympc-train eval flies its seeds through these) ------------------------
     @in_step_threads
