@@ -12,9 +12,10 @@ import numpy as np
 from hympc_env import pretrained
 from hympc_env.config import ConfigError, EnvConfig, make_config
 from hympc_env.disturbances import Wind, noisy_poses
+from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
 from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
-from hympc_env.mpc_problem import MPCSolution, ProblemBatch, StepSolver
+from hympc_env.mpc_problem import MPCSolution, StepSolver
 from hympc_env.predictors import (
     ConstantVelocityPredictor,
     GatePredictor,
@@ -211,9 +212,9 @@ class SwingingGateEnv(gym.Env):
 
     ``gym.make_vec(id, num_envs=N)`` returns :class:`~hympc_env.envs.vector.SwingingGateVectorEnv`:
     N of these envs stepped together, their MPCs solved in one batched call. This env's
-    :meth:`step` is the same code with N = 1: it builds its MPC problem, the solver (which
-    keeps each problem's warm starts, :mod:`hympc_env.mpc_problem`) solves it, and
-    :meth:`_advance` applies the input.
+    :meth:`step` is the same code with N = 1 (:func:`hympc_env.envs.step.step_envs`): predict,
+    cost terms, solve (the solver keeps each problem's warm starts, :mod:`hympc_env.mpc_problem`),
+    simulate, then :meth:`advance`: gates and wind, task, observation.
 
     ## Planning API
 
@@ -241,13 +242,16 @@ class SwingingGateEnv(gym.Env):
         mpc: StepSolver | None = None,
         slot: int = 0,
         predictors: list[GatePredictor] | None = None,
+        bank: PredictorBank | None = None,
         **kwargs: Any,
     ) -> None:
         """``env_id``: the registered id (the registration passes it), which names the shipped
         predictor that ``predictor_path="pretrained"`` loads (:mod:`hympc_env.pretrained`).
 
-        ``mpc``, ``slot``, ``predictors``: for :class:`~hympc_env.envs.vector.SwingingGateVectorEnv`,
-        whose envs share one solver (this env is its problem ``slot``) and gate predictors."""
+        ``mpc``, ``slot``, ``predictors``, ``bank``: for a
+        :class:`~hympc_env.envs.vector.SwingingGateVectorEnv`, whose envs share one solver (this
+        env is its problem ``slot``), gate predictors and the bank that predicts for all of
+        them (:class:`~hympc_env.envs.step.PredictorBank`)."""
         super().__init__()
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
@@ -301,7 +305,8 @@ class SwingingGateEnv(gym.Env):
         )
         self.n_predict = max(cfg.horizon_steps, cfg.prediction_steps)
         self._drone: np.ndarray | None = None
-        self._prediction_cache: tuple[int, np.ndarray] | None = None
+        self.bank = PredictorBank() if bank is None else bank
+        """Predicts (and caches per step) this env's next gate (:mod:`hympc_env.envs.step`)."""
         self.total_mpc_failures = 0
 
     # --- construction helpers --------------------------------------------------------------------
@@ -342,8 +347,29 @@ class SwingingGateEnv(gym.Env):
         self.steps, self.time_s, self.gate_index = other.steps, other.time_s, other.gate_index
         plan = other._plan
         self.mpc.set_plan(self._slot, None if plan is None else (plan[0].copy(), plan[1].copy()))
-        self._prediction_cache = None
+        self.bank.forget(self)
         self._reset_predictors_at_current_gates()
+
+    @in_step_threads
+    def use_predictors(self, predictors: list[GatePredictor]) -> None:
+        """Fly with these gate predictors (one per gate), e.g. a vector env's views of its
+        shared ones; a learning one returns on a seeded reset to its state now, others are
+        the caller's to reset."""
+        self.predictors = list(predictors)
+        self._predictor_initial = [
+            copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
+        ]
+        self.bank.forget(self)
+
+    @property
+    def started(self) -> bool:
+        """Whether the env has been reset (an episode began)."""
+        return self._drone is not None
+
+    @property
+    def ended(self) -> bool:
+        """Whether the current episode has ended (terminated; :meth:`reset` to fly again)."""
+        return self._terminated
 
     @in_step_threads
     def reset_predictors(self) -> None:
@@ -384,7 +410,7 @@ class SwingingGateEnv(gym.Env):
                 self._advance_gates()
                 done += 1
         self._restore_world(saved)
-        self._prediction_cache = None
+        self.bank.forget(self)
         self._predictor_initial = [
             copy.deepcopy(p.state_dict()) if isinstance(p, MLPPredictor) else None for p in self.predictors
         ]
@@ -479,7 +505,7 @@ class SwingingGateEnv(gym.Env):
         self._drone = hover_state(start)
         self.mpc.reset_problem(self._slot)
         self._last_solution: MPCSolution | None = None
-        self._prediction_cache = None
+        self.bank.forget(self)
         self.gate_index = 0
         self.steps = 0
         self.time_s = 0.0
@@ -603,7 +629,7 @@ class SwingingGateEnv(gym.Env):
                 predictor.observe(true_pose, gate.state)
             else:
                 predictor.observe(seen)
-        self._prediction_cache = None
+        self.bank.forget(self)
         return gates
 
     def _reset_predictors_at_current_gates(self) -> None:
@@ -704,16 +730,7 @@ class SwingingGateEnv(gym.Env):
 
     def gate_prediction(self) -> np.ndarray:
         """Predicted states (max(H, P)+1, 10) of the next gate from now (cached per step)."""
-        i = min(self.gate_index, self.cfg.n_gates - 1)
-        key = (i, self.steps)
-        if self._prediction_cache is None or self._prediction_cache[0] != key:
-            self._prediction_cache = (key, self.predictors[i].predict(self.n_predict))
-        return self._prediction_cache[1]
-
-    def set_gate_prediction(self, prediction: np.ndarray) -> None:
-        """Use ``prediction`` ((max(H, P)+1, 10), from now) as this step's prediction of the
-        next gate (a vector env predicts for all its envs at once)."""
-        self._prediction_cache = ((min(self.gate_index, self.cfg.n_gates - 1), self.steps), prediction)
+        return self.bank.prediction(self)
 
     def cost_terms(self, lambdas: np.ndarray, passing_times_s: np.ndarray) -> CostTerms:
         """MPC cost numbers for B decisions from the current state (hybrid or standard)."""
@@ -771,41 +788,29 @@ class SwingingGateEnv(gym.Env):
     def _step_decision(
         self, lam: float, t_p: float, clipped: bool
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        solved = self.mpc.solve_steps(self.step_problem(lam, t_p))
-        return self._advance(solved.solution(0), solved.applied[0], lam, t_p, clipped)
-
-    def step_problem(self, lam: float, t_p: float) -> ProblemBatch:
-        """This step's MPC problem for the decision ``(lambda, t_p)`` (natural units), a batch
-        of one (:class:`~hympc_env.mpc_problem.ProblemBatch`)."""
-        terms = self.cost_terms(np.array([lam]), np.array([t_p]))
-        extra, thrust_max = self.mpc_model()
-        return ProblemBatch(
-            np.array([self._slot]),
-            np.array([self.steps]),
-            self._drone[None],
-            terms.reference,
-            terms.weight,
-            self.target_state()[None],
-            terms.terminal_weight,
-            np.array([lam], dtype=np.float64),
-            np.array([t_p], dtype=np.float64),
-            extra[None],
-            np.array([thrust_max], dtype=np.float64),
+        (result,) = step_envs(
+            [self], self.mpc, self.bank, np.array([lam]), np.array([t_p]), np.array([clipped])
         )
+        return result
 
-    def _advance(
+    @property
+    def has_wind(self) -> bool:
+        """Whether this level blows wind on the drone."""
+        return self._has_wind
+
+    def advance(
         self,
         solution: MPCSolution,
         u: np.ndarray,
         lam: float,
         t_p: float,
         clipped: bool,
-        drone_after: np.ndarray | None = None,
+        drone_after: np.ndarray,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Apply the step MPC's input ``u`` for one control step: the drone, the gates, the
-        crossing, the reward, the end; ``(obs, reward, terminated, truncated, info)``.
-        ``drone_after``: the drone's simulated next state if already computed (a vector env
-        simulates its drones at once, :meth:`QuadrotorSimulator.step_many`)."""
+        """The phases of a step after the solve and the simulation
+        (:func:`~hympc_env.envs.step.step_envs`): the drone moves to ``drone_after`` (what
+        ``u``, the MPC's applied input, did), the gates and the wind move, then the crossing,
+        the reward, the end and the observation; ``(obs, reward, terminated, truncated, info)``."""
         cfg = self.cfg
         if not solution.ok:
             self.mpc_failures += 1
@@ -815,9 +820,6 @@ class SwingingGateEnv(gym.Env):
 
         drone_before = self._drone
         gates_before = self.gate_states()
-        wind = self.wind.acceleration
-        if drone_after is None:
-            drone_after = self.sim.step(drone_before, u, wind if self._has_wind else None)
         gates_after = self._advance_gates()
         if self._has_wind:
             self.wind.step(self._streams["wind"])

@@ -16,10 +16,9 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
+from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
-from hympc_env.mpc_cost import hybrid_cost_terms
-from hympc_env.mpc_problem import ProblemBatch
-from hympc_env.predictors import ConstantVelocityPredictor, SharedMLP
+from hympc_env.predictors import SharedMLP
 from hympc_env.threads import in_step_threads
 
 
@@ -98,9 +97,13 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self.shared: list[SharedMLP] = []
         if share_predictor and first.cfg.predictor == "mlp" and not first.cfg.cold_predictor:
             self.shared = [SharedMLP(p, self.num_envs, cfg.mpc_threads) for p in first.predictors]
-            first.predictors = [s.views[0] for s in self.shared]
-            first._predictor_initial = [None] * len(first.predictors)
+            first.use_predictors([s.views[0] for s in self.shared])
         self._shared_initial = [copy.deepcopy(s.predictor.state_dict()) for s in self.shared]
+        self.bank = PredictorBank(
+            self.shared, batch_constant_velocity=first.cfg.predictor == "constant_velocity"
+        )
+        """Predicts the next gate of all envs at once (:mod:`hympc_env.envs.step`)."""
+        first.bank = self.bank
         self.envs: list[SwingingGateEnv] = [first]
         for i in range(1, self.num_envs):
             self.envs.append(
@@ -110,6 +113,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
                     mpc=self.mpc,
                     slot=i,
                     predictors=[s.views[i] for s in self.shared] if self.shared else None,
+                    bank=self.bank,
                 )
             )
         self.cfg = first.cfg
@@ -205,64 +209,18 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
     def _step_active(
         self, active: np.ndarray, lam: np.ndarray, t_p: np.ndarray, clipped: np.ndarray
     ) -> list[tuple]:
-        """Step the envs ``active`` (decisions indexed by env): predictions, one batched MPC
-        solve, one simulation of their drones, then each env's crossing, reward and end;
+        """Step the envs ``active`` (decisions indexed by env) in one :func:`step_envs`
+        (predict, cost terms, solve, simulate, then each env's gates, task and observation);
         ``(obs, reward, terminated, truncated, info)`` per env, with the time limit."""
-        self._predict_gates(active)
-        if active.size == 0:
-            return []
-        solved = self.mpc.solve_steps(self._problems(active, lam[active], t_p[active]))
-        drones = self._simulate(active, list(solved.applied))
-        out = []
+        out = step_envs(
+            [self.envs[i] for i in active], self.mpc, self.bank, lam[active], t_p[active], clipped[active]
+        )
         for row, i in enumerate(active):
-            o, r, te, tr, info = self.envs[i]._advance(
-                solved.solution(row),
-                solved.applied[row],
-                float(lam[i]),
-                float(t_p[i]),
-                bool(clipped[i]),
-                drone_after=drones[row],
-            )
+            o, r, te, tr, info = out[row]
             self._elapsed[i] += 1
             tr = tr or (self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps)
-            out.append((o, r, te, tr, info))
-        for shared in self.shared:
-            shared.flush()
+            out[row] = (o, r, te, tr, info)
         return out
-
-    def _problems(self, active: np.ndarray, lam: np.ndarray, t_p: np.ndarray) -> ProblemBatch:
-        """The step problems of the envs ``active`` for their decisions, built at once: the
-        hybrid cost terms of all of them in one call (row i is env i's own), the standard
-        MPC's per env."""
-        envs = [self.envs[i] for i in active]
-        if self.cfg.cost_mode == "standard":
-            rows = [e.cost_terms(lam[r : r + 1], t_p[r : r + 1]) for r, e in enumerate(envs)]
-            reference = np.concatenate([t.reference for t in rows])
-            weight = np.concatenate([t.weight for t in rows])
-            terminal = np.concatenate([t.terminal_weight for t in rows])
-        else:
-            terms = hybrid_cost_terms(
-                self.cfg,
-                lam,
-                t_p,
-                np.stack([e.gate_now() for e in envs]),
-                np.stack([e.gate_prediction() for e in envs]),
-            )
-            reference, weight, terminal = terms.reference, terms.weight, terms.terminal_weight
-        models = [e.mpc_model() for e in envs]
-        return ProblemBatch(
-            np.array([e.slot for e in envs]),
-            np.array([e.steps for e in envs]),
-            np.stack([e.drone_state for e in envs]),
-            reference,
-            weight,
-            np.stack([e.target_state() for e in envs]),
-            terminal,
-            np.asarray(lam, dtype=np.float64),
-            np.asarray(t_p, dtype=np.float64),
-            np.stack([m[0] for m in models]),
-            np.array([m[1] for m in models], dtype=np.float64),
-        )
 
     # --- per-env episodes (hympc-train eval flies its seeds through these) ------------------------
     @in_step_threads
@@ -282,10 +240,10 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         returns them (truncated at ``max_episode_steps``). An env whose episode ended must be
         :meth:`reset_env` before it is stepped again."""
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
-        fresh = [int(i) for i in indices if self.envs[i]._drone is None]
+        fresh = [int(i) for i in indices if not self.envs[i].started]
         if fresh:
             raise RuntimeError(f"env(s) {fresh} were never reset; call reset() or reset_env() first")
-        ended = [int(i) for i in indices if self.envs[i]._terminated or self._autoreset[i]]
+        ended = [int(i) for i in indices if self.envs[i].ended or self._autoreset[i]]
         if ended:
             raise RuntimeError(f"env(s) {ended} ended their episode; call reset_env() first")
         lam, t_p, clipped = np.zeros(self.num_envs), np.zeros(self.num_envs), np.zeros(self.num_envs, bool)
@@ -294,38 +252,6 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         for i, result in zip(indices, out, strict=True):
             self._autoreset[i] = result[2] or result[3]
         return out
-
-    def _simulate(self, active: np.ndarray, inputs: list[np.ndarray]) -> np.ndarray:
-        """The active envs' drones after this step's inputs, simulated at once (N, 10)."""
-        if active.size == 0:
-            return np.empty((0, 10))
-        envs = [self.envs[i] for i in active]
-        first = envs[0]
-        wind = np.stack([e.wind.acceleration for e in envs]) if first._has_wind else None
-        return first.sim.step_many(
-            np.stack([e._drone for e in envs]), np.stack(inputs), np.stack([e.sim.u_high for e in envs]), wind
-        )
-
-    def _predict_gates(self, active: np.ndarray) -> None:
-        """Shared mlp and constant-velocity predictors: predict the next gate of every active
-        env at once, per gate (the envs' step problems then read their cached prediction).
-        Oracles predict per env (each integrates its own gate model, compiled)."""
-        batched = bool(self.shared) or self.cfg.predictor == "constant_velocity"
-        if not batched or active.size == 0:
-            return
-        groups: dict[int, list[int]] = {}
-        for i in active:
-            env = self.envs[i]
-            groups.setdefault(min(env.gate_index, env.cfg.n_gates - 1), []).append(int(i))
-        for gate, ids in groups.items():
-            views = [self.envs[i].predictors[gate] for i in ids]
-            n_steps = self.envs[ids[0]].n_predict
-            if self.shared:
-                predictions = self.shared[gate].predict(views, n_steps)
-            else:
-                predictions = ConstantVelocityPredictor.predict_many(views, n_steps)
-            for i, prediction in zip(ids, predictions, strict=True):
-                self.envs[i].set_gate_prediction(prediction)
 
     def render(self) -> np.ndarray | None:
         """An RGB frame of env 0 (``render_mode="rgb_array"``)."""
