@@ -213,6 +213,11 @@ def _rk4_jac_dense(x, u, a_ext, dt, A, B, fx, fu, kk, z, dz, kd, acc_j):
             B[i, j] = acc_j[i, NX + j]
 
 
+# The products of the backward pass sum over m in order for every output, as a plain loop
+# does, but several outputs' sums run side by side in scalar accumulators: the same floats,
+# and the processor overlaps the independent additions instead of waiting on one chain.
+
+
 @nb.njit(cache=True)
 def _mul_MA(M, A, dt, out):
     """out = M @ A for a transition Jacobian A = [[I, dt I, *], [0, I, *], [0, 0, *]]."""
@@ -220,11 +225,20 @@ def _mul_MA(M, A, dt, out):
         for j in range(3):
             out[i, j] = M[i, j]
             out[i, 3 + j] = dt * M[i, j] + M[i, 3 + j]
-        for j in range(6, NX):
-            acc = 0.0
-            for m in range(NX):
-                acc += M[i, m] * A[m, j]
-            out[i, j] = acc
+        a6 = 0.0
+        a7 = 0.0
+        a8 = 0.0
+        a9 = 0.0
+        for m in range(NX):
+            mim = M[i, m]
+            a6 += mim * A[m, 6]
+            a7 += mim * A[m, 7]
+            a8 += mim * A[m, 8]
+            a9 += mim * A[m, 9]
+        out[i, 6] = a6
+        out[i, 7] = a7
+        out[i, 8] = a8
+        out[i, 9] = a9
 
 
 @nb.njit(cache=True)
@@ -235,11 +249,114 @@ def _mul_AtM(A, M, dt, out):
         for i in range(3):
             out[i, j] = M[i, j]
             out[3 + i, j] = dt * M[i, j] + M[3 + i, j]
-        for i in range(6, NX):
-            acc = 0.0
-            for m in range(NX):
-                acc += A[m, i] * M[m, j]
-            out[i, j] = acc
+        a6 = 0.0
+        a7 = 0.0
+        a8 = 0.0
+        a9 = 0.0
+        for m in range(NX):
+            mmj = M[m, j]
+            a6 += A[m, 6] * mmj
+            a7 += A[m, 7] * mmj
+            a8 += A[m, 8] * mmj
+            a9 += A[m, 9] * mmj
+        out[6, j] = a6
+        out[7, j] = a7
+        out[8, j] = a8
+        out[9, j] = a9
+
+
+@nb.njit(cache=True)
+def _vec_times(M, v, out):
+    """out[i] = sum_m M[m, i] v[m] for the 10 columns of M (10 x 10), sums in order of m."""
+    q0 = 0.0
+    q1 = 0.0
+    q2 = 0.0
+    q3 = 0.0
+    q4 = 0.0
+    q5 = 0.0
+    q6 = 0.0
+    q7 = 0.0
+    q8 = 0.0
+    q9 = 0.0
+    for m in range(NX):
+        vm = v[m]
+        q0 += M[m, 0] * vm
+        q1 += M[m, 1] * vm
+        q2 += M[m, 2] * vm
+        q3 += M[m, 3] * vm
+        q4 += M[m, 4] * vm
+        q5 += M[m, 5] * vm
+        q6 += M[m, 6] * vm
+        q7 += M[m, 7] * vm
+        q8 += M[m, 8] * vm
+        q9 += M[m, 9] * vm
+    out[0], out[1], out[2], out[3], out[4] = q0, q1, q2, q3, q4
+    out[5], out[6], out[7], out[8], out[9] = q5, q6, q7, q8, q9
+
+
+@nb.njit(cache=True)
+def _row_times4(M, i, B, out, row):
+    """out[row, j] = sum_m M[i, m] B[m, j] for the 4 columns of B (10 x 4), sums in order of m."""
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    b3 = 0.0
+    for m in range(NX):
+        v = M[i, m]
+        b0 += v * B[m, 0]
+        b1 += v * B[m, 1]
+        b2 += v * B[m, 2]
+        b3 += v * B[m, 3]
+    out[row, 0] = b0
+    out[row, 1] = b1
+    out[row, 2] = b2
+    out[row, 3] = b3
+
+
+@nb.njit(cache=True)
+def _col_times(B, i, M, out, row):
+    """out[row, j] = sum_m B[m, i] M[m, j] for every column j of M (10 x n), in order of m."""
+    n = M.shape[1]
+    if n == NU:
+        c0 = 0.0
+        c1 = 0.0
+        c2 = 0.0
+        c3 = 0.0
+        for m in range(NX):
+            b = B[m, i]
+            c0 += b * M[m, 0]
+            c1 += b * M[m, 1]
+            c2 += b * M[m, 2]
+            c3 += b * M[m, 3]
+        out[row, 0] = c0
+        out[row, 1] = c1
+        out[row, 2] = c2
+        out[row, 3] = c3
+        return
+    c0 = 0.0
+    c1 = 0.0
+    c2 = 0.0
+    c3 = 0.0
+    c4 = 0.0
+    c5 = 0.0
+    c6 = 0.0
+    c7 = 0.0
+    c8 = 0.0
+    c9 = 0.0
+    for m in range(NX):
+        b = B[m, i]
+        c0 += b * M[m, 0]
+        c1 += b * M[m, 1]
+        c2 += b * M[m, 2]
+        c3 += b * M[m, 3]
+        c4 += b * M[m, 4]
+        c5 += b * M[m, 5]
+        c6 += b * M[m, 6]
+        c7 += b * M[m, 7]
+        c8 += b * M[m, 8]
+        c9 += b * M[m, 9]
+    out[row, 0], out[row, 1], out[row, 2], out[row, 3], out[row, 4] = c0, c1, c2, c3, c4
+    out[row, 5], out[row, 6], out[row, 7], out[row, 8], out[row, 9] = c5, c6, c7, c8, c9
 
 
 @nb.njit(cache=True)
@@ -472,32 +589,24 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, a_ext, dt, U, X, max_iter, 
                 Bk = B[k]
                 _mul_MA(Vxx, Ak, dt, VA)
                 _mul_AtM(Ak, VA, dt, Qxx)
+                _vec_times(Ak, Vx, Qx)
                 for i in range(NX):
-                    acc = 0.0
-                    for m in range(NX):
-                        acc += Ak[m, i] * Vx[m]
-                    Qx[i] = acc
-                    for j in range(NU):
-                        acc = 0.0
-                        for m in range(NX):
-                            acc += Vxx[i, m] * Bk[m, j]
-                        VB[i, j] = acc
+                    _row_times4(Vxx, i, Bk, VB, i)
+                u0 = 2.0 * qu[0] * (U[k, 0] - uh[0])
+                u1 = 2.0 * qu[1] * (U[k, 1] - uh[1])
+                u2 = 2.0 * qu[2] * (U[k, 2] - uh[2])
+                u3 = 2.0 * qu[3] * (U[k, 3] - uh[3])
+                for m in range(NX):
+                    vm = Vx[m]
+                    u0 += Bk[m, 0] * vm
+                    u1 += Bk[m, 1] * vm
+                    u2 += Bk[m, 2] * vm
+                    u3 += Bk[m, 3] * vm
+                Qu[0], Qu[1], Qu[2], Qu[3] = u0, u1, u2, u3
                 for i in range(NU):
-                    acc = 2.0 * qu[i] * (U[k, i] - uh[i])
-                    for m in range(NX):
-                        acc += Bk[m, i] * Vx[m]
-                    Qu[i] = acc
-                    for j in range(NU):
-                        acc = 0.0
-                        for m in range(NX):
-                            acc += Bk[m, i] * VB[m, j]
-                        Quu[i, j] = acc
+                    _col_times(Bk, i, VB, Quu, i)
                     Quu[i, i] += 2.0 * qu[i] + mu
-                    for j in range(NX):
-                        acc = 0.0
-                        for m in range(NX):
-                            acc += Bk[m, i] * VA[m, j]
-                        Qux[i, j] = acc
+                    _col_times(Bk, i, VA, Qux, i)
                 for i in range(NU):
                     lower[i] = ulo[i] - U[k, i]
                     upper[i] = uhi[i] - U[k, i]
@@ -552,12 +661,33 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, a_ext, dt, U, X, max_iter, 
                         acc += Kk[a, i] * quu_du[a] + Qux[a, i] * du[a]
                     Vx[i] = acc
                 for i in range(NX):
-                    for j in range(i, NX):
-                        acc = Qxx[i, j]
-                        for a in range(NU):
-                            acc += Kk[a, i] * quu_K[a, j] + Qux[a, i] * Kk[a, j]
-                        Vxx[i, j] = acc
-                        Vxx[j, i] = acc
+                    k0, k1_, k2_, k3_ = Kk[0, i], Kk[1, i], Kk[2, i], Kk[3, i]
+                    x0_, x1_, x2_, x3_ = Qux[0, i], Qux[1, i], Qux[2, i], Qux[3, i]
+                    j = i
+                    while j + 1 < NX:  # two entries of the row side by side
+                        a = Qxx[i, j]
+                        b = Qxx[i, j + 1]
+                        a += k0 * quu_K[0, j] + x0_ * Kk[0, j]
+                        b += k0 * quu_K[0, j + 1] + x0_ * Kk[0, j + 1]
+                        a += k1_ * quu_K[1, j] + x1_ * Kk[1, j]
+                        b += k1_ * quu_K[1, j + 1] + x1_ * Kk[1, j + 1]
+                        a += k2_ * quu_K[2, j] + x2_ * Kk[2, j]
+                        b += k2_ * quu_K[2, j + 1] + x2_ * Kk[2, j + 1]
+                        a += k3_ * quu_K[3, j] + x3_ * Kk[3, j]
+                        b += k3_ * quu_K[3, j + 1] + x3_ * Kk[3, j + 1]
+                        Vxx[i, j] = a
+                        Vxx[j, i] = a
+                        Vxx[i, j + 1] = b
+                        Vxx[j + 1, i] = b
+                        j += 2
+                    if j < NX:
+                        a = Qxx[i, j]
+                        a += k0 * quu_K[0, j] + x0_ * Kk[0, j]
+                        a += k1_ * quu_K[1, j] + x1_ * Kk[1, j]
+                        a += k2_ * quu_K[2, j] + x2_ * Kk[2, j]
+                        a += k3_ * quu_K[3, j] + x3_ * Kk[3, j]
+                        Vxx[i, j] = a
+                        Vxx[j, i] = a
                 if k >= 1:
                     for i in range(NX):
                         Vx[i] += 2.0 * W[k - 1, i] * (X[k, i] - ref[k - 1, i])
@@ -574,11 +704,20 @@ def _solve_one(x0, ref, W, xt, wt, qu, uh, ulo, uhi, a_ext, dt, U, X, max_iter, 
         for _ls in range(10):
             Xn[0, :] = x0
             for k in range(horizon):
-                for i in range(NU):
-                    acc = U[k, i] + alpha * kff[k, i]
-                    for j in range(NX):
-                        acc += Kfb[k, i, j] * (Xn[k, j] - X[k, j])
-                    Un[k, i] = min(max(acc, ulo[i]), uhi[i])
+                f0 = U[k, 0] + alpha * kff[k, 0]
+                f1 = U[k, 1] + alpha * kff[k, 1]
+                f2 = U[k, 2] + alpha * kff[k, 2]
+                f3 = U[k, 3] + alpha * kff[k, 3]
+                for j in range(NX):
+                    dx = Xn[k, j] - X[k, j]
+                    f0 += Kfb[k, 0, j] * dx
+                    f1 += Kfb[k, 1, j] * dx
+                    f2 += Kfb[k, 2, j] * dx
+                    f3 += Kfb[k, 3, j] * dx
+                Un[k, 0] = min(max(f0, ulo[0]), uhi[0])
+                Un[k, 1] = min(max(f1, ulo[1]), uhi[1])
+                Un[k, 2] = min(max(f2, ulo[2]), uhi[2])
+                Un[k, 3] = min(max(f3, ulo[3]), uhi[3])
                 _rk4(Xn[k], Un[k], a_ext, dt, Xn[k + 1], k1, k2, k3, k4, tmp)
             Jn = _cost(Xn, Un, ref, W, xt, wt, qu, uh)
             expected = -(alpha * dv1 + alpha * alpha * dv2)
