@@ -142,8 +142,8 @@ class _RunningNormalizer:
 
     def load(self, state: dict) -> None:
         self.count = int(state["count"])
-        self.mean = np.asarray(state["mean"], dtype=np.float64).copy()
-        self.m2 = np.asarray(state["m2"], dtype=np.float64).copy()
+        self.mean = _array(state["mean"]).copy()
+        self.m2 = _array(state["m2"]).copy()
 
 
 class _ReplayMemory:
@@ -455,16 +455,16 @@ class MLPPredictor:
         self.optimizer.load_state_dict(state["optimizer"])
         self.in_norm.load(state["in_norm"])
         self.out_norm.load(state["out_norm"])
-        self._memory.load(
-            np.asarray(state["inputs"]).reshape(-1, 20), np.asarray(state["targets"]).reshape(-1, 10)
-        )
+        self._memory.load(_array(state["inputs"]).reshape(-1, 20), _array(state["targets"]).reshape(-1, 10))
         self.rng.bit_generator.state = state["rng"]
         self.updates = int(state["updates"])
         self._sync_numpy()
 
     def save(self, path: str | Path) -> None:
-        """Write weights, normalisers, optimiser and replay memory to ``path``."""
-        self._torch.save(self.state_dict(), str(path))
+        """Write weights, normalisers, optimiser and replay memory to ``path`` (file format
+        :data:`PREDICTOR_FORMAT`: only tensors, numbers, strings and containers, so that
+        :func:`read_predictor_file` reads it without running any code)."""
+        self._torch.save(_to_file_format(self.state_dict()), str(path))
 
     def load(self, path: str | Path) -> None:
         """Load what :meth:`save` wrote; a missing file raises ``FileNotFoundError``."""
@@ -538,8 +538,69 @@ class SharedMLPView:
         return self.shared.predict([self], n_steps)[0]
 
 
+PREDICTOR_FORMAT = 2
+"""Version of the gate predictor file (``MLPPredictor.save``). 1 (before issue 26): numpy
+arrays for the normalisers and the replay memory; 2: every array a float64 tensor, and a
+``"format"`` entry. Both are read with ``torch.load(weights_only=True)``, which runs no code;
+version 1's numpy arrays are let through by an allow-list of numpy's array reconstruction."""
+
+
+def _array(value) -> np.ndarray:
+    """A float64 numpy array of a tensor or an array (the two file formats)."""
+    if hasattr(value, "detach"):
+        value = value.detach().cpu().numpy()
+    return np.asarray(value, dtype=np.float64)
+
+
+def _to_file_format(state: dict) -> dict:
+    """:meth:`MLPPredictor.state_dict` with its numpy arrays as tensors (format 2)."""
+    import torch
+
+    def tensor(a) -> torch.Tensor:
+        return torch.tensor(np.asarray(a, dtype=np.float64))
+
+    out = dict(state)
+    for key in ("in_norm", "out_norm"):
+        out[key] = {**state[key], "mean": tensor(state[key]["mean"]), "m2": tensor(state[key]["m2"])}
+    out["inputs"], out["targets"] = tensor(state["inputs"]), tensor(state["targets"])
+    out["format"] = PREDICTOR_FORMAT
+    return out
+
+
+def _numpy_array_globals() -> list:
+    """What unpickling a numeric numpy array needs (format 1 files), under the names numpy 1
+    and 2 write: array reconstruction and dtypes, nothing that can run code."""
+    try:
+        from numpy._core import multiarray
+    except ImportError:  # numpy < 2
+        from numpy.core import multiarray
+    allowed = [
+        multiarray._reconstruct,
+        (multiarray._reconstruct, "numpy.core.multiarray._reconstruct"),
+        (multiarray._reconstruct, "numpy._core.multiarray._reconstruct"),
+        np.ndarray,
+        np.dtype,
+    ]
+    allowed += [type(np.dtype(t)) for t in (np.float64, np.float32, np.int64, np.bool_)]
+    return allowed
+
+
+def _load_failure(exc: Exception) -> str:
+    """One line on why ``torch.load(weights_only=True)`` refused or failed (torch's own text
+    suggests loading the file unsafely; this names what the file holds instead)."""
+    text = str(exc)
+    if "Weights only load failed" in text:
+        import re
+
+        found = re.search(r"(?:[Uu]nsupported global:? GLOBAL|unsupported GLOBAL) ([\w.]+)", text)
+        what = f" (it holds {found.group(1)})" if found else ""
+        return f"refused: it is not plain data{what}; hympc never runs code from a predictor file"
+    return first_line(exc)
+
+
 def read_predictor_file(path: str | Path) -> dict:
-    """The state dict that :meth:`MLPPredictor.save` wrote to ``path``; a missing file raises
+    """The state dict that :meth:`MLPPredictor.save` wrote to ``path``, read without running
+    any code it may contain (``torch.load(weights_only=True)``); a missing file raises
     ``FileNotFoundError``, anything else that is not one ``ValueError`` (one line, naming it)."""
     import torch
 
@@ -547,9 +608,12 @@ def read_predictor_file(path: str | Path) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"gate predictor checkpoint not found: {path}")
     try:
-        state = torch.load(str(path), weights_only=False, map_location="cpu")
-    except Exception as exc:  # truncated or corrupt file, not a torch file, ...
-        raise ValueError(f"{path} is not a readable gate predictor checkpoint ({first_line(exc)})") from None
+        with torch.serialization.safe_globals(_numpy_array_globals()):
+            state = torch.load(str(path), weights_only=True, map_location="cpu")
+    except Exception as exc:  # corrupt, not a torch file, or something that is not plain data
+        raise ValueError(
+            f"{path} is not a readable gate predictor checkpoint ({_load_failure(exc)})"
+        ) from None
     missing = [
         k
         for k in ("net", "optimizer", "in_norm", "out_norm", "dt")
@@ -557,6 +621,9 @@ def read_predictor_file(path: str | Path) -> dict:
     ]
     if missing:
         raise ValueError(f"{path} is not a hympc gate predictor checkpoint (missing {missing})")
+    version = state.get("format", 1)
+    if version not in (1, PREDICTOR_FORMAT):
+        raise ValueError(f"{path}: gate predictor file format {version!r}; this hympc reads 1 and 2")
     return state
 
 

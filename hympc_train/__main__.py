@@ -1,5 +1,5 @@
 """``python -m hympc_train``: the ``hympc-train`` command."""
 
-from hympc_train.cli import app
+from hympc_train.cli import main
 
-app(prog_name="hympc-train")
+main()

@@ -12,6 +12,10 @@ An *agent spec* is a string:
 
 The action is the env's: ``Box(-1, 1, (2,))``, affine in ``(lambda, t_p)``; the observation is
 the env's 20-vector (see :class:`hympc_env.envs.swinging_gate.SwingingGateEnv`).
+
+Both kinds are code: a callable runs when its module is imported, and an SB3 zip holds pickled
+Python objects that SB3 unpickles on loading. Load only agents you trust (gate predictors and
+policy checkpoints, in contrast, are read as plain data).
 """
 
 from __future__ import annotations
@@ -103,7 +107,10 @@ def load_sb3(path: str | Path) -> _SB3Agent:
 def load_entry_point(spec: str) -> Any:
     """Call ``module:callable`` (or ``file.py:callable``) and check it returns an agent."""
     if ":" not in spec:
-        raise AgentError(f"agent {spec!r}: expected model.zip, module:callable or file.py:callable")
+        raise AgentError(
+            f"agent {spec!r}: expected model.zip, module:callable or file.py:callable (all three run code: "
+            "give only agents you trust)"
+        )
     target, attr = spec.rsplit(":", 1)
     if target.endswith(".py"):
         file = Path(target)

@@ -552,3 +552,15 @@ def fly(
     raise typer.Exit(
         run_flight_check(episodes, seed, predictor, env_id, mpc_solver, lam, grid_step, min_success, video)
     )
+
+
+def main() -> None:
+    """The ``hympc-train`` entry point: :data:`app`, with a shipped artefact whose bytes are
+    not its manifest's (``hympc_env.pretrained.verify``) reported in one line, exit code 2."""
+    from hympc_env.pretrained import TamperedArtifactError
+
+    try:
+        app(prog_name="hympc-train")
+    except TamperedArtifactError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise SystemExit(2) from None

@@ -37,12 +37,41 @@ def _bare(env_id: str) -> str:
 
 
 def find(env_id: str, kind: str) -> Path | None:
-    """The shipped artefact ``kind`` of ``env_id`` (``module:Id`` accepted), or None."""
+    """The shipped artefact ``kind`` of ``env_id`` (``module:Id`` accepted), or None. Its
+    sha256 is checked against its manifest first (:func:`verify`)."""
     if kind not in KINDS:
         raise ValueError(f"unknown artefact kind {kind!r}; choose from {list(KINDS)}")
     env_id = _bare(env_id)
     path = PRETRAINED_DIR / SHARES.get(env_id, env_id) / KINDS[kind]
-    return path if path.is_file() else None
+    if not path.is_file():
+        return None
+    verify(path)
+    return path
+
+
+_VERIFIED: dict[tuple[str, int, int], str] = {}
+
+
+class TamperedArtifactError(ValueError):
+    """A shipped artefact whose bytes are not those its manifest names."""
+
+
+def verify(path: str | Path) -> None:
+    """Raise :class:`TamperedArtifactError` (one line, naming the file) unless ``path``'s
+    sha256 is the ``file_sha256`` of its manifest (checked once per file version)."""
+    path = Path(path)
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    want = manifest(path).get("file_sha256")
+    if want is None or _VERIFIED.get(key) == want:
+        return
+    got = hashlib.sha256(path.read_bytes()).hexdigest()
+    if got != want:
+        raise TamperedArtifactError(
+            f"{path}: sha256 {got[:16]}... is not its manifest's {want[:16]}...: the shipped file was "
+            "changed or damaged; reinstall hympc"
+        )
+    _VERIFIED[key] = want
 
 
 def require(env_id: str, kind: str) -> Path:
@@ -90,6 +119,7 @@ def matching_predictor(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> 
 
 __all__ = [
     "KINDS",
+    "TamperedArtifactError",
     "PRETRAINED_DIR",
     "available",
     "find",
@@ -97,4 +127,5 @@ __all__ = [
     "matching_predictor",
     "recipe_hash",
     "require",
+    "verify",
 ]

@@ -1,0 +1,137 @@
+"""Does a long run's memory stay flat? The resident set size (RSS) of this process while the
+native vector env (N = 64, mlp predictor: the shared predictor's replay memory, the episode
+histories, the solver's warm starts) makes ``--env-steps`` env steps with random actions, then
+while SB3's PPO trains ``--ppo-steps`` steps on it (rollout buffers, the optimiser, the
+Monitor logs).
+
+RSS is read from ``/proc/self/statm`` every ``--every`` env steps; the warm-up is the first
+``--warmup`` fraction of each phase (the replay memory fills to its 20,000 transitions, numba
+and torch load their code). Printed per phase: RSS after the warm-up, at the end, the largest,
+and the growth after the warm-up in percent; every sample goes to ``--out`` (CSV). ::
+
+    python benchmarks/soak.py                                  # 10^6 + 10^6 steps, about 1 hour
+    python benchmarks/soak.py --env-steps 64000 --ppo-steps 0  # a quick look
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+PAGE = os.sysconf("SC_PAGE_SIZE")
+
+
+def rss_mib() -> float:
+    """This process's resident set size (MiB)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * PAGE / 2**20
+
+
+def summary(name: str, samples: list[tuple[int, float]], warmup: float) -> dict:
+    steps = np.array([s for s, _ in samples])
+    rss = np.array([r for _, r in samples])
+    after = rss[steps >= warmup * steps[-1]]
+    base = after[0]
+    growth = 100.0 * (rss[-1] - base) / base
+    out = {
+        "phase": name,
+        "after_warmup_mib": base,
+        "end_mib": rss[-1],
+        "max_mib": rss.max(),
+        "growth_pct": growth,
+    }
+    print(
+        f"{name}: RSS {base:.0f} MiB after the warm-up, {rss[-1]:.0f} MiB at the end, "
+        f"largest {rss.max():.0f} MiB: growth {growth:+.1f} %",
+        flush=True,
+    )
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env-steps", type=int, default=1_000_000)
+    parser.add_argument("--ppo-steps", type=int, default=1_000_000)
+    parser.add_argument("--n-envs", type=int, default=64)
+    parser.add_argument("--every", type=int, default=6400, help="env steps between RSS samples")
+    parser.add_argument("--warmup", type=float, default=0.1, help="fraction of a phase before growth counts")
+    parser.add_argument("--out", default="runs/soak/rss.csv")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    import gymnasium as gym
+
+    import hympc_env  # noqa: F401
+
+    rows: list[dict] = []
+    results = []
+    start = time.perf_counter()
+    if args.env_steps:
+        envs = gym.make_vec("SwingingGate-v0", num_envs=args.n_envs, predictor_path="pretrained")
+        rng = np.random.default_rng(args.seed)
+        envs.reset(seed=args.seed)
+        samples = [(0, rss_mib())]
+        done = 0
+        while done < args.env_steps:
+            envs.step(rng.uniform(-1, 1, (args.n_envs, 2)).astype(np.float32))
+            done += args.n_envs
+            if done % args.every < args.n_envs:
+                samples.append((done, rss_mib()))
+                rows.append(
+                    {
+                        "phase": "env",
+                        "steps": done,
+                        "rss_mib": samples[-1][1],
+                        "wall_s": time.perf_counter() - start,
+                    }
+                )
+        envs.close()
+        results.append(summary("native vector env", samples, args.warmup))
+    if args.ppo_steps:
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        from hympc_env.sb3 import make_sb3_vec_env
+
+        class Sampler(BaseCallback):
+            def __init__(self) -> None:
+                super().__init__()
+                self.samples = [(0, rss_mib())]
+
+            def _on_step(self) -> bool:
+                if self.num_timesteps % args.every < args.n_envs:
+                    self.samples.append((self.num_timesteps, rss_mib()))
+                    rows.append(
+                        {
+                            "phase": "ppo",
+                            "steps": self.num_timesteps,
+                            "rss_mib": self.samples[-1][1],
+                            "wall_s": time.perf_counter() - start,
+                        }
+                    )
+                return True
+
+        venv = make_sb3_vec_env(
+            "SwingingGate-v0", n_envs=args.n_envs, seed=args.seed, predictor_path="pretrained"
+        )
+        sampler = Sampler()
+        PPO("MlpPolicy", venv, n_steps=128, seed=args.seed, verbose=0).learn(args.ppo_steps, callback=sampler)
+        venv.close()
+        results.append(summary("PPO on it", sampler.samples, args.warmup))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["phase", "steps", "rss_mib", "wall_s"])
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"{time.perf_counter() - start:.0f} s; samples in {out}")
+    if any(r["growth_pct"] > 10.0 for r in results):
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()
