@@ -7,8 +7,9 @@ refused NaN actions, and seeded, unseeded and optioned resets, and checks after 
 
 - spaces and dtypes: observations ``(N, 20)`` float32 inside the observation space, finite;
   rewards ``(N,)`` finite; terminated and truncated ``(N,)`` bool;
-- info masks: every key ``k`` has a bool mask ``_k`` of shape ``(N,)``, and the keys every
-  step has (``gate_index``, ``mpc_ok``, ...) are present for every env;
+- info masks: every key ``k`` has a bool mask ``_k`` of shape ``(N,)``; the keys of every call
+  (``gate_index``, ``time_s``, ...) are present for every env, the keys of a step (``mpc_ok``,
+  ``lambda``, ...) for every env that stepped (not for one that autoreset in that call);
 - ``NextStep`` autoreset: the step after an env's episode ended resets it (reward 0, neither
   terminated nor truncated, step counter 0);
 - a NaN action raises ``ValueError`` and changes nothing;
@@ -32,8 +33,11 @@ import numpy as np
 
 import hympc_env  # noqa: F401  (registers the ids)
 
-EVERY_STEP_KEYS = ("gate_index", "mpc_ok", "mpc_failures", "time_s", "gate_errors_m", "thrust_factor")
-"""Info keys every env has after every step (a reset env too)."""
+EVERY_CALL_KEYS = ("gate_index", "gates_passed", "mpc_failures", "time_s", "gate_errors_m", "thrust_factor")
+"""Info keys every env has after every reset and step (an env just reset too)."""
+
+STEP_KEYS = ("mpc_ok", "mpc_status", "mpc_iterations", "lambda", "t_p_s", "crash", "crossed_gate")
+"""Info keys every env that stepped (was not reset by autoreset in this call) has."""
 
 
 @dataclass
@@ -78,7 +82,7 @@ class VectorChecker:
         elif not space.contains(obs):
             self._fail("observation outside the observation space")
 
-    def _check_info(self, info: dict[str, Any]) -> None:
+    def _check_masks(self, info: dict[str, Any]) -> None:
         n = self.num_envs
         for key, value in info.items():
             if key.startswith("_"):
@@ -87,10 +91,19 @@ class VectorChecker:
             if mask is None or np.asarray(mask).shape != (n,) or np.asarray(mask).dtype != bool:
                 self._fail(f"info key {key!r} without a bool mask of shape ({n},)")
             elif isinstance(value, dict):
-                self._check_info(value)
-        for key in EVERY_STEP_KEYS:
+                self._check_masks(value)
+
+    def _check_info(self, info: dict[str, Any], stepped: np.ndarray | None = None) -> None:
+        self._check_masks(info)
+        for key in EVERY_CALL_KEYS:
             if key not in info or not np.all(info[f"_{key}"]):
                 self._fail(f"info key {key!r} missing for some env")
+        if stepped is not None and np.any(stepped):
+            for key in STEP_KEYS:
+                if key not in info or not np.all(np.asarray(info[f"_{key}"])[stepped]):
+                    self._fail(f"info key {key!r} missing for an env that stepped")
+                elif np.any(np.asarray(info[f"_{key}"])[~stepped]):
+                    self._fail(f"info key {key!r} set for an env that was reset (NextStep)")
 
     # --- calls ------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
@@ -114,8 +127,8 @@ class VectorChecker:
         for name, flags in (("terminated", terminated), ("truncated", truncated)):
             if flags.shape != (self.num_envs,) or flags.dtype != bool:
                 self._fail(f"{name} shape/dtype {flags.shape} {flags.dtype}")
-        self._check_info(info)
         was = self.ended
+        self._check_info(info, stepped=~was)
         if np.any(rewards[was] != 0.0) or np.any(terminated[was] | truncated[was]):
             self._fail(f"NextStep autoreset: env(s) {np.flatnonzero(was).tolist()} were not reset cleanly")
         if np.any(np.asarray(info["time_s"])[was] != 0.0):

@@ -56,7 +56,7 @@ def test_every_artefact_has_a_manifest_that_matches_it(path):
 
 def test_make_with_the_pretrained_predictor_loads_the_shipped_file():
     env = gym.make("SwingingGateAgile-v0", predictor_path="pretrained")
-    shipped = torch.load(pretrained.find("SwingingGateAgile-v0", "gate_predictor"), weights_only=False)
+    shipped = torch.load(pretrained.find("SwingingGateAgile-v0", "gate_predictor"), weights_only=True)
     net = env.unwrapped.predictors[0].net.state_dict()
     assert all(torch.equal(net[k], shipped["net"][k]) for k in net)
     env.close()
@@ -64,7 +64,7 @@ def test_make_with_the_pretrained_predictor_loads_the_shipped_file():
 
 def test_three_gates_load_level_0s_predictor_for_each_gate():
     env = gym.make("SwingingGates-v0", predictor_path="pretrained").unwrapped
-    shipped = torch.load(pretrained.find("SwingingGate-v0", "gate_predictor"), weights_only=False)
+    shipped = torch.load(pretrained.find("SwingingGate-v0", "gate_predictor"), weights_only=True)
     for predictor in env.predictors:
         first = next(iter(shipped["net"]))
         assert torch.equal(predictor.net.state_dict()[first], shipped["net"][first])

@@ -85,7 +85,11 @@ def test_every_torch_load_in_the_project_is_weights_only():
         *ROOT.glob("hympc_env/**/*.py"),
         *ROOT.glob("hympc_train/**/*.py"),
         *ROOT.glob("scripts/*.py"),
+        *ROOT.glob("tests/**/*.py"),
+        *ROOT.glob("benchmarks/*.py"),
     ]:
+        if path.resolve() == Path(__file__).resolve():
+            continue  # this test names the call it looks for
         for n, line in enumerate(path.read_text().splitlines(), 1):
             if "torch.load(" in line:
                 assert "weights_only=True" in line, f"{path}:{n}: {line.strip()}"
@@ -122,7 +126,9 @@ def test_the_cli_reports_a_tampered_artefact_in_one_line(tmp_path):
     copy = tmp_path / "pretrained"
     shutil.copytree(pretrained.PRETRAINED_DIR, copy)
     target = copy / "SwingingGate-v0" / "policy.pt"
-    target.write_bytes(target.read_bytes()[:-1] + b"\x00")
+    data = bytearray(target.read_bytes())
+    data[len(data) // 2] ^= 0xFF  # one byte inside the archive flipped
+    target.write_bytes(bytes(data))
     code = (
         "import sys; from hympc_env import pretrained; from pathlib import Path; "
         f"pretrained.PRETRAINED_DIR = Path({str(copy)!r}); "
