@@ -7,7 +7,9 @@ Monitor logs).
 RSS is read from ``/proc/self/statm`` every ``--every`` env steps; the warm-up is the first
 ``--warmup`` fraction of each phase (the replay memory fills to its 20,000 transitions, numba
 and torch load their code). Printed per phase: RSS after the warm-up, at the end, the largest,
-and the growth after the warm-up in percent; every sample goes to ``--out`` (CSV). ::
+and the growth after the warm-up in percent; every sample is appended to ``--out`` (CSV) as
+it is taken, so a killed soak keeps what it measured (it does not resume: the process's own
+memory is what it measures, so a rerun starts over). ::
 
     python benchmarks/soak.py                                  # 10^6 + 10^6 steps, about 1 hour
     python benchmarks/soak.py --env-steps 64000 --ppo-steps 0  # a quick look
@@ -67,7 +69,23 @@ def main() -> None:
 
     import hympc_env  # noqa: F401
 
-    rows: list[dict] = []
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = out.open("w", newline="")
+    writer = csv.DictWriter(log, fieldnames=["phase", "steps", "rss_mib", "wall_s"])
+    writer.writeheader()
+
+    def record(phase: str, steps: int, rss: float) -> None:
+        writer.writerow(
+            {
+                "phase": phase,
+                "steps": steps,
+                "rss_mib": round(rss, 2),
+                "wall_s": round(time.perf_counter() - start, 1),
+            }
+        )
+        log.flush()
+
     results = []
     start = time.perf_counter()
     if args.env_steps:
@@ -81,14 +99,7 @@ def main() -> None:
             done += args.n_envs
             if done % args.every < args.n_envs:
                 samples.append((done, rss_mib()))
-                rows.append(
-                    {
-                        "phase": "env",
-                        "steps": done,
-                        "rss_mib": samples[-1][1],
-                        "wall_s": time.perf_counter() - start,
-                    }
-                )
+                record("env", done, samples[-1][1])
         envs.close()
         results.append(summary("native vector env", samples, args.warmup))
     if args.ppo_steps:
@@ -105,14 +116,7 @@ def main() -> None:
             def _on_step(self) -> bool:
                 if self.num_timesteps % args.every < args.n_envs:
                     self.samples.append((self.num_timesteps, rss_mib()))
-                    rows.append(
-                        {
-                            "phase": "ppo",
-                            "steps": self.num_timesteps,
-                            "rss_mib": self.samples[-1][1],
-                            "wall_s": time.perf_counter() - start,
-                        }
-                    )
+                    record("ppo", self.num_timesteps, self.samples[-1][1])
                 return True
 
         venv = make_sb3_vec_env(
@@ -122,12 +126,7 @@ def main() -> None:
         PPO("MlpPolicy", venv, n_steps=128, seed=args.seed, verbose=0).learn(args.ppo_steps, callback=sampler)
         venv.close()
         results.append(summary("PPO on it", sampler.samples, args.warmup))
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=["phase", "steps", "rss_mib", "wall_s"])
-        writer.writeheader()
-        writer.writerows(rows)
+    log.close()
     print(f"{time.perf_counter() - start:.0f} s; samples in {out}")
     if any(r["growth_pct"] > 10.0 for r in results):
         raise SystemExit(1)

@@ -232,7 +232,7 @@ def main() -> None:
     args = parser.parse_args()
     ids = args.ids.split(",") if args.ids else all_ids()
     configs = [(env_id, predictor) for env_id in ids for predictor in ("oracle", "mlp")]
-    per_config = max(1, args.steps // (len(configs) * args.num_envs))
+    per_config = max(1, -(-args.steps // (len(configs) * args.num_envs)))  # at least --steps in all
     rng = np.random.default_rng(args.seed)
     problems: list[Problem] = []
     start = time.perf_counter()
