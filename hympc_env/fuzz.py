@@ -33,7 +33,15 @@ import numpy as np
 
 import hympc_env  # noqa: F401  (registers the ids)
 
-EVERY_CALL_KEYS = ("gate_index", "gates_passed", "mpc_failures", "time_s", "gate_errors_m", "thrust_factor")
+EVERY_CALL_KEYS = (
+    "gate_index",
+    "gates_passed",
+    "is_success",
+    "mpc_failures",
+    "time_s",
+    "gate_errors_m",
+    "thrust_factor",
+)
 """Info keys every env has after every reset and step (an env just reset too)."""
 
 STEP_KEYS = ("mpc_ok", "mpc_status", "mpc_iterations", "lambda", "t_p_s", "crash", "crossed_gate")
@@ -217,10 +225,10 @@ def fuzz(checker: VectorChecker, steps: int, rng: np.random.Generator, replay_ev
 
 
 def all_ids() -> list[str]:
-    """Every registered id of the package: level 0 (one and three gates) and the levels."""
-    from hympc_env.levels import LEVELS
+    """The current id of every level: level 0 (one and three gates) and the levels 1-4."""
+    from hympc_env.registration import CURRENT_IDS
 
-    return ["SwingingGate-v0", "SwingingGates-v0", *(level.env_id for level in LEVELS[1:])]
+    return list(CURRENT_IDS)
 
 
 def main() -> None:
@@ -240,7 +248,7 @@ def main() -> None:
     for env_id, predictor in configs:
         kwargs = {"predictor": predictor}
         if predictor == "mlp":
-            kwargs.update(predictor_hidden=32, predictor_replay=4)
+            kwargs.update(predictor_hidden=32, predictor_replay=4, predictor_path=None)
         checker = VectorChecker(env_id, args.num_envs, kwargs)
         t0 = time.perf_counter()
         fuzz(checker, per_config, rng)

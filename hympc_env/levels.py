@@ -1,6 +1,6 @@
 """Levels (SPEC section 10): presets of the world's stressors, one registered id each.
 
-Level 0 is the paper's task (``SwingingGate-v0``, ``SwingingGates-v0``), unchanged. Each
+Level 0 is the paper's task (``SwingingGate-v1``, ``SwingingGates-v1``), unchanged. Each
 level above it changes only the world and what the controller is not told; the MPC, its
 solver and the baselines are the same everywhere. ``gym.make(level_id, **kwargs)`` starts
 from the preset and applies ``kwargs`` on top (any :class:`~hympc_env.EnvConfig` field).
@@ -31,6 +31,12 @@ class Level:
     """``EnvConfig`` fields that differ from the defaults (level 0)."""
     max_episode_steps: int = 250
     """Time limit of the registered id (steps of ``dt_s``)."""
+    task_kwargs: dict[str, Any] = field(default_factory=dict)
+    """What the registered id adds to the world to make it the protocol's task: the shipped
+    watched predictor (``predictor_path="pretrained"``) where the protocol watches the gate
+    before flying (:mod:`hympc_env.registration`)."""
+    previous_ids: tuple[str, ...] = ()
+    """Older versions of the id, still registered (:mod:`hympc_env.registration`)."""
 
     def config(self, **overrides: Any) -> EnvConfig:
         """The level's :class:`EnvConfig`, with ``overrides`` applied on top."""
@@ -67,12 +73,20 @@ _COURSE = {
 }
 
 LEVELS: tuple[Level, ...] = (
-    Level(0, "SwingingGate-v0", "the paper's task: one planar pendulum gate, pre-trained predictor"),
+    Level(
+        0,
+        "SwingingGate-v1",
+        "the paper's task: one planar pendulum gate, pre-trained predictor",
+        task_kwargs={"predictor_path": "pretrained"},
+        previous_ids=("SwingingGate-v0",),
+    ),
     Level(
         1,
-        "SwingingGateAgile-v0",
+        "SwingingGateAgile-v1",
         "gates too fast to follow (a spring pendulum at 1.4 Hz, a driven slide) and short starts",
         dict(_FAST_GATES),
+        task_kwargs={"predictor_path": "pretrained"},
+        previous_ids=("SwingingGateAgile-v0",),
     ),
     Level(
         2,
@@ -100,12 +114,13 @@ LEVELS: tuple[Level, ...] = (
 )
 """Every level, by number."""
 
-LEVEL_IDS = {level.env_id: level for level in LEVELS}
+LEVEL_IDS = {env_id: level for level in LEVELS for env_id in (level.env_id, *level.previous_ids)}
+"""Every id of a level, its previous versions included, -> the level."""
 
 
 def get_level(name: str | int) -> Level:
     """The level with this number or id (``3``, ``"3"``, ``"SwingingGateWindy-v0"``, or with
-    the ``hympc_env:`` prefix)."""
+    the ``hympc_env:`` prefix; a previous version's id names its level too)."""
     key = str(name).removeprefix("hympc_env:")
     if key.isdigit() and int(key) < len(LEVELS):
         return LEVELS[int(key)]

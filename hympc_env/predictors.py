@@ -19,7 +19,7 @@ the others see the poses the controller sees (with the level's sensing noise).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -261,7 +261,6 @@ class MLPPredictor:
         if rollout not in ("exact", "float32"):
             raise ValueError(f"rollout must be 'exact' or 'float32', got {rollout!r}")
         self.rollout = rollout
-        self._torch = torch
         self.dt = dt
         self.updates_per_step = updates_per_step
         self.replay = replay
@@ -337,6 +336,14 @@ class MLPPredictor:
     # --- learning ---------------------------------------------------------------------------------
     def _learn(self, inputs: np.ndarray, target: np.ndarray) -> None:
         self.learn_batch(inputs[None], target[None])
+
+    @property
+    def _torch(self) -> Any:
+        """The torch module (imported on first use of the mlp; not an attribute, so that the
+        predictor pickles and deep-copies)."""
+        import torch
+
+        return torch
 
     def learn_batch(self, inputs: np.ndarray, targets: np.ndarray) -> None:
         """Learn Q new transitions at once (inputs (Q, 20), targets (Q, 10), in order): each

@@ -90,11 +90,10 @@ class SB3VecEnv(VecEnv):
     def close(self) -> None:
         self.venv.close()
 
-    def render(self, mode: str | None = None) -> np.ndarray | None:
-        return self.venv.render()
-
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [self.venv.render()] + [None] * (self.num_envs - 1)
+        """One frame per env (SB3's ``render()`` tiles them)."""
+        frames = self.venv.render()
+        return list(frames) if frames is not None else [None] * self.num_envs
 
     def _envs(self, indices) -> list[gym.Env]:
         return [self.venv.envs[i] for i in self._get_indices(indices)]

@@ -145,6 +145,14 @@ def _protocol_eval_callback(cfg: TrainConfig, run_dir: Path, algo: str, gate_pre
     return _Callback()
 
 
+def training_env_kwargs(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None = None) -> dict[str, Any]:
+    """The keywords ``bench`` makes its training envs with (``gym.make_vec(env_id_for(cfg),
+    **kwargs)``): the run's env config and its gate predictor (``"pretrained"`` when the run
+    is the registered task: then the envs are ``gym.make(id)``'s)."""
+    predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor) if cfg.env.predictor == "mlp" else None
+    return {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path, "mpc_threads": 1}
+
+
 def train_agent(
     cfg: TrainConfig,
     run_dir: Path,
@@ -168,8 +176,8 @@ def train_agent(
     if timesteps < 1 or n_envs < 1:
         raise ValueError(f"--timesteps and --n-envs must be positive, got {timesteps} and {n_envs}")
     torch.set_num_threads(b.torch_threads)
-    predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor) if cfg.env.predictor == "mlp" else None
-    env_kwargs = {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path, "mpc_threads": 1}
+    env_kwargs = training_env_kwargs(cfg, run_dir, gate_predictor)
+    predictor_path = env_kwargs["predictor_path"]
     monitor_dir = run_dir / "monitor"
     start = time.perf_counter()
     if b.vec_env == "native":

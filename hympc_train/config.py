@@ -225,7 +225,7 @@ class ExperimentConfig(_Checked):
     video_fps: int = 25
     """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
     levels: tuple[str | int, ...] = (
-        "SwingingGateAgile-v0",
+        "SwingingGateAgile-v1",
         "SwingingGateUnknown-v0",
         "SwingingGateCourse-v0",
         "SwingingGateWindy-v0",
@@ -518,7 +518,7 @@ def _level_aliases() -> dict[str, str]:
     from hympc_env.levels import LEVELS
 
     return {
-        lv.env_id.removeprefix("SwingingGate").removesuffix("-v0").lower(): f"levels/level{lv.number}"
+        lv.env_id.removeprefix("SwingingGate").rsplit("-v", 1)[0].lower(): f"levels/level{lv.number}"
         for lv in LEVELS[1:]
     }
 

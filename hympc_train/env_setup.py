@@ -7,7 +7,6 @@ imports another command's module for it.
 from __future__ import annotations
 
 import dataclasses
-import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -28,7 +27,7 @@ def env_id_for(cfg: TrainConfig, n_gates: int | None = None) -> str:
 
         return f"hympc_env:{get_level(cfg.level).env_id}"
     n_gates = cfg.env.n_gates if n_gates is None else n_gates
-    return "hympc_env:SwingingGates-v0" if n_gates > 1 else "hympc_env:SwingingGate-v0"
+    return "hympc_env:SwingingGates-v1" if n_gates > 1 else "hympc_env:SwingingGate-v1"
 
 
 def registered_spec(env_id: str) -> gym.envs.registration.EnvSpec:
@@ -43,30 +42,30 @@ def registered_spec(env_id: str) -> gym.envs.registration.EnvSpec:
 
 
 def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | None = None) -> str | None:
-    """Pre-train the mlp gate predictor by watching the gate (once per run folder), or copy
-    the shipped one (:mod:`hympc_env.pretrained`) when it is exactly what watching would train
-    here (same id, env config, watch time and seed): the same file, without the wait.
+    """The mlp gate predictor a run flies: ``"pretrained"`` (the id's shipped one, as
+    ``gym.make(id)`` loads it) when the run is the registered task (same world, watch time and
+    seed as the shipped predictor: :func:`hympc_env.pretrained.is_registered_task`), else one
+    trained by watching the gate in ``run_dir`` (once per run folder).
 
-    Returns the checkpoint path every episode loads, or None for other predictors and for a
-    cold predictor (which starts every episode untrained).
+    Returns what every episode passes as ``predictor_path``, or None for other predictors and
+    for a cold predictor (which starts every episode untrained).
     """
     env_kwargs = {**dataclasses.asdict(cfg.env), **(overrides or {})}
     if env_kwargs.get("predictor") != "mlp" or env_kwargs.get("cold_predictor"):
         return None
+    from hympc_env.pretrained import is_registered_task
+
+    watched = dataclasses.replace(cfg.env, **(overrides or {}))
+    env_id = env_id_for(cfg, watched.n_gates)
+    if is_registered_task(env_id, watched, cfg.search.predictor_pretrain_s, cfg.seed):
+        print(f"gate predictor: the shipped one of {env_id.split(':')[-1]}, as gym.make loads it")
+        return "pretrained"
     path = run_dir / PREDICTOR_FILE
     if not Path(predictor_file(path, 0, cfg.env.n_gates)).exists():
-        from hympc_env.pretrained import matching_predictor
-
-        watched = dataclasses.replace(cfg.env, **(overrides or {}))
-        shipped = matching_predictor(env_id_for(cfg), watched, cfg.search.predictor_pretrain_s, cfg.seed)
-        if shipped is not None:
-            shutil.copyfile(shipped, path)
-            print(f"gate predictor: the shipped one ({shipped}), what watching the gate would train here")
-        else:
-            env = gym.make(env_id_for(cfg), **{**env_kwargs, "predictor_path": None})
-            env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
-            env.unwrapped.save_predictor(str(path))
-            env.close()
+        env = gym.make(env_id, **{**env_kwargs, "predictor_path": None})
+        env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
+        env.unwrapped.save_predictor(str(path))
+        env.close()
     return str(path)
 
 

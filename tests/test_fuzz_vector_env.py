@@ -70,7 +70,10 @@ def _machine(env_id: str, kwargs: dict):
 
 
 CASES = [(env_id, {"predictor": "oracle"}) for env_id in all_ids()] + [
-    ("SwingingGateAgile-v0", {"predictor": "mlp", "predictor_hidden": 16, "predictor_replay": 2})
+    (
+        "SwingingGateAgile-v1",
+        {"predictor": "mlp", "predictor_hidden": 16, "predictor_replay": 2, "predictor_path": None},
+    )
 ]
 
 

@@ -16,7 +16,7 @@ from hympc_env import LEVELS, ConfigError, get_level
 from hympc_env.disturbances import OrnsteinUhlenbeck, Wind, uniform_in_disc
 
 LEVEL_IDS = [lv.env_id for lv in LEVELS[1:]]
-SMALL = {"predictor_hidden": 16, "predictor_replay": 2, "mpc_threads": 1}
+SMALL = {"predictor_hidden": 16, "predictor_replay": 2, "mpc_threads": 1, "predictor_path": None}
 
 
 # --- wind ----------------------------------------------------------------------------------------
@@ -284,11 +284,15 @@ def test_gate_options_of_reset_need_a_pendulum():
 
 def test_levels_are_registered_with_their_presets():
     assert [lv.number for lv in LEVELS] == list(range(len(LEVELS)))
-    assert LEVELS[0].env_id == "SwingingGate-v0" and LEVELS[0].env_kwargs == {}
+    assert LEVELS[0].env_id == "SwingingGate-v1" and LEVELS[0].env_kwargs == {}
     for level in LEVELS[1:]:
         env = gym.make(level.env_id)
         assert env.spec.max_episode_steps == level.max_episode_steps
-        assert env.unwrapped.cfg == level.config()
+        shipped = level.task_kwargs.get("predictor_path") == "pretrained"
+        assert env.unwrapped.cfg.replace(predictor_path=None) == level.config()
+        assert (env.unwrapped.cfg.predictor_path is not None) == shipped
+        for old in level.previous_ids:  # the old version: the world without the shipped predictor
+            assert gym.make(old).unwrapped.cfg == level.config() and get_level(old) is level
         assert get_level(level.number) is level and get_level(f"hympc_env:{level.env_id}") is level
         assert gym.make(level.env_id, **SMALL).unwrapped.cfg.predictor_hidden == 16  # kwargs on top
     with pytest.raises(ValueError, match="unknown level"):

@@ -253,7 +253,7 @@ def test_without_an_artefacts_file_the_shipped_ones_fly():
 
     shipped = load_artifacts(None)
     assert sorted(shipped) == [
-        "SwingingGateAgile-v0",
+        "SwingingGateAgile-v1",
         "SwingingGateCourse-v0",
         "SwingingGateUnknown-v0",
         "SwingingGateWindy-v0",

@@ -198,12 +198,14 @@ def test_bad_actions_and_arguments_raise_clear_errors():
         gym.make_vec("SwingingGate-v0", num_envs=2, thrust_factr=0.8)
 
 
-def test_render_draws_env_0():
+def test_render_draws_every_env():
     envs = gym.make_vec("SwingingGate-v0", num_envs=2, predictor="oracle", render_mode="rgb_array")
     envs.reset(seed=0)
     envs.step(np.zeros((2, 2), np.float32))
-    frame = envs.render()
-    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    frames = envs.render()
+    assert len(frames) == 2
+    for frame in frames:
+        assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
     envs.close()
 
 

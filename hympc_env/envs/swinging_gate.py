@@ -160,6 +160,9 @@ class SwingingGateEnv(gym.Env):
     Every step: ``crossed_gate`` (index of the gate crossed during this step, -1 if none),
     ``gate_index`` (next gate), ``gates_passed``, ``gate_errors_m`` and ``gate_times_s``
     (per gate; ``inf`` until crossed, so ``error < success_radius_m`` is the success test),
+    ``is_success`` (every gate crossed within ``success_radius_m``: False until the step that
+    ends a successful episode, so it is the episode's success on its last step, where SB3's
+    ``EvalCallback`` and rl-zoo3 read it; also in the reset info, False),
     ``mpc_ok``, ``mpc_status``, ``mpc_solve_time_s`` (a :class:`~hympc_env.timing.WallTime`:
     wall times compare equal to each other so that determinism checks ignore them),
     ``mpc_iterations``, ``mpc_failures`` (this episode), ``lambda`` and ``t_p_s`` applied
@@ -258,9 +261,11 @@ class SwingingGateEnv(gym.Env):
         self.render_mode = render_mode
         self.cfg = make_config(config, **kwargs)
         self._shared_predictor_file = False
+        if self.cfg.predictor_path == "pretrained" and self.cfg.predictor != "mlp":
+            self.cfg = self.cfg.replace(predictor_path=None)  # only the mlp loads a predictor file
         if self.cfg.predictor_path == "pretrained":
             self.cfg = self.cfg.replace(predictor_path=_pretrained_predictor(env_id))
-            self._shared_predictor_file = pretrained.SHARES.get(env_id or "") is not None
+            self._shared_predictor_file = True  # a shipped predictor is one file, for every gate
         cfg = self.cfg
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
@@ -319,7 +324,22 @@ class SwingingGateEnv(gym.Env):
         predictor = MLPPredictor.from_config(cfg, index)
         if cfg.predictor_path is not None:
             n_files = 1 if self._shared_predictor_file else cfg.n_gates
-            predictor.load(predictor_file(cfg.predictor_path, index, n_files))
+            file = predictor_file(cfg.predictor_path, index, n_files)
+            try:
+                predictor.load(file)
+            except RuntimeError as exc:  # torch: the saved network's shapes are not this config's
+                hint = (
+                    " (the id loads its shipped predictor by default: pass predictor_path=None for "
+                    "an untrained one with other predictor settings)"
+                    if self._shared_predictor_file
+                    else ""
+                )
+                first = str(exc).splitlines()[0]
+                raise ConfigError(
+                    f"environment argument 'predictor_path': {file} does not fit this env's mlp "
+                    f"(predictor_hidden={cfg.predictor_hidden}): {first}{hint}",
+                    key="predictor_path",
+                ) from None
         return predictor
 
     @in_step_threads
@@ -908,6 +928,7 @@ class SwingingGateEnv(gym.Env):
             "time_s": self.time_s,
             "gate_index": self.gate_index,
             "gates_passed": int(self.gate_success.sum()),
+            "is_success": bool(self.gate_success.all()),
             "gate_errors_m": self.gate_errors_m.copy(),
             "gate_times_s": self.gate_times_s.copy(),
             "mpc_failures": self.mpc_failures,

@@ -55,7 +55,13 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
     **Spaces, info, rendering.** The single env's spaces batched: actions (N, 2) in [-1, 1],
     observations (N, 20) float32. Infos are the single env's keys as arrays with Gymnasium's
     ``_key`` masks (a key present for some envs only, e.g. ``traversal_error_m``, is masked).
-    ``render()`` draws env 0. A NaN or infinite action raises ``ValueError`` naming the env.
+    ``render()`` returns one frame per env; ``call``, ``get_attr`` and ``set_attr`` reach the
+    single envs as in Gymnasium's ``SyncVectorEnv``. A NaN or infinite action raises
+    ``ValueError`` naming the env.
+
+    **Copies.** The env pickles and deep-copies with every predictor (the shared mlp's
+    weights, optimiser, normalisers and replay memory travel); the copy continues exactly as
+    the original would.
 
     Every :class:`~hympc_env.EnvConfig` field is a keyword argument, as for ``gym.make``.
     """
@@ -108,6 +114,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         for i in range(1, self.num_envs):
             self.envs.append(
                 self.env_class(
+                    render_mode=render_mode,
                     config=cfg,
                     env_id=env_id,
                     mpc=self.mpc,
@@ -253,9 +260,40 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
             self._autoreset[i] = result[2] or result[3]
         return out
 
-    def render(self) -> np.ndarray | None:
-        """An RGB frame of env 0 (``render_mode="rgb_array"``)."""
-        return self.envs[0].render()
+    def render(self) -> tuple[np.ndarray | None, ...] | None:
+        """One RGB frame per env (``render_mode="rgb_array"``), as Gymnasium's own vector envs
+        return them (``gymnasium.wrappers.vector.RecordVideo`` tiles them); None without a
+        render mode."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
+            return None
+        return tuple(env.render() for env in self.envs)
+
+    # --- attributes of the single envs (Gymnasium's SyncVectorEnv interface) -----------------------
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call method ``name`` of every single env with the same arguments (or read attribute
+        ``name`` if it is not callable); one result per env."""
+        results = []
+        for env in self.envs:
+            value = env.get_wrapper_attr(name)
+            results.append(value(*args, **kwargs) if callable(value) else value)
+        return tuple(results)
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Attribute ``name`` of every single env."""
+        return tuple(env.get_wrapper_attr(name) for env in self.envs)
+
+    def set_attr(self, name: str, values: list[Any] | tuple[Any, ...] | Any) -> None:
+        """Set attribute ``name`` of every single env: ``values`` one per env (a list or tuple
+        of ``num_envs``), or one value for all."""
+        if not isinstance(values, list | tuple):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(
+                f"set_attr({name!r}) needs {self.num_envs} values (one per env), got {len(values)}"
+            )
+        for env, value in zip(self.envs, values, strict=True):
+            env.set_wrapper_attr(name, value)
 
     def close(self, **kwargs: Any) -> None:
         for env in getattr(self, "envs", []):

@@ -10,9 +10,12 @@
 
 Next to each file, ``<file>.json`` is its manifest: the level, the commit and the command
 that made it, the hash of the recipe (:func:`recipe_hash`) and its evaluation figures.
-``gym.make(id, predictor_path="pretrained")`` loads the shipped predictor of ``id``; the
-multi-gate ``SwingingGates-v0`` loads level 0's single-gate predictor for each of its gates
-(the same pendulum).
+``gym.make(id, predictor_path="pretrained")`` loads the shipped predictor of ``id`` (what
+``gym.make(id)`` does by default for the current ids of level 0 and level 1,
+:mod:`hympc_env.registration`); the multi-gate ``SwingingGates-v1`` loads level 0's
+single-gate predictor for each of its gates (the same pendulum). The artefacts are filed under
+the id of the runs that made them (``SwingingGate-v0``, ``SwingingGateAgile-v0``); the
+current versions of those ids use them (:data:`SHARES`: the same task).
 """
 
 from __future__ import annotations
@@ -26,8 +29,15 @@ from typing import Any
 PRETRAINED_DIR = Path(__file__).resolve().parent
 KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "ppo.zip"}
 """Artefact kind -> file name."""
-SHARES = {"SwingingGates-v0": "SwingingGate-v0"}
-"""Ids that use another id's artefacts (the paper flies the single-gate ones through three gates)."""
+SHARES = {
+    "SwingingGate-v1": "SwingingGate-v0",
+    "SwingingGateAgile-v1": "SwingingGateAgile-v0",
+    "SwingingGates-v0": "SwingingGate-v0",
+    "SwingingGates-v1": "SwingingGate-v0",
+}
+"""Ids that use another id's artefacts: a new version of the same task (the v1 ids only load
+the shipped predictor by default), or three gates flying level 0's single-gate networks and
+predictor (the paper flies the single-gate ones through three gates)."""
 _NOT_HASHED = ("predictor_path", "mpc_threads", "step_threads", "predictor_rollout")
 """Env fields that do not change what watching the gate trains (it learns, it does not roll out)."""
 
@@ -99,18 +109,44 @@ def manifest(path: str | Path) -> dict[str, Any]:
 def recipe_hash(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> str:
     """What determines a watched gate predictor: the id, the env config (but the fields of
     ``_NOT_HASHED``), the seconds watched and the seed (16 hex digits)."""
-    fields = {k: v for k, v in dataclasses.asdict(env_cfg).items() if k not in _NOT_HASHED}
+    env_id = SHARES.get(_bare(env_id), _bare(env_id))  # a new version of the id: the same recipe
     text = json.dumps(
-        {"env_id": _bare(env_id), "env": fields, "watch_s": watch_s, "seed": seed}, sort_keys=True
+        {"env_id": env_id, "env": _task_fields(env_cfg), "watch_s": watch_s, "seed": seed}, sort_keys=True
     )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _task_fields(env_cfg: Any) -> dict[str, Any]:
+    return {k: v for k, v in dataclasses.asdict(env_cfg).items() if k not in _NOT_HASHED}
+
+
+def is_registered_task(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> bool:
+    """Whether a run of ``env_cfg`` whose mlp predictor watches the gate for ``watch_s``
+    seconds with ``seed`` first is the task ``gym.make(env_id)`` builds: the id loads its
+    shipped predictor by default, that predictor was watched for ``watch_s`` seconds with
+    ``seed``, and ``env_cfg`` is the id's world (every field but those of ``_NOT_HASHED``)."""
+    from hympc_env.registration import registered_config
+
+    try:
+        task = registered_config(env_id)
+    except ValueError:
+        return False
+    if task.predictor_path != "pretrained":
+        return False
+    path = find(env_id, "gate_predictor")
+    if path is None:
+        return False
+    m = manifest(path)
+    if m.get("watch_s") != watch_s or m.get("seed") != seed:
+        return False
+    return _task_fields(env_cfg) == _task_fields(task)
 
 
 def matching_predictor(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> Path | None:
     """The shipped gate predictor of ``env_id`` if it is exactly what watching the gate for
     ``watch_s`` seconds with ``seed`` in ``env_cfg``'s world would train; else None."""
-    if _bare(env_id) in SHARES:
-        return None  # several gates: one predictor file per gate
+    if env_cfg.n_gates > 1:
+        return None  # several gates: one predictor file per gate; the shipped ones are single
     path = find(env_id, "gate_predictor")
     if path is None:
         return None
@@ -123,6 +159,7 @@ __all__ = [
     "PRETRAINED_DIR",
     "available",
     "find",
+    "is_registered_task",
     "manifest",
     "matching_predictor",
     "recipe_hash",

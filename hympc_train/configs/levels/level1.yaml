@@ -1,10 +1,10 @@
-# Level 1, SwingingGateAgile-v0:
+# Level 1, SwingingGateAgile-v1:
 # gates too fast to follow (a spring pendulum at 1.4 Hz, a driven slide) and short starts.
 # `level` starts the env from the registered preset (hympc_env/levels.py); the env section
 # repeats it for reading (tests/test_levels_experiment.py checks that both agree).
 # Budgets and networks are the paper's (configs/paper.yaml); runs are named after the level.
 seed: 0
-level: SwingingGateAgile-v0
+level: SwingingGateAgile-v1
 env:
   gate_models: [spring, sliding]
   gate_theta_min_rad: 0.6

@@ -1,0 +1,100 @@
+"""The registered ids, their versions, and the task each one is.
+
+**The id is the task.** ``gym.make(id)`` with no keyword is exactly the env that
+``hympc-train eval``, ``bench`` and the levels leaderboard score on. Where the protocol flies
+the mlp gate predictor after watching the gate (level 0 and level 1), the current version of
+the id loads the shipped, watched predictor by default (``predictor_path="pretrained"``);
+``predictor_path=None`` gives the untrained one. Levels 2-4 start every episode with an
+untrained predictor (``cold_predictor``): their ids were the task already.
+
+Version history (Gymnasium's rule: a change of an id's behaviour is a new version; the old
+version stays registered and reproducible):
+
+- ``SwingingGate-v1``, ``SwingingGates-v1``, ``SwingingGateAgile-v1`` (issue 22): the shipped
+  watched gate predictor by default; ``SwingingGates-v1`` loads level 0's for each of its
+  three gates (the same pendulum). Otherwise the same world as v0.
+- ``SwingingGate-v0``, ``SwingingGates-v0``, ``SwingingGateAgile-v0``: an mlp predictor with 0
+  updates by default (what ``gym.make`` gave before; level 0's recorded episodes,
+  ``tests/reference/``, replay with it). The shipped artefacts were trained and scored on the
+  v1 task (their runs loaded the same watched predictor) and are filed under the v0 names.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gymnasium.envs.registration import register, registry
+
+from hympc_env.config import EnvConfig, make_config
+from hympc_env.levels import LEVELS
+
+MAX_EPISODE_STEPS = 250
+"""Time limit of level 0's ids: 250 steps of 0.02 s = 5 s."""
+
+_SINGLE = "hympc_env.envs.swinging_gate:SwingingGateEnv"
+_MULTI = "hympc_env.envs.swinging_gate:SwingingGatesEnv"
+_VECTOR = "hympc_env.envs.vector:SwingingGateVectorEnv"
+_MULTI_VECTOR = "hympc_env.envs.vector:SwingingGatesVectorEnv"
+_PRETRAINED = {"predictor_path": "pretrained"}
+
+
+def _ids() -> list[tuple[str, str, str, int, dict[str, Any], bool]]:
+    """(id, entry point, vector entry point, time limit, kwargs, current) of every id."""
+    out = []
+    for level in LEVELS:
+        entries = [(level.env_id, _SINGLE, _VECTOR, {})]
+        if level.number == 0:
+            entries.append((level.env_id.replace("Gate-", "Gates-"), _MULTI, _MULTI_VECTOR, {"n_gates": 3}))
+        for env_id, entry, vector, extra in entries:
+            current = {**level.env_kwargs, **extra, **level.task_kwargs}
+            out.append((env_id, entry, vector, level.max_episode_steps, current, True))
+            for old in level.previous_ids:
+                old_id = old if extra == {} else old.replace("Gate-", "Gates-")
+                out.append(
+                    (old_id, entry, vector, level.max_episode_steps, {**level.env_kwargs, **extra}, False)
+                )
+    return out
+
+
+CURRENT_IDS: tuple[str, ...] = tuple(i[0] for i in _ids() if i[5])
+"""The ids to use: level 0 with one and three gates, levels 1-4 (each one's current version)."""
+PREVIOUS_IDS: tuple[str, ...] = tuple(i[0] for i in _ids() if not i[5])
+"""Older versions, registered for reproducibility (see the version history above)."""
+
+
+def register_all() -> None:
+    """Register every id (current and previous versions) with its native vector env."""
+    for env_id, entry, vector, limit, kwargs, _ in _ids():
+        if env_id not in registry:
+            register(
+                id=env_id,
+                entry_point=entry,
+                vector_entry_point=vector,
+                max_episode_steps=limit,
+                kwargs={**kwargs, "env_id": env_id},
+            )
+
+
+def registered_kwargs(env_id: str) -> dict[str, Any]:
+    """The keyword arguments ``gym.make(env_id)`` passes to the env (without ``env_id``)."""
+    bare = env_id.split(":", 1)[-1]
+    for name, _, _, _, kwargs, _ in _ids():
+        if name == bare:
+            return dict(kwargs)
+    raise ValueError(f"{env_id!r} is not a hympc id; registered: {', '.join(CURRENT_IDS + PREVIOUS_IDS)}")
+
+
+def registered_config(env_id: str) -> EnvConfig:
+    """The :class:`EnvConfig` of ``gym.make(env_id)`` (``predictor_path`` as registered:
+    ``"pretrained"`` stands for the id's shipped predictor)."""
+    return make_config(**registered_kwargs(env_id))
+
+
+__all__ = [
+    "CURRENT_IDS",
+    "MAX_EPISODE_STEPS",
+    "PREVIOUS_IDS",
+    "register_all",
+    "registered_config",
+    "registered_kwargs",
+]
