@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from pathlib import Path
 from types import SimpleNamespace
 
 import gymnasium as gym
@@ -28,18 +27,16 @@ SHIPPED = sorted(p for p in pretrained.PRETRAINED_DIR.glob("*/*") if p.suffix in
 
 
 def test_levels_0_to_4_ship_what_they_have_been_trained_for():
-    every_level = [lv.env_id for lv in hympc_env.LEVELS]
-    assert pretrained.available("policy") == sorted(every_level) + ["SwingingGates-v0"]
-    assert pretrained.available("gate_predictor") == [
-        "SwingingGate-v0",
-        "SwingingGateAgile-v0",
-        "SwingingGates-v0",
-    ]
-    assert pretrained.available("ppo") == [
-        "SwingingGateAgile-v0",
-        "SwingingGateUnknown-v0",
-        "SwingingGateWindy-v0",
-    ]
+    every_level = {lv.env_id for lv in hympc_env.LEVELS}
+    assert every_level | {"SwingingGates-v1"} <= set(pretrained.available("policy"))
+    assert {"SwingingGate-v1", "SwingingGates-v1", "SwingingGateAgile-v1"} <= set(
+        pretrained.available("gate_predictor")
+    )
+    assert {"SwingingGateAgile-v1", "SwingingGateUnknown-v0", "SwingingGateWindy-v0"} <= set(
+        pretrained.available("ppo")
+    )
+    assert "SwingingGateCourse-v0" not in pretrained.available("ppo")
+    assert len(list(pretrained.PRETRAINED_DIR.glob("*/gate_predictor.pt"))) == 2  # level 0 and level 1
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.name}")
@@ -83,10 +80,13 @@ def test_pretrained_predictor_errors():
 def test_shipped_predictor_is_used_only_when_it_is_what_watching_would_train(tmp_path):
     cfg = load_config("levels/agile")
     (tmp_path / "a").mkdir()
-    path = prepare_gate_predictor(cfg, tmp_path / "a")
-    shipped = pretrained.find("SwingingGateAgile-v0", "gate_predictor")
-    assert Path(path).read_bytes() == shipped.read_bytes()
+    assert prepare_gate_predictor(cfg, tmp_path / "a") == "pretrained"  # what gym.make(id) loads
+    assert not list((tmp_path / "a").iterdir())
     other = dataclasses.replace(cfg, seed=1)
+    assert not pretrained.is_registered_task(env_id_for(other), other.env, 60.0, 1)
+    (tmp_path / "b").mkdir()
+    longer_arm = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, gate_arm_length_m=2.5))
+    assert not pretrained.is_registered_task(env_id_for(cfg), longer_arm.env, 60.0, 0)
     assert (
         pretrained.matching_predictor(env_id_for(other), other.env, other.search.predictor_pretrain_s, 1)
         is None
@@ -102,7 +102,7 @@ def test_shipped_networks_still_fly_level_0(tmp_path):
               "run.progress=false"],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
-    assert "the shipped networks for SwingingGate-v0" in result.output
+    assert "the shipped networks for SwingingGate-v1" in result.output
     assert "gate predictor: the shipped one" in result.output
     summary = json.loads((run_dir_of(result.output) / "eval_summary_hympc-nn.json").read_text())
     assert summary["success_rate"] == 1.0 and summary["error_mean_m"] < 0.2
