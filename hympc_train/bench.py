@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hympc_train import jsonio
 from hympc_train.config import TrainConfig
 from hympc_train.env_setup import env_id_for, gate_predictor_path, registered_spec
 from hympc_train.evaluate import evaluate
@@ -242,7 +243,7 @@ def train_agent(
         "gate_predictor": predictor_path,
         "env_id": env_id_for(cfg),
     }
-    (run_dir / "agent.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / "agent.json").write_text(jsonio.dumps(summary, indent=2))
     plot_learning_curve(
         monitor_dir,
         run_dir / "learning_curve.png",
@@ -323,5 +324,5 @@ def bench(
         workers=workers,
     )
     summary["training"] = training
-    (run_dir / "bench_summary.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / "bench_summary.json").write_text(jsonio.dumps(summary, indent=2))
     return summary

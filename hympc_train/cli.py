@@ -19,7 +19,6 @@ resolved ``config.yaml`` and ``meta.json`` (versions, git commit) next to its re
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
@@ -27,6 +26,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from hympc_env.config import ConfigError, first_line
+from hympc_train import jsonio
 from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, missing_requirement
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="hyMPC training and evaluation.")
@@ -211,8 +211,8 @@ def distill(
     )
     typer.echo(f"checkpoint: {result.checkpoint_path}")
     summary = result.to_dict()
-    (run_dir / "distill_summary.json").write_text(json.dumps(summary, indent=2))
-    typer.echo(json.dumps(summary))
+    (run_dir / "distill_summary.json").write_text(jsonio.dumps(summary, indent=2))
+    typer.echo(jsonio.dumps(summary))
 
 
 @app.command("eval")

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
 import time
 from pathlib import Path
 
+from hympc_train import jsonio
 from hympc_train.config import TrainConfig
 from hympc_train.dataset import ChunkedDataset
 from hympc_train.env_setup import env_id_for, prepare_gate_predictor
@@ -68,7 +68,7 @@ def collect(
                 dataset.append(result.episode, arrays)
                 have += keep
                 with log.open("a") as f:
-                    f.write(json.dumps({**result.summary(), "kept": keep}) + "\n")
+                    f.write(jsonio.dumps({**result.summary(), "kept": keep}) + "\n")
                 events.scalars(result.episode, {f"search/{k}": v for k, v in result.summary().items()})
                 bar.update(task, completed=have)
                 if have >= budget:
@@ -81,5 +81,5 @@ def collect(
         "workers": workers,
         "backend": backend,
     }
-    (run_dir / "search_summary.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / "search_summary.json").write_text(jsonio.dumps(summary, indent=2))
     return summary

@@ -10,13 +10,13 @@ MPC failures, and wall time per decision (s). Written to ``eval_episodes.jsonl``
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hympc_train import jsonio
 from hympc_train.config import TrainConfig
 from hympc_train.env_setup import env_id_for, gate_predictor_path
 from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
@@ -173,7 +173,7 @@ def evaluate(
         task = bar.add_task(f"eval {label}", total=n_episodes)
         for result in _episodes(cfg, job, seeds, workers, backend, address):
             results.append(result)
-            f.write(json.dumps(result.summary()) + "\n")
+            f.write(jsonio.dumps(result.summary()) + "\n")
             f.flush()
             bar.update(task, completed=len(results))
     summary = summarize(results)
@@ -182,6 +182,6 @@ def evaluate(
     summary["backend"] = backend
     summary["checkpoint"] = checkpoint
     summary["agent"] = agent
-    (run_dir / f"eval_summary_{label}.json").write_text(json.dumps(summary, indent=2))
+    (run_dir / f"eval_summary_{label}.json").write_text(jsonio.dumps(summary, indent=2))
     (run_dir / f"eval_summary_{label}.md").write_text(MARKDOWN_HEADER + "\n" + markdown_row(summary) + "\n")
     return summary, results

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -40,6 +39,7 @@ import gymnasium as gym
 import numpy as np
 
 from hympc_env.config import make_config
+from hympc_train import jsonio
 from hympc_train.config import ExperimentConfig, TrainConfig
 from hympc_train.env_setup import gate_predictor_path, prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds, summarize
@@ -259,7 +259,7 @@ def _finish(cfg, run_dir, name, rows, files, wall, workers, backend, episodes, c
         "files": [p.name for p in files],
     }
     summary_path = run_dir / f"{name}_summary.json"
-    summary_path.write_text(json.dumps(summary, indent=2))
+    summary_path.write_text(jsonio.dumps(summary, indent=2))
     files.append(summary_path)
     return ExperimentOutput(name, run_dir, rows, files, wall)
 
@@ -300,7 +300,7 @@ def _flight_experiment(request: ExperimentRequest):
         for i, result in enumerate(run_tasks(tasks, workers, backend, address)):
             cell = cells[i // n_episodes]
             results[i // n_episodes].append(result)
-            f.write(json.dumps({"cell": cell.label(name), "value": cell.value, **result.summary()}) + "\n")
+            f.write(jsonio.dumps({"cell": cell.label(name), "value": cell.value, **result.summary()}) + "\n")
             f.flush()
             bar.update(task, completed=i + 1)
     rows = _flight_rows(name, cells, results)

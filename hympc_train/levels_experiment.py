@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 
 from hympc_env.levels import LEVELS, Level, get_level
+from hympc_train import jsonio
 from hympc_train.config import ConfigError, TrainConfig
 from hympc_train.env_setup import prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds
@@ -322,7 +323,7 @@ def run_levels(
     sessions_file = run_dir / "levels_sessions.json"
     sessions = json.loads(sessions_file.read_text()) if resume and sessions_file.is_file() else []
     sessions.append({"methods": methods, "wall_s": time.perf_counter() - start})
-    sessions_file.write_text(json.dumps(sessions, indent=2))
+    sessions_file.write_text(jsonio.dumps(sessions, indent=2))
     files.append(sessions_file)
     return rows, files
 
@@ -361,7 +362,9 @@ def _fly(
         cell = cells[owner[n]]
         key = (cell.level.number, cell.label, result.episode, result.seed)
         if key not in done:
-            log.write(json.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n")
+            log.write(
+                jsonio.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n"
+            )
             log.flush()
         if traces is not None and result.episode == 0 and result.trace:
             traces.mkdir(exist_ok=True)

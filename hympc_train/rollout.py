@@ -8,6 +8,7 @@ state).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hympc_train.jsonio import number
 from hympc_train.policies import Policy
 
 
@@ -51,14 +53,14 @@ class EpisodeResult:
             seed=int(row["seed"]),
             policy=str(row["policy"]),
             success=bool(row["success"]),
-            gate_errors_m=[float(e) for e in row["gate_errors_m"]],
-            gate_times_s=[float(t) for t in row["gate_times_s"]],
+            gate_errors_m=[number(e, math.inf) for e in row["gate_errors_m"]],  # null: not crossed
+            gate_times_s=[number(t, math.inf) for t in row["gate_times_s"]],
             gate_success=[bool(g) for g in row["gate_success"]],
             crash=bool(row["crash"]),
             steps=int(row["steps"]),
             mpc_failures=int(row["mpc_failures"]),
-            decision_wall_s=float(row["decision_wall_s"]),
-            wall_s=float(row["wall_s"]),
+            decision_wall_s=number(row["decision_wall_s"]),
+            wall_s=number(row["wall_s"]),
         )
 
     def summary(self) -> dict[str, Any]:

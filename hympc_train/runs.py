@@ -7,13 +7,13 @@ versions, git commit, start time) and the command's metrics and artefacts.
 from __future__ import annotations
 
 import datetime as dt
-import json
 import platform
 import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
 
+from hympc_train import jsonio
 from hympc_train.config import TrainConfig, save_config
 
 PACKAGES = ("hympc", "numpy", "casadi", "gymnasium", "torch", "numba", "typer", "stable-baselines3")
@@ -76,4 +76,4 @@ def write_meta(path: Path, command: str, **extra) -> None:
     name = (
         "meta.json" if not (path / "meta.json").exists() else f"meta_{dt.datetime.now():%Y%m%d-%H%M%S}.json"
     )
-    (path / name).write_text(json.dumps(meta, indent=2))
+    (path / name).write_text(jsonio.dumps(meta, indent=2))

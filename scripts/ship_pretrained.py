@@ -5,6 +5,9 @@
         --command "hympc-train distill --data runs/search/<run>" \\
         [--eval runs/eval/<run>/summary_hympc-nn.json]
 
+    python scripts/ship_pretrained.py --env-id SwingingGates-v1 --kind gate_predictor --gates 3 \
+        --source runs/eval/<run>/gate_predictor.pt --run runs/eval/<run>   # one file per gate
+
 The manifest (``<file>.json``) records the level, the source run's config hash and commit, the
 command that made the artefact, its evaluation figures (from an eval summary JSON, if given)
 and, for a gate predictor, the recipe hash that ``hympc-train`` compares before it uses the
@@ -15,15 +18,16 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import hashlib
 import json
 import shutil
 from pathlib import Path
 
 from hympc_env.levels import get_level
+from hympc_env.predictors import PREDICTOR_FORMAT, predictor_file
 from hympc_env.pretrained import KINDS, PRETRAINED_DIR, recipe_hash
 from hympc_train.config import load_config
-from hympc_train.env_setup import env_id_for
 
 
 def _evaluation(args: argparse.Namespace) -> dict | None:
@@ -53,17 +57,33 @@ def main() -> None:
     )
     parser.add_argument("--method", help="the method's rows in --levels-csv")
     parser.add_argument("--note", default="")
+    parser.add_argument(
+        "--gates", type=int, default=1, help="a gate predictor of N gates: the files <source>.g<i>.pt"
+    )
     args = parser.parse_args()
+    if args.gates > 1:
+        if args.kind != "gate_predictor":
+            raise SystemExit("--gates is for --kind gate_predictor")
+        for i in range(args.gates):
+            ship(args, predictor_file(args.source, i, args.gates), i)
+    else:
+        ship(args, args.source, None)
 
-    level = get_level(args.env_id)
+
+def ship(args: argparse.Namespace, source: str | Path, gate: int | None) -> None:
+    """Copy ``source`` into the package under ``args.env_id`` and write its manifest."""
+    level = get_level(args.env_id.replace("Gates-", "Gate-"))
     cfg = load_config(args.run / "config.yaml")
+    if gate is not None:
+        cfg = dataclasses.replace(cfg, env=cfg.env.replace(n_gates=args.gates))
     meta = json.loads((args.run / "meta.json").read_text())
     config_text = (args.run / "config.yaml").read_bytes()
-    target = PRETRAINED_DIR / level.env_id / KINDS[args.kind]
+    base = PRETRAINED_DIR / args.env_id / KINDS[args.kind]
+    target = Path(predictor_file(base, gate, args.gates)) if gate is not None else base
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(args.source, target)
+    shutil.copyfile(source, target)
     manifest = {
-        "env_id": level.env_id,
+        "env_id": args.env_id,
         "level": level.number,
         "kind": args.kind,
         "file_sha256": hashlib.sha256(target.read_bytes()).hexdigest(),
@@ -75,9 +95,10 @@ def main() -> None:
         "note": args.note,
     }
     if args.kind == "gate_predictor":
-        manifest["recipe_hash"] = recipe_hash(
-            env_id_for(cfg), cfg.env, cfg.search.predictor_pretrain_s, cfg.seed
-        )
+        manifest["recipe_hash"] = recipe_hash(args.env_id, cfg.env, cfg.search.predictor_pretrain_s, cfg.seed)
+        manifest["file_format"] = PREDICTOR_FORMAT
+        if gate is not None:
+            manifest["gate"], manifest["gates"] = gate, args.gates
         manifest["watch_s"], manifest["seed"] = cfg.search.predictor_pretrain_s, cfg.seed
     Path(f"{target}.json").write_text(json.dumps(manifest, indent=2) + "\n")
     print(f"{target} ({target.stat().st_size / 1e6:.2f} MB) and its manifest")

@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 import hympc_env
 from hympc_env import pretrained
 from hympc_env.config import ConfigError
+from hympc_env.predictors import predictor_file
 from hympc_train.cli import app
 from hympc_train.config import CONFIG_DIR, load_config
 from hympc_train.env_setup import env_id_for, prepare_gate_predictor
@@ -37,16 +38,21 @@ def test_levels_0_to_4_ship_what_they_have_been_trained_for():
     )
     assert "SwingingGateCourse-v0" not in pretrained.available("ppo")
     assert len(list(pretrained.PRETRAINED_DIR.glob("*/gate_predictor.pt"))) == 2  # level 0 and level 1
+    assert len(list(pretrained.PRETRAINED_DIR.glob("SwingingGates-v1/gate_predictor.g*.pt"))) == 3
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_every_artefact_has_a_manifest_that_matches_it(path):
     manifest = pretrained.manifest(path)
     assert manifest["env_id"] == path.parent.name
-    assert manifest["level"] == hympc_env.get_level(path.parent.name).number
+    assert manifest["level"] == hympc_env.get_level(path.parent.name.replace("Gates-", "Gate-")).number
     assert manifest["file_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
     assert manifest["command"].startswith("hympc-train ") and manifest["commit"]
-    assert manifest["kind"] in pretrained.KINDS and pretrained.KINDS[manifest["kind"]] == path.name
+    name = pretrained.KINDS[manifest["kind"]]
+    if "gate" in manifest:  # one file of a predictor per gate
+        assert path.name == predictor_file(name, manifest["gate"], manifest["gates"])
+    else:
+        assert path.name == name
     if manifest["kind"] != "gate_predictor":
         assert 0.0 <= float(manifest["evaluation"]["success_rate"]) <= 1.0
 
@@ -59,7 +65,20 @@ def test_make_with_the_pretrained_predictor_loads_the_shipped_file():
     env.close()
 
 
-def test_three_gates_load_level_0s_predictor_for_each_gate():
+def test_three_gates_v1_load_the_predictor_watched_at_each_gate():
+    env = gym.make("SwingingGates-v1").unwrapped
+    path = pretrained.find("SwingingGates-v1", "gate_predictor")
+    firsts = []
+    for i, predictor in enumerate(env.predictors):
+        shipped = torch.load(predictor_file(path, i, 3), weights_only=True)
+        first = next(iter(shipped["net"]))
+        assert torch.equal(predictor.net.state_dict()[first], shipped["net"][first])
+        firsts.append(shipped["net"][first])
+    assert not torch.equal(firsts[0], firsts[1])  # each gate's own
+    env.close()
+
+
+def test_three_gates_v0_load_level_0s_predictor_for_each_gate():
     env = gym.make("SwingingGates-v0", predictor_path="pretrained").unwrapped
     shipped = torch.load(pretrained.find("SwingingGate-v0", "gate_predictor"), weights_only=True)
     for predictor in env.predictors:

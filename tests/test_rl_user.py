@@ -197,3 +197,51 @@ def test_stepped_envs_pickle_and_copy_and_continue_identically(env_id, predictor
                 got = other.step(actions[k % len(actions)])
                 np.testing.assert_array_equal(got[0], want[0])
                 np.testing.assert_array_equal(got[1], want[1])
+
+
+# --- standard JSON ------------------------------------------------------------------------------------
+def test_jsonio_writes_missing_values_as_null_and_refuses_nothing_else():
+    from hympc_train import jsonio
+
+    row = {
+        "errors": [0.1, float("inf")],
+        "mean": float("nan"),
+        "n": np.int64(3),
+        "a": np.array([1.0, -np.inf]),
+    }
+    text = jsonio.dumps(row)
+    assert jsonio.strict_loads(text) == {"errors": [0.1, None], "mean": None, "n": 3, "a": [1.0, None]}
+    with pytest.raises(ValueError, match="NaN"):
+        jsonio.strict_loads('{"x": NaN}')
+    assert jsonio.number(None, np.inf) == np.inf and np.isnan(jsonio.number(None))
+
+
+def test_every_output_file_is_standard_json(search_run, smoke_checkpoint, tmp_path):
+    """The search, distill and eval run folders (an eval whose episodes all miss, so that the
+    mean time of the successful ones is missing) parse with a strict JSON reader; the episode
+    log reads back."""
+    from typer.testing import CliRunner
+
+    from hympc_train import jsonio
+    from hympc_train.cli import app
+    from hympc_train.rollout import EpisodeResult
+
+    result = CliRunner().invoke(
+        app,
+        ["eval", "--policy", "random", "--config", "smoke", "--episodes", "2",
+         "--set", f"run.root={tmp_path}", "--set", "run.progress=false", "--set", "env.success_radius_m=0.01"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    folders = [search_run, smoke_checkpoint.parent, *tmp_path.glob("eval/*")]
+    files = [f for d in folders for f in d.iterdir() if f.suffix in (".json", ".jsonl")]
+    assert {f.suffix for f in files} == {".json", ".jsonl"}
+    for f in files:
+        for line in f.read_text().splitlines() if f.suffix == ".jsonl" else [f.read_text()]:
+            jsonio.strict_loads(line)
+    (log,) = tmp_path.glob("eval/*/eval_episodes_random.jsonl")
+    (summary,) = tmp_path.glob("eval/*/eval_summary_random.json")
+    assert jsonio.strict_loads(summary.read_text())["success_rate"] == 0.0
+    assert "null" in summary.read_text()  # the mean time over no successful episode: missing
+    for line in log.read_text().splitlines():
+        episode = EpisodeResult.from_summary(jsonio.strict_loads(line))
+        assert episode.success == all(e < 0.01 for e in episode.gate_errors_m)

@@ -261,11 +261,12 @@ class SwingingGateEnv(gym.Env):
         self.render_mode = render_mode
         self.cfg = make_config(config, **kwargs)
         self._shared_predictor_file = False
+        self._shipped_predictor = self.cfg.predictor_path == "pretrained"
         if self.cfg.predictor_path == "pretrained" and self.cfg.predictor != "mlp":
             self.cfg = self.cfg.replace(predictor_path=None)  # only the mlp loads a predictor file
         if self.cfg.predictor_path == "pretrained":
             self.cfg = self.cfg.replace(predictor_path=_pretrained_predictor(env_id))
-            self._shared_predictor_file = True  # a shipped predictor is one file, for every gate
+            self._shared_predictor_file = not pretrained.is_per_gate(self.cfg.predictor_path)
         cfg = self.cfg
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
@@ -325,13 +326,14 @@ class SwingingGateEnv(gym.Env):
         if cfg.predictor_path is not None:
             n_files = 1 if self._shared_predictor_file else cfg.n_gates
             file = predictor_file(cfg.predictor_path, index, n_files)
+            shipped = self._shipped_predictor
             try:
                 predictor.load(file)
             except RuntimeError as exc:  # torch: the saved network's shapes are not this config's
                 hint = (
                     " (the id loads its shipped predictor by default: pass predictor_path=None for "
                     "an untrained one with other predictor settings)"
-                    if self._shared_predictor_file
+                    if shipped
                     else ""
                 )
                 first = str(exc).splitlines()[0]

@@ -29,15 +29,18 @@ from typing import Any
 PRETRAINED_DIR = Path(__file__).resolve().parent
 KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "ppo.zip"}
 """Artefact kind -> file name."""
-SHARES = {
+VERSIONS = {
     "SwingingGate-v1": "SwingingGate-v0",
+    "SwingingGates-v1": "SwingingGates-v0",
     "SwingingGateAgile-v1": "SwingingGateAgile-v0",
-    "SwingingGates-v0": "SwingingGate-v0",
-    "SwingingGates-v1": "SwingingGate-v0",
 }
-"""Ids that use another id's artefacts: a new version of the same task (the v1 ids only load
-the shipped predictor by default), or three gates flying level 0's single-gate networks and
-predictor (the paper flies the single-gate ones through three gates)."""
+"""New version -> old version of the same world (:mod:`hympc_env.registration`): the v1 ids
+only load the shipped predictor by default, so artefacts made on one fit the other, and a
+predictor's recipe is the same."""
+SHARES = {"SwingingGates-v0": "SwingingGate-v0"}
+"""Ids that use another id's artefacts where they have none of their own: three gates fly level
+0's single-gate networks (as the paper does), and ``SwingingGates-v0`` with
+``predictor_path="pretrained"`` level 0's single-gate predictor for each gate."""
 _NOT_HASHED = ("predictor_path", "mpc_threads", "step_threads", "predictor_rollout")
 """Env fields that do not change what watching the gate trains (it learns, it does not roll out)."""
 
@@ -46,17 +49,41 @@ def _bare(env_id: str) -> str:
     return env_id.split(":", 1)[-1]
 
 
+def _homes(env_id: str) -> list[str]:
+    """The folders where ``env_id``'s artefacts may be, in order: its own, its previous
+    version's (:data:`VERSIONS`), then the one it shares (:data:`SHARES`)."""
+    env_id = _bare(env_id)
+    older = VERSIONS.get(env_id)
+    homes = [env_id, *([older] if older else [])]
+    return homes + [SHARES[h] for h in homes if h in SHARES]
+
+
+def _files(path: Path) -> list[Path]:
+    """The files of a shipped artefact: ``path``, or one per gate (``name.g<i>.pt``)."""
+    if path.is_file():
+        return [path]
+    return sorted(path.parent.glob(f"{path.stem}.g*{path.suffix}"))
+
+
 def find(env_id: str, kind: str) -> Path | None:
-    """The shipped artefact ``kind`` of ``env_id`` (``module:Id`` accepted), or None. Its
+    """The shipped artefact ``kind`` of ``env_id`` (``module:Id`` accepted), or None: a file,
+    or for a predictor of several gates the common name of its ``.g<i>.pt`` files. Every file's
     sha256 is checked against its manifest first (:func:`verify`)."""
     if kind not in KINDS:
         raise ValueError(f"unknown artefact kind {kind!r}; choose from {list(KINDS)}")
-    env_id = _bare(env_id)
-    path = PRETRAINED_DIR / SHARES.get(env_id, env_id) / KINDS[kind]
-    if not path.is_file():
-        return None
-    verify(path)
-    return path
+    for home in _homes(env_id):
+        path = PRETRAINED_DIR / home / KINDS[kind]
+        files = _files(path)
+        if files:
+            for file in files:
+                verify(file)
+            return path
+    return None
+
+
+def is_per_gate(path: str | Path) -> bool:
+    """Whether a shipped predictor is one file per gate (else one file for every gate)."""
+    return not Path(path).is_file()
 
 
 _VERIFIED: dict[tuple[str, int, int], str] = {}
@@ -96,9 +123,10 @@ def require(env_id: str, kind: str) -> Path:
 
 
 def available(kind: str) -> list[str]:
-    """The ids with a shipped artefact ``kind``."""
-    ids = sorted(p.parent.name for p in PRETRAINED_DIR.glob(f"*/{KINDS[kind]}"))
-    return ids + sorted(k for k, v in SHARES.items() if v in ids)
+    """The registered ids with a shipped artefact ``kind`` (their own or one they use)."""
+    from hympc_env.registration import CURRENT_IDS, PREVIOUS_IDS
+
+    return sorted(env_id for env_id in CURRENT_IDS + PREVIOUS_IDS if find(env_id, kind) is not None)
 
 
 def manifest(path: str | Path) -> dict[str, Any]:
@@ -109,7 +137,7 @@ def manifest(path: str | Path) -> dict[str, Any]:
 def recipe_hash(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> str:
     """What determines a watched gate predictor: the id, the env config (but the fields of
     ``_NOT_HASHED``), the seconds watched and the seed (16 hex digits)."""
-    env_id = SHARES.get(_bare(env_id), _bare(env_id))  # a new version of the id: the same recipe
+    env_id = VERSIONS.get(_bare(env_id), _bare(env_id))  # a new version of the id: the same recipe
     text = json.dumps(
         {"env_id": env_id, "env": _task_fields(env_cfg), "watch_s": watch_s, "seed": seed}, sort_keys=True
     )
@@ -136,7 +164,7 @@ def is_registered_task(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> 
     path = find(env_id, "gate_predictor")
     if path is None:
         return False
-    m = manifest(path)
+    m = manifest(_files(path)[0])
     if m.get("watch_s") != watch_s or m.get("seed") != seed:
         return False
     return _task_fields(env_cfg) == _task_fields(task)
@@ -159,6 +187,7 @@ __all__ = [
     "PRETRAINED_DIR",
     "available",
     "find",
+    "is_per_gate",
     "is_registered_task",
     "manifest",
     "matching_predictor",
