@@ -229,7 +229,8 @@ def test_every_output_file_is_standard_json(search_run, smoke_checkpoint, tmp_pa
     result = CliRunner().invoke(
         app,
         ["eval", "--policy", "random", "--config", "smoke", "--episodes", "2",
-         "--set", f"run.root={tmp_path}", "--set", "run.progress=false", "--set", "env.success_radius_m=0.01"],
+         "--set", f"run.root={tmp_path}", "--set", "run.progress=false",
+         "--set", "env.success_radius_m=0.01"],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     folders = [search_run, smoke_checkpoint.parent, *tmp_path.glob("eval/*")]
