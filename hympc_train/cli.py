@@ -194,7 +194,7 @@ def distill(
     try:
         arrays = load_dataset(data)
     except FileNotFoundError as exc:
-        console.print(f"[red]error:[/red] {exc}")
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
     run_dir = new_run_dir(cfg, "distill")
     (run_dir / "data_source.txt").write_text(str(Path(data).resolve()) + "\n")
@@ -324,7 +324,7 @@ def eval_(
             agent=agent,
         )
     except AgentError as exc:
-        console.print(f"[red]error:[/red] {exc}")
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
     typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
     typer.echo(f"wall time {summary['wall_s']:.1f} s; results in {run_dir}")
@@ -379,7 +379,7 @@ def _check_agent(agent: str) -> None:
     try:
         load_agent(agent)
     except AgentError as exc:
-        console.print(f"[red]error:[/red] {exc}")
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
 
 
@@ -394,8 +394,8 @@ def bench_(
     ),
     eval_freq: int | None = typer.Option(
         None,
-        help="Evaluate on the protocol's seeds every this many steps, to TensorBoard and "
-        "evaluations.csv, keeping best_model.zip (default: bench.eval_freq; 0 = never).",
+        help="Evaluate on validation seeds (disjoint from the protocol's) every this many steps, "
+        "to TensorBoard and evaluations.csv, keeping best_model.zip (default: bench.eval_freq; 0 = never).",
     ),
     config: Path | None = ConfigOpt,
     set_: list[str] | None = SetOpt,
@@ -451,7 +451,7 @@ def bench_(
         try:
             summary = bench(cfg, run_dir, algo, timesteps, n_envs, gp, episodes, workers)
         except ValueError as exc:
-            console.print(f"[red]error:[/red] {exc}")
+            console.print(f"[red]error:[/red] {escape(str(exc))}")
             raise typer.Exit(2) from None
         training = summary["training"]
         typer.echo(

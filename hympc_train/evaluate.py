@@ -23,10 +23,15 @@ from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec, make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
 from hympc_train.rollout import EpisodeResult, episode_seed, run_episodes_vector
+from hympc_train.stats import bootstrap_mean_interval, wilson_interval
 
 
-def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
-    """Aggregate metrics of a list of episodes."""
+def summarize(results: list[EpisodeResult], seed: int = 0) -> dict[str, Any]:
+    """Aggregate metrics of a list of episodes, with the levels experiment's 95 % intervals:
+    Wilson for the success rate (``success_lo``, ``success_hi``), a percentile bootstrap
+    (2000 resamples, ``seed``) for the mean error over crossed gates, the mean time of the
+    successful episodes and the mean episode return (``*_lo``, ``*_hi``). A mean over no
+    values is NaN (written as null, :mod:`hympc_train.jsonio`)."""
     errors = np.array([r.gate_errors_m for r in results], dtype=float)  # (E, n_gates)
     times = np.array([r.gate_times_s for r in results], dtype=float)
     success = np.array([r.success for r in results])
@@ -46,13 +51,30 @@ def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
             }
         )
     flat = errors[crossed]
+    finish = times[success, 0] if results else np.zeros(0)
+    returns = np.array([r.episode_return for r in results], dtype=float)
+    returns = returns[np.isfinite(returns)]
+    success_lo, success_hi = wilson_interval(int(success.sum()), len(results))
+    error_lo, error_hi = bootstrap_mean_interval(flat, seed=seed)
+    time_lo, time_hi = bootstrap_mean_interval(finish, seed=seed)
+    return_lo, return_hi = bootstrap_mean_interval(returns, seed=seed)
     return {
         "policy": results[0].policy if results else "",
         "episodes": len(results),
         "success_rate": float(success.mean()) if results else float("nan"),
+        "success_lo": success_lo,
+        "success_hi": success_hi,
         "error_mean_m": float(flat.mean()) if flat.size else float("nan"),
         "error_std_m": float(flat.std()) if flat.size else float("nan"),
+        "error_lo_m": error_lo,
+        "error_hi_m": error_hi,
         "time_mean_s": float(times[success, 0].mean()) if success.any() else float("nan"),
+        "time_lo_s": time_lo,
+        "time_hi_s": time_hi,
+        "return_mean": float(returns.mean()) if returns.size else float("nan"),
+        "return_std": float(returns.std()) if returns.size else float("nan"),
+        "return_lo": return_lo,
+        "return_hi": return_hi,
         "mpc_failures": int(sum(r.mpc_failures for r in results)),
         "crashes": int(sum(r.crash for r in results)),
         "decision_wall_s": float(np.mean([r.decision_wall_s for r in results])) if results else float("nan"),
@@ -61,17 +83,27 @@ def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
     }
 
 
+def _interval(lo: float, hi: float, scale: float = 1.0, digits: int = 0) -> str:
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return ""
+    return f" [{scale * lo:.{digits}f}, {scale * hi:.{digits}f}]"
+
+
 def markdown_row(s: dict[str, Any]) -> str:
+    """One row of :data:`MARKDOWN_HEADER`: success and mean return with their 95 % intervals."""
     return (
-        f"| {s['policy']} | {s['episodes']} | {100 * s['success_rate']:.0f} % | {s['error_mean_m']:.3f} "
-        f"| {s['error_std_m']:.3f} | {s['time_mean_s']:.2f} | {s['mpc_failures']} | "
+        f"| {s['policy']} | {s['episodes']} | {100 * s['success_rate']:.0f} %"
+        f"{_interval(s['success_lo'], s['success_hi'], 100)} | {s['error_mean_m']:.3f} "
+        f"| {s['error_std_m']:.3f} | {s['time_mean_s']:.2f} | {s['return_mean']:.2f}"
+        f"{_interval(s['return_lo'], s['return_hi'], digits=2)} | {s['mpc_failures']} | "
         f"{1e3 * s['decision_wall_s']:.1f} |"
     )
 
 
 MARKDOWN_HEADER = (
-    "| policy | episodes | success | error mean (m) | error std (m) | time (s) | MPC failures "
-    "| ms per decision |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+    "| policy | episodes | success [95 % CI] | error mean (m) | error std (m) | time (s) "
+    "| return [95 % CI] | MPC failures | ms per decision |\n"
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 )
 
 

@@ -130,10 +130,28 @@ def load_artifacts(path: str | None) -> dict[str, dict[str, str]]:
     for key, entries in data.items():
         level = get_level(key)
         for method, artefact in entries.items():
-            if not Path(artefact).exists():
-                raise FileNotFoundError(f"{file}: {key}: {method}: not found: {artefact}")
+            if not Path(artefact).exists() and not _is_entry_point(str(artefact)):
+                raise FileNotFoundError(
+                    f"{file}: {key}: {method}: not found: {artefact} (a file, module:callable or "
+                    "file.py:callable)"
+                )
         out[level.env_id] = {str(m): str(a) for m, a in entries.items()}
     return out
+
+
+def _is_entry_point(spec: str) -> bool:
+    """``module:callable`` (an importable module) or ``file.py:callable`` (an existing file)."""
+    import importlib.util
+
+    target, colon, attr = spec.rpartition(":")
+    if not colon or not attr.isidentifier():
+        return False
+    if target.endswith(".py"):
+        return Path(target).is_file()
+    try:
+        return importlib.util.find_spec(target) is not None
+    except (ImportError, ValueError):
+        return False
 
 
 def shipped_artifacts() -> dict[str, dict[str, str]]:

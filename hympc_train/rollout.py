@@ -42,6 +42,8 @@ class EpisodeResult:
     mpc_failures: int
     decision_wall_s: float
     wall_s: float
+    episode_return: float = math.nan
+    """The sum of the env's rewards over the episode (NaN for logs written before it was kept)."""
     samples: dict[str, np.ndarray] = field(default_factory=dict)
     trace: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -61,6 +63,7 @@ class EpisodeResult:
             mpc_failures=int(row["mpc_failures"]),
             decision_wall_s=number(row["decision_wall_s"]),
             wall_s=number(row["wall_s"]),
+            episode_return=number(row.get("return")),
         )
 
     def summary(self) -> dict[str, Any]:
@@ -78,6 +81,7 @@ class EpisodeResult:
             "mpc_failures": self.mpc_failures,
             "decision_wall_s": self.decision_wall_s,
             "wall_s": self.wall_s,
+            "return": self.episode_return,
             "samples": int(next(iter(self.samples.values())).shape[0]) if self.samples else 0,
         }
 
@@ -91,6 +95,7 @@ def _episode_result(
     steps: int,
     decision_s: float,
     wall_s: float,
+    episode_return: float,
 ) -> EpisodeResult:
     """The :class:`EpisodeResult` of an episode whose last step returned ``info``."""
     errors = np.asarray(info["gate_errors_m"], dtype=float)
@@ -109,6 +114,7 @@ def _episode_result(
         mpc_failures=int(info["mpc_failures"]),
         decision_wall_s=decision_s / max(steps, 1),
         wall_s=wall_s,
+        episode_return=float(episode_return),
     )
 
 
@@ -145,7 +151,8 @@ def run_episodes_vector(
         t0 = time.perf_counter()
         obs, _ = venv.reset_env(i, seed=seed, options=reset_options)
         policies[i].reset(venv.envs[i], seed)
-        flying[i] = {"episode": episode, "seed": seed, "obs": obs, "steps": 0, "decision_s": 0.0, "start": t0}
+        flying[i] = {"episode": episode, "seed": seed, "obs": obs, "steps": 0, "decision_s": 0.0}
+        flying[i].update(start=t0, **{"return": 0.0})
 
     try:
         for i in range(n_envs):
@@ -159,17 +166,18 @@ def run_episodes_vector(
                 lam, t_p, _ = policies[i].decide(core, state["obs"])
                 state["decision_s"] += time.perf_counter() - t0
                 actions[row] = core.decision_to_action(lam, t_p)
-            for i, (obs, _, terminated, truncated, info) in zip(
+            for i, (obs, reward, terminated, truncated, info) in zip(
                 ids, venv.step_envs(ids, actions), strict=True
             ):
                 state = flying[i]
                 state["obs"] = obs
                 state["steps"] += 1
+                state["return"] += float(reward)
                 if terminated or truncated:
                     wall = time.perf_counter() - state["start"]
                     done[state["episode"]] = _episode_result(
                         venv.envs[i], policies[i], state["episode"], state["seed"], info, state["steps"],
-                        state["decision_s"], wall,
+                        state["decision_s"], wall, state["return"],
                     )  # fmt: skip
                     del flying[i]
                     if queue:
@@ -213,6 +221,7 @@ def run_episode(
     }
     decision_s = 0.0
     steps = 0
+    episode_return = 0.0
     info: dict[str, Any] = {}
     while True:
         t0 = time.perf_counter()
@@ -223,8 +232,9 @@ def run_episode(
             rows["lam"].append(lam)
             rows["t_p"].append(t_p)
             rows["t"].append(core.time_s)
-        obs, _, terminated, truncated, info = env.step(core.decision_to_action(lam, t_p))
+        obs, reward, terminated, truncated, info = env.step(core.decision_to_action(lam, t_p))
         steps += 1
+        episode_return += float(reward)
         if frames is not None:
             frames.append(env.render())
         if record_trace:
@@ -236,7 +246,7 @@ def run_episode(
         if terminated or truncated:
             break
     result = _episode_result(
-        core, policy, episode, seed, info, steps, decision_s, time.perf_counter() - start
+        core, policy, episode, seed, info, steps, decision_s, time.perf_counter() - start, episode_return
     )
     if record_samples:
         n = len(rows["lam"])

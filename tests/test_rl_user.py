@@ -243,6 +243,76 @@ def test_every_output_file_is_standard_json(search_run, smoke_checkpoint, tmp_pa
     (summary,) = tmp_path.glob("eval/*/eval_summary_random.json")
     assert jsonio.strict_loads(summary.read_text())["success_rate"] == 0.0
     assert "null" in summary.read_text()  # the mean time over no successful episode: missing
+    values = jsonio.strict_loads(summary.read_text())
+    assert values["success_lo"] == 0.0 and 0.0 < values["success_hi"] < 1.0  # Wilson, 0 of 2
+    assert values["return_lo"] <= values["return_mean"] <= values["return_hi"]
     for line in log.read_text().splitlines():
         episode = EpisodeResult.from_summary(jsonio.strict_loads(line))
         assert episode.success == all(e < 0.01 for e in episode.gate_errors_m)
+
+
+# --- outside agents -----------------------------------------------------------------------------------
+AGENT_FILE = """
+import numpy as np
+
+
+class Agent:
+    def predict(self, obs):
+        return np.array([np.nan, 0.0])
+
+
+def make():
+    return Agent()
+"""
+
+
+def test_an_agent_returning_nan_is_named_with_its_values(tmp_path):
+    from typer.testing import CliRunner
+
+    from hympc_train.cli import app
+
+    (tmp_path / "nan_agent.py").write_text(AGENT_FILE)
+    result = CliRunner().invoke(
+        app,
+        ["eval", "--agent", f"{tmp_path / 'nan_agent.py'}:make", "--config", "smoke", "--episodes", "1",
+         "--set", f"run.root={tmp_path}", "--set", "run.progress=false", "--set", "eval.workers=1"],
+    )  # fmt: skip
+    assert result.exit_code == 2
+    assert "array([nan, 0.])" in " ".join(result.output.split()).replace("[nan,  0.]", "[nan, 0.]")
+
+
+def test_a_levels_artefact_can_be_an_entry_point(tmp_path):
+    import yaml
+
+    from hympc_train.levels_experiment import load_artifacts
+
+    (tmp_path / "nan_agent.py").write_text(AGENT_FILE)
+    spec = f"{tmp_path / 'nan_agent.py'}:make"
+    file = tmp_path / "artifacts.yaml"
+    file.write_text(
+        yaml.safe_dump({"SwingingGateWindy-v0": {"mine": spec, "zoo": "hympc_train.agents:load_agent"}})
+    )
+    assert load_artifacts(str(file)) == {
+        "SwingingGateWindy-v0": {"mine": spec, "zoo": "hympc_train.agents:load_agent"}
+    }
+    file.write_text(yaml.safe_dump({"SwingingGateWindy-v0": {"mine": "no_such_module_xyz:make"}}))
+    with pytest.raises(FileNotFoundError, match="module:callable"):
+        load_artifacts(str(file))
+
+
+def test_the_episode_return_is_the_sum_of_the_rewards_in_both_eval_paths():
+    from hympc_train.policies import PolicySpec, make_policy
+    from hympc_train.rollout import run_episode, run_episodes_vector
+
+    kwargs = {"predictor": "oracle"}
+    spec = PolicySpec("constant", constant=(0.0, 0.5))
+    env = gym.make("SwingingGate-v1", **kwargs)
+    result = run_episode(env, make_policy(spec), 0, 11)
+    env.reset(seed=11)
+    total, done = 0.0, False
+    while not done:
+        _, reward, terminated, truncated, _ = env.step(env.unwrapped.decision_to_action(0.0, 0.5))
+        total, done = total + reward, terminated or truncated
+    assert result.episode_return == pytest.approx(total, abs=0) and result.episode_return != 0.0
+    (vector,) = run_episodes_vector("SwingingGate-v1", kwargs, lambda: make_policy(spec), [(0, 11)], 1)
+    assert vector.episode_return == result.episode_return
