@@ -5,7 +5,11 @@ An *agent spec* is a string:
 - ``path/to/model.zip``: a Stable-Baselines3 model (extra ``sb3``). The algorithm is read from
   ``agent.json`` next to the file (written by ``hympc-train bench``), else from the policy
   class recorded in the zip, else PPO, SAC and TD3 are tried in turn. Actions come from
-  ``model.predict(obs, deterministic=True)``.
+  ``model.predict(obs, deterministic=True)``. If ``vecnormalize.pkl`` (or ``vec_normalize.pkl``)
+  lies beside the zip, or in the folder named after its stem (rl-zoo3's layout:
+  ``<env>.zip`` and ``<env>/vecnormalize.pkl``), its observation statistics normalise every
+  observation first; a model whose rl-zoo3 ``config.yml`` says ``normalize`` without one is
+  scored on raw observations with a warning.
 - ``module:callable`` or ``path/to/file.py:callable``: the callable is called with no
   arguments and returns an object with ``predict(obs) -> action`` (an SB3-style
   ``(action, state)`` tuple is accepted too).
@@ -78,12 +82,66 @@ def _algo_of_zip(path: Path) -> str | None:
 
 
 class _SB3Agent:
-    def __init__(self, model: Any) -> None:
+    def __init__(self, model: Any, normalizer: Any = None) -> None:
         self.model = model
+        self.normalizer = normalizer
+        """SB3's ``VecNormalize`` statistics the model was trained with (or None)."""
 
     def predict(self, obs: np.ndarray) -> np.ndarray:
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(np.asarray(obs, dtype=np.float32)).astype(np.float32)
         action, _ = self.model.predict(obs, deterministic=True)
         return action
+
+
+VECNORMALIZE_FILES = ("vecnormalize.pkl", "vec_normalize.pkl")
+"""Where SB3 users and rl-zoo3 save the observation statistics of a normalised run: beside
+the model, or (rl-zoo3) in the folder named after the model's stem."""
+
+
+def find_vecnormalize(model: Path) -> Path | None:
+    """The ``VecNormalize`` statistics saved beside ``model`` (SB3's and rl-zoo3's layouts)."""
+    for folder in (model.parent, model.parent / model.stem):
+        for name in VECNORMALIZE_FILES:
+            if (folder / name).is_file():
+                return folder / name
+    return None
+
+
+def _trained_with_normalisation(model: Path) -> bool:
+    """Whether rl-zoo3's saved hyperparameters (``<stem>/config.yml``) say ``normalize``."""
+    import yaml
+
+    config = model.parent / model.stem / "config.yml"
+    if not config.is_file():
+        return False
+
+    class _Loader(yaml.SafeLoader):
+        """rl-zoo3 writes an OrderedDict's Python tag: read it as its list of pairs."""
+
+    _Loader.add_constructor(
+        "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+        lambda loader, node: loader.construct_sequence(node, deep=True),
+    )
+    try:
+        data = yaml.load(config.read_text(), Loader=_Loader)  # noqa: S506 - safe loader + one tag
+        pairs = dict(data[0]) if isinstance(data, list) else dict(data)
+    except (yaml.YAMLError, TypeError, ValueError, IndexError):
+        return False
+    value = pairs.get("normalize", False)
+    return value not in (False, None, "false", "False")
+
+
+def load_vecnormalize(path: Path) -> Any:
+    """SB3's ``VecNormalize`` from its pickle (a pickle runs code: as the model zip, only from a
+    source you trust), frozen for evaluation."""
+    import pickle
+
+    with path.open("rb") as f:
+        normalizer = pickle.load(f)  # noqa: S301 - an SB3 artefact, code by nature (module docstring)
+    normalizer.training = False
+    normalizer.norm_reward = False
+    return normalizer
 
 
 def load_sb3(path: str | Path) -> _SB3Agent:
@@ -94,9 +152,19 @@ def load_sb3(path: str | Path) -> _SB3Agent:
     algo = _algo_of_zip(path)
     candidates = [algo] if algo else list(ALGOS.names())
     errors = []
+    stats = find_vecnormalize(path)
+    if stats is None and _trained_with_normalisation(path):
+        import warnings
+
+        warnings.warn(
+            f"{path} was trained with normalize: true (its config.yml) but no "
+            f"{' or '.join(VECNORMALIZE_FILES)} is beside it: scoring it on raw observations",
+            stacklevel=2,
+        )
+    normalizer = load_vecnormalize(stats) if stats is not None else None
     for name in candidates:
         try:
-            return _SB3Agent(_sb3_class(name).load(str(path), device="cpu"))
+            return _SB3Agent(_sb3_class(name).load(str(path), device="cpu"), normalizer)
         except AgentError:
             raise
         except Exception as exc:  # noqa: BLE001 - report every attempt

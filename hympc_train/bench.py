@@ -44,26 +44,79 @@ def _require_sb3():
         raise RuntimeError("hympc-train bench needs Stable-Baselines3: pip install 'hympc[sb3]'") from exc
 
 
-def make_model(algo: str, venv, cfg: TrainConfig, tensorboard_log: str | None = None):
-    """The SB3 algorithm ``algo`` (``registry.ALGOS``) with the ``bench`` settings, on CPU: the
-    on-policy ones with ``bench.ppo_n_steps`` and ``ppo_batch_size``, the off-policy ones with
-    ``off_policy_learning_starts`` and ``off_policy_buffer_size``."""
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+"""rl-zoo3-format hyperparameter files, one per algorithm (``ppo.yml``, ``sac.yml``, ``td3.yml``)."""
+
+
+def hyperparameters(algo: str, env_id: str) -> dict[str, Any]:
+    """The shipped hyperparameters of ``algo`` on ``env_id`` (``module:Id`` accepted; a
+    previous version of an id uses its current version's; an id not listed, the ``default``
+    entry), as in the rl-zoo3 file."""
+    import yaml
+
+    from hympc_env.levels import get_level
+
+    path = HYPERPARAMS_DIR / f"{algo}.yml"
+    if not path.is_file():
+        raise ValueError(f"no shipped hyperparameters for {algo!r} ({path} missing)")
+    table = yaml.safe_load(path.read_text())
+    bare = env_id.split(":", 1)[-1]
+    if bare not in table:
+        try:
+            current = get_level(bare.replace("Gates-", "Gate-")).env_id
+            bare = current if "Gates-" not in bare else current.replace("Gate-", "Gates-")
+        except ValueError:
+            pass
+    return dict(table.get(bare, table["default"]))
+
+
+def _net_arch(policy_kwargs: str | None) -> list[int]:
+    """``net_arch`` of rl-zoo3's ``policy_kwargs`` string ``"dict(net_arch=[64, 64])"``, read
+    without evaluating it."""
+    import ast
+
+    if not policy_kwargs:
+        return [64, 64]
+    call = ast.parse(policy_kwargs, mode="eval").body
+    if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and call.func.id == "dict"):
+        raise ValueError(f"policy_kwargs {policy_kwargs!r}: expected dict(net_arch=[...])")
+    kwargs = {k.arg: ast.literal_eval(k.value) for k in call.keywords}
+    return [int(n) for n in kwargs.get("net_arch", [64, 64])]
+
+
+def model_settings(algo: str, cfg: TrainConfig, env_id: str) -> dict[str, Any]:
+    """The keyword arguments of the SB3 model: the id's shipped hyperparameters
+    (:func:`hyperparameters`), with the ``bench`` fields that are set on top."""
     entry = ALGOS.get(algo)
     b = cfg.bench
-    policy_kwargs: dict[str, Any] = {"net_arch": list(b.net_arch)}
-    common = {
-        "learning_rate": b.learning_rate,
-        "gamma": b.gamma,
-        "seed": cfg.seed,
-        "device": "cpu",
-        "verbose": 0,
-        "tensorboard_log": tensorboard_log,
+    shipped = hyperparameters(algo, env_id)
+
+    def pick(field: str, key: str) -> Any:
+        value = getattr(b, field)
+        return value if value is not None else shipped[key]
+
+    net_arch = list(b.net_arch) if b.net_arch is not None else _net_arch(shipped.get("policy_kwargs"))
+    settings: dict[str, Any] = {
+        "learning_rate": float(pick("learning_rate", "learning_rate")),
+        "gamma": float(pick("gamma", "gamma")),
+        "policy_kwargs": {"net_arch": net_arch},
     }
     if entry.on_policy:
-        specific = {"n_steps": b.ppo_n_steps, "batch_size": b.ppo_batch_size}
+        settings["n_steps"] = int(pick("ppo_n_steps", "n_steps"))
+        settings["batch_size"] = int(pick("ppo_batch_size", "batch_size"))
     else:
-        specific = {"learning_starts": b.off_policy_learning_starts, "buffer_size": b.off_policy_buffer_size}
-    return entry.load()("MlpPolicy", venv, policy_kwargs=policy_kwargs, **specific, **common)
+        settings["learning_starts"] = int(pick("off_policy_learning_starts", "learning_starts"))
+        settings["buffer_size"] = int(pick("off_policy_buffer_size", "buffer_size"))
+    return settings
+
+
+def make_model(algo: str, venv, cfg: TrainConfig, tensorboard_log: str | None = None):
+    """The SB3 algorithm ``algo`` (``registry.ALGOS``) on CPU with :func:`model_settings` for
+    the run's id."""
+    entry = ALGOS.get(algo)
+    settings = model_settings(algo, cfg, env_id_for(cfg))
+    common = {"seed": cfg.seed, "device": "cpu", "verbose": 0, "tensorboard_log": tensorboard_log}
+    return entry.load()("MlpPolicy", venv, **settings, **common)
 
 
 def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
@@ -242,6 +295,10 @@ def train_agent(
         "train_wall_s": wall,
         "gate_predictor": predictor_path,
         "env_id": env_id_for(cfg),
+        "hyperparameters": {
+            **model_settings(algo, cfg, env_id_for(cfg)),
+            "source": str(HYPERPARAMS_DIR / f"{algo}.yml"),
+        },
     }
     (run_dir / "agent.json").write_text(jsonio.dumps(summary, indent=2))
     plot_learning_curve(

@@ -304,20 +304,22 @@ class BenchConfig(_Checked):
     """How they run: ``native`` (one native vector env in this process, one batched MPC solve
     per step, a gate predictor shared by the envs) or ``subproc`` (SB3's ``SubprocVecEnv`` of
     single envs, spawned, one process each: what the PPO/SAC rows of docs/BENCHMARK.md used)."""
-    learning_rate: float = 3e-4
-    """Adam learning rate of every algorithm."""
-    net_arch: tuple[int, ...] = (64, 64)
-    """Hidden layers of the actor and critic MLPs."""
-    gamma: float = 0.99
-    """Discount factor."""
-    ppo_n_steps: int = 512
-    """PPO: steps per env per rollout."""
-    ppo_batch_size: int = 64
-    """PPO: minibatch size."""
-    off_policy_learning_starts: int = 1000
-    """SAC/TD3: random steps before learning starts."""
-    off_policy_buffer_size: int = 100_000
-    """SAC/TD3: replay buffer size."""
+    learning_rate: float | None = None
+    """Adam learning rate. This field and the six below override the id's shipped
+    hyperparameters (``hympc_train/hyperparams/<algo>.yml``, rl-zoo3's format); None takes them
+    from there."""
+    net_arch: tuple[int, ...] | None = None
+    """Hidden layers of the actor and critic MLPs (None: the shipped ``policy_kwargs``)."""
+    gamma: float | None = None
+    """Discount factor (None: shipped)."""
+    ppo_n_steps: int | None = None
+    """PPO: steps per env per rollout (None: the shipped ``n_steps``)."""
+    ppo_batch_size: int | None = None
+    """PPO: minibatch size (None: the shipped ``batch_size``)."""
+    off_policy_learning_starts: int | None = None
+    """SAC/TD3: random steps before learning starts (None: the shipped ``learning_starts``)."""
+    off_policy_buffer_size: int | None = None
+    """SAC/TD3: replay buffer size (None: the shipped ``buffer_size``)."""
     checkpoint_every: int = 10_000
     """Save the model every this many steps into ``checkpoints/`` (0: never)."""
     torch_threads: int = 1
@@ -348,6 +350,10 @@ class BenchConfig(_Checked):
         "checkpoint_every": ">= 0",
         "torch_threads": ">= 1",
     }
+
+    def __post_init__(self) -> None:
+        ranges = {k: v for k, v in self.RANGES.items() if getattr(self, k) is not None}
+        check_fields(self, ranges, "key")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,86 @@
+# PPO on the hympc ids, in rl-zoo3's format (one source for `hympc-train bench` and
+# `python -m rl_zoo3.train --algo ppo --env <id> --gym-packages hympc_env --conf-file <this file>`).
+# How they were chosen: the settings that trained the shipped PPO agents
+# (hympc_env/pretrained/*/ppo.zip: 2 envs, 512 steps per env and rollout, minibatches of 64,
+# Adam 3e-4, gamma 0.99, two hidden layers of 64; SB3's defaults otherwise, rl-zoo3's
+# "default" entry for the budget). Not tuned: tuning on training seeds comes with the
+# leaderboard issue. n_timesteps is the budget of the protocol (SPEC section 11: 1M).
+
+# Ids not listed (your own registered variants): hympc-train bench uses this entry.
+default:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+
+SwingingGate-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SwingingGates-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SwingingGateAgile-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SwingingGateUnknown-v0:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SwingingGateCourse-v0:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+SwingingGateWindy-v0:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
