@@ -69,6 +69,13 @@ def test_bench_ppo_trains_on_subprocess_envs_and_evaluates(ppo_run):
     summary = json.loads((ppo_run / "bench_summary.json").read_text())
     assert summary["policy"] == "ppo" and summary["episodes"] == 2
     assert 0.0 <= summary["success_rate"] <= 1.0
+    hp = agent["hyperparameters"]  # smoke.yaml's bench fields over the shipped ppo.yml
+    assert hp["n_steps"] == 64 and hp["policy_kwargs"] == {"net_arch": [32, 32]} and hp["gamma"] == 0.99
+    from hympc_train.jsonio import strict_loads
+
+    for f in [*ppo_run.glob("*.json"), *ppo_run.glob("*.jsonl")]:  # standard JSON
+        for line in f.read_text().splitlines() if f.suffix == ".jsonl" else [f.read_text()]:
+            strict_loads(line)
 
 
 def test_bench_logs_training_and_evaluation_to_tensorboard(ppo_run):

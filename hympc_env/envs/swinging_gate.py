@@ -227,11 +227,18 @@ class SwingingGateEnv(gym.Env):
 
     ## Version History
 
-    Any change to the dynamics, observation, reward or episode end bumps the id (``-v1``).
+    Any change to the dynamics, observation, reward, episode end or default task bumps the id;
+    the previous version stays registered (:mod:`hympc_env.registration`).
 
-    * v0: initial version. The levels (SPEC section 10) are new ids; ``SwingingGate-v0`` and
-      ``SwingingGates-v0`` reproduce their recorded episodes bit for bit
-      (``tests/test_level0_reference.py``).
+    * v1 (``SwingingGate-v1``, ``SwingingGates-v1``, ``SwingingGateAgile-v1``): the id is the
+      task that ``hympc-train eval``, ``bench`` and the leaderboard score: the mlp gate
+      predictor is the shipped one, watched for 60 s (seed 0), by default
+      (``predictor_path="pretrained"``; three gates: one predictor watched at each gate).
+      Same world, observation, reward and episode end as v0. All versions gained
+      ``info["is_success"]``.
+    * v0: initial version; its mlp predictor starts untrained (0 updates) by default. The
+      levels (SPEC section 10) are new ids; ``SwingingGate-v0`` and ``SwingingGates-v0``
+      reproduce their recorded episodes bit for bit (``tests/test_level0_reference.py``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
