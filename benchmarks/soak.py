@@ -13,6 +13,7 @@ memory is what it measures, so a rerun starts over). ::
 
     python benchmarks/soak.py                                  # 10^6 + 10^6 steps, about 1 hour
     python benchmarks/soak.py --env-steps 64000 --ppo-steps 0  # a quick look
+    python benchmarks/soak.py --report runs/soak/rss.csv       # the samples as a Markdown table
 """
 
 from __future__ import annotations
@@ -55,6 +56,26 @@ def summary(name: str, samples: list[tuple[int, float]], warmup: float) -> dict:
     return out
 
 
+def report(path: Path, every: int = 100_000, warmup: float = 0.1) -> None:
+    """Print the samples of a soak's CSV, about one per ``every`` steps and phase, as a
+    Markdown table, with each phase's growth after the warm-up."""
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    print("| phase | steps | RSS (MiB) | wall (s) |\n| --- | --- | --- | --- |")
+    for phase in ("env", "ppo"):
+        mine = [r for r in rows if r["phase"] == phase]
+        shown = -every
+        for r in mine:
+            if int(r["steps"]) - shown >= every or r is mine[-1] or r is mine[0]:
+                steps, rss, wall = int(r["steps"]), float(r["rss_mib"]), float(r["wall_s"])
+                print(f"| {phase} | {steps:,} | {rss:.0f} | {wall:.0f} |")
+                shown = int(r["steps"])
+    for phase in ("env", "ppo"):
+        samples = [(int(r["steps"]), float(r["rss_mib"])) for r in rows if r["phase"] == phase]
+        if samples:
+            summary(phase, samples, warmup)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env-steps", type=int, default=1_000_000)
@@ -64,7 +85,11 @@ def main() -> None:
     parser.add_argument("--warmup", type=float, default=0.1, help="fraction of a phase before growth counts")
     parser.add_argument("--out", default="runs/soak/rss.csv")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--report", type=Path, help="print the samples of this CSV and exit")
     args = parser.parse_args()
+    if args.report is not None:
+        report(args.report, warmup=args.warmup)
+        return
     import gymnasium as gym
 
     import hympc_env  # noqa: F401
