@@ -1,7 +1,7 @@
 """Every number of the environment in one typed dataclass (SPEC sections 2-6).
 
 :class:`EnvConfig` holds the SPEC's defaults; every field is also a keyword argument of
-``gym.make("SwingingGate-v0", **kwargs)``. Unknown keywords and values of the wrong type
+``gym.make("SwingingGate-v1", **kwargs)``. Unknown keywords and values of the wrong type
 or range raise :class:`ConfigError` naming the field.
 """
 
@@ -147,7 +147,7 @@ class EnvConfig:
 
     # --- gates ------------------------------------------------------------------------------
     n_gates: int = 1
-    """Number of gates in a row (SwingingGates-v0 uses 3)."""
+    """Number of gates in a row (SwingingGates-v1 uses 3)."""
     gate_pivot_m: tuple[float, float, float] = (2.0, 0.0, 3.0)
     """Pivot of the first gate (m)."""
     gate_spacing_m: float = 4.0

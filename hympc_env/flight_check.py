@@ -73,7 +73,7 @@ def run_flight_check(
     episodes: int = 1,
     seed: int = 0,
     predictor: str = "oracle",
-    env_id: str = "SwingingGate-v0",
+    env_id: str = "SwingingGate-v1",
     mpc_solver: str | None = None,
     lam: float = 0.0,
     grid_step: float | None = None,
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=1, help="number of seeded episodes")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--predictor", default="oracle", choices=PREDICTORS)
-    parser.add_argument("--env-id", default="SwingingGate-v0")
+    parser.add_argument("--env-id", default="SwingingGate-v1")
     parser.add_argument("--mpc-solver", default=None, choices=SOLVERS, help="default: ilqr")
     parser.add_argument("--lam", type=float, default=0.0, help="lambda (0 = pure passing)")
     parser.add_argument(

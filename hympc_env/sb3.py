@@ -8,7 +8,7 @@ optionally a CSV file). Needs ``pip install 'hympc[sb3]'``; importing this modul
 
     from hympc_env.sb3 import make_sb3_vec_env
     from stable_baselines3 import PPO
-    venv = make_sb3_vec_env("SwingingGate-v0", n_envs=16, seed=0)
+    venv = make_sb3_vec_env("SwingingGate-v1", n_envs=16, seed=0)
     PPO("MlpPolicy", venv).learn(100_000)
 """
 

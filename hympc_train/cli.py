@@ -409,7 +409,7 @@ def bench_(
     ),
     address: str | None = AddressOpt,
 ) -> None:
-    """Train a Stable-Baselines3 agent on SwingingGate-v0 and evaluate it on the eval protocol."""
+    """Train a Stable-Baselines3 agent on the config's id and evaluate it on the eval protocol."""
     import dataclasses
 
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
@@ -527,7 +527,7 @@ def fly(
     episodes: int = typer.Option(1, help="Number of seeded episodes."),
     seed: int = typer.Option(0, help="Seed of the first episode."),
     predictor: str = typer.Option("oracle", help="Gate predictor: oracle, mlp or constant_velocity."),
-    env_id: str = typer.Option("SwingingGate-v0", help="Environment id."),
+    env_id: str = typer.Option("SwingingGate-v1", help="Environment id."),
     mpc_solver: str | None = typer.Option(None, help="MPC solver: ilqr (default), fatrop or ipopt."),
     lam: float = typer.Option(0.0, help="lambda (0 = pure passing)."),
     grid_step: float | None = typer.Option(None, help="t_p grid step in s (default: dt = 0.02)."),

@@ -1,4 +1,5 @@
-"""The swinging-gate environments: ``SwingingGate-v0`` (one gate) and ``SwingingGates-v0``."""
+"""The swinging-gate environments: ``SwingingGate-v1`` (one gate) and ``SwingingGates-v1``
+(their previous versions ``-v0``: :mod:`hympc_env.registration`)."""
 
 from __future__ import annotations
 
@@ -86,7 +87,7 @@ class SwingingGateEnv(gym.Env):
     current state (``lambda = 1``) and *passing* its predicted state at time ``t_p`` from now
     (``lambda = 0``). The gate's dynamics are unknown to the controller: a gate predictor
     (``predictor="mlp"`` learns them online; ``"oracle"`` knows them; ``"constant_velocity"``)
-    supplies the predicted gate states. ``SwingingGates-v0`` has three gates 4 m apart; the
+    supplies the predicted gate states. ``SwingingGates-v1`` has three gates 4 m apart; the
     MPC always targets the next gate not yet crossed.
 
     World frame: x forward (towards the gates), y left, z up, metres and seconds.
@@ -174,13 +175,13 @@ class SwingingGateEnv(gym.Env):
 
     ## Levels (SPEC section 10)
 
-    ``SwingingGate-v0`` is level 0. Levels 1-4 are presets of :class:`~hympc_env.EnvConfig`
+    ``SwingingGate-v1`` is level 0. Levels 1-4 are presets of :class:`~hympc_env.EnvConfig`
     fields registered as ids of this class (:mod:`hympc_env.levels`; the README and
     docs/BENCHMARK.md give every number), ordered by how well the best constant decision does:
 
     | level | id | the world | time limit |
     | --- | --- | --- | --- |
-    | 1 | ``SwingingGateAgile-v0`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
+    | 1 | ``SwingingGateAgile-v1`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
     | 2 | ``SwingingGateUnknown-v0`` | + cold predictor, gate seen with noise 0.05 m / 0.2 m/s | 250 |
     | 3 | ``SwingingGateCourse-v0`` | 5 gates of every model, 5-6.5 m apart, level 4's wind | 500 |
     | 4 | ``SwingingGateWindy-v0`` | level 2 + wind 2 + 1.5 m/s^2, k 0.75-0.95, noise x2 | 250 |
@@ -209,7 +210,7 @@ class SwingingGateEnv(gym.Env):
 
     Every field of :class:`hympc_env.EnvConfig` is a keyword argument; unknown names raise::
 
-        gym.make("SwingingGate-v0", predictor="oracle", thrust_factor=0.8, render_mode="rgb_array")
+        gym.make("SwingingGate-v1", predictor="oracle", thrust_factor=0.8, render_mode="rgb_array")
 
     ## Vector env
 
@@ -997,7 +998,7 @@ def _pretrained_predictor(env_id: str | None) -> str:
 
 
 class SwingingGatesEnv(SwingingGateEnv):
-    """Three swinging gates 4 m apart (``SwingingGates-v0``); see :class:`SwingingGateEnv`.
+    """Three swinging gates 4 m apart (``SwingingGates-v1``, ``-v0``); see :class:`SwingingGateEnv`.
 
     Same contract as the single-gate env with ``n_gates=3``: the observation's relative part
     refers to the next gate not yet crossed, and every gate is scored (a miss does not end

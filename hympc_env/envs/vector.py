@@ -1,6 +1,6 @@
 """The native vector env: N swinging-gate envs stepped together, one batched MPC solve per step.
 
-``gym.make_vec("SwingingGate-v0", num_envs=64)`` returns a :class:`SwingingGateVectorEnv`
+``gym.make_vec("SwingingGate-v1", num_envs=64)`` returns a :class:`SwingingGateVectorEnv`
 (every registered id has it as its ``vector_entry_point``; ``vectorization_mode="sync"`` or
 ``"async"`` still give Gymnasium's own vector envs over the single env).
 """
@@ -302,7 +302,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
 
 
 class SwingingGatesVectorEnv(SwingingGateVectorEnv):
-    """The vector env of ``SwingingGates-v0`` (three gates); see :class:`SwingingGateVectorEnv`."""
+    """The vector env of ``SwingingGates-v1`` (and -v0): three gates; see :class:`SwingingGateVectorEnv`."""
 
     env_class = SwingingGatesEnv
 
