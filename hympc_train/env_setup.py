@@ -7,6 +7,7 @@ imports another command's module for it.
 from __future__ import annotations
 
 import dataclasses
+import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -48,7 +49,9 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     trained by watching the gate in ``run_dir`` (once per run folder).
 
     Returns what every episode passes as ``predictor_path``, or None for other predictors and
-    for a cold predictor (which starts every episode untrained).
+    for a cold predictor (which starts every episode untrained). The shipped predictor is also
+    copied into ``run_dir`` (``gate_predictor.pt``, or one file per gate), so that a later
+    command can be given it with ``--gate-predictor``.
     """
     env_kwargs = {**dataclasses.asdict(cfg.env), **(overrides or {})}
     if env_kwargs.get("predictor") != "mlp" or env_kwargs.get("cold_predictor"):
@@ -58,6 +61,15 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     watched = dataclasses.replace(cfg.env, **(overrides or {}))
     env_id = env_id_for(cfg, watched.n_gates)
     if is_registered_task(env_id, watched, cfg.search.predictor_pretrain_s, cfg.seed):
+        from hympc_env.pretrained import find, is_per_gate
+
+        shipped = find(env_id, "gate_predictor")
+        n = watched.n_gates if is_per_gate(shipped) else 1
+        for i in range(watched.n_gates):  # a copy in the run folder, for --gate-predictor later
+            shutil.copyfile(
+                predictor_file(shipped, i % n, n),
+                predictor_file(run_dir / PREDICTOR_FILE, i, watched.n_gates),
+            )
         print(f"gate predictor: the shipped one of {env_id.split(':')[-1]}, as gym.make loads it")
         return "pretrained"
     path = run_dir / PREDICTOR_FILE

@@ -100,7 +100,8 @@ def test_shipped_predictor_is_used_only_when_it_is_what_watching_would_train(tmp
     cfg = load_config("levels/agile")
     (tmp_path / "a").mkdir()
     assert prepare_gate_predictor(cfg, tmp_path / "a") == "pretrained"  # what gym.make(id) loads
-    assert not list((tmp_path / "a").iterdir())
+    shipped = pretrained.find("SwingingGateAgile-v1", "gate_predictor")
+    assert (tmp_path / "a" / "gate_predictor.pt").read_bytes() == shipped.read_bytes()  # a copy, for later
     other = dataclasses.replace(cfg, seed=1)
     assert not pretrained.is_registered_task(env_id_for(other), other.env, 60.0, 1)
     (tmp_path / "b").mkdir()
