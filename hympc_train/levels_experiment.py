@@ -422,13 +422,17 @@ def read_log(path: Path) -> dict[tuple[int, str, int, int], EpisodeResult]:
 
 
 def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:
-    """Success, error and time with 95 % intervals, failures, crashes, decision time."""
+    """Success, error, time and episode return with 95 % intervals, failures, crashes,
+    decision time."""
     success = np.array([r.success for r in results], dtype=bool)
     errors = np.array([e for r in results for e in r.gate_errors_m if math.isfinite(e)])
     finish = np.array([r.gate_times_s[-1] for r in results if r.success])
     lo, hi = wilson_interval(int(success.sum()), len(results))
     err_lo, err_hi = bootstrap_mean_interval(errors, seed=seed)
     time_lo, time_hi = bootstrap_mean_interval(finish, seed=seed)
+    returns = np.array([r.episode_return for r in results], dtype=float)
+    returns = returns[np.isfinite(returns)]  # logs written before returns were kept have none
+    return_lo, return_hi = bootstrap_mean_interval(returns, seed=seed)
     return {
         "episodes": len(results),
         "success_rate": float(success.mean()) if results else math.nan,
@@ -440,6 +444,9 @@ def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:
         "time_mean_s": float(finish.mean()) if finish.size else math.nan,
         "time_lo_s": time_lo,
         "time_hi_s": time_hi,
+        "return_mean": float(returns.mean()) if returns.size else math.nan,
+        "return_lo": return_lo,
+        "return_hi": return_hi,
         "mpc_failures": int(sum(r.mpc_failures for r in results)),
         "crashes": int(sum(r.crash for r in results)),
         "decision_ms": 1e3 * float(np.mean([r.decision_wall_s for r in results])) if results else math.nan,

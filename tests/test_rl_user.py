@@ -316,3 +316,14 @@ def test_the_episode_return_is_the_sum_of_the_rewards_in_both_eval_paths():
     assert result.episode_return == pytest.approx(total, abs=0) and result.episode_return != 0.0
     (vector,) = run_episodes_vector("SwingingGate-v1", kwargs, lambda: make_policy(spec), [(0, 11)], 1)
     assert vector.episode_return == result.episode_return
+
+
+def test_the_levels_metrics_report_the_return_with_its_interval():
+    from hympc_train.levels_experiment import _metrics
+    from hympc_train.rollout import EpisodeResult
+
+    def episode(k: int, ret: float) -> EpisodeResult:
+        return EpisodeResult(k, k, "x", k % 2 == 0, [0.1], [1.0], [k % 2 == 0], False, 50, 0, 1e-4, 0.1, ret)
+
+    m = _metrics([episode(k, float(k)) for k in range(10)], seed=0)
+    assert m["return_mean"] == 4.5 and m["return_lo"] < 4.5 < m["return_hi"]
