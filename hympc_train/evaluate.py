@@ -23,7 +23,7 @@ from hympc_train.parallel import EpisodeJob, check_backend, run_episodes
 from hympc_train.policies import PolicySpec, make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
 from hympc_train.rollout import EpisodeResult, episode_seed, run_episodes_vector
-from hympc_train.stats import bootstrap_mean_interval, wilson_interval
+from hympc_train.stats import episode_returns, mean_fields, wilson_interval
 
 
 def summarize(results: list[EpisodeResult], seed: int = 0) -> dict[str, Any]:
@@ -51,30 +51,19 @@ def summarize(results: list[EpisodeResult], seed: int = 0) -> dict[str, Any]:
             }
         )
     flat = errors[crossed]
-    finish = times[success, 0] if results else np.zeros(0)
-    returns = np.array([r.episode_return for r in results], dtype=float)
-    returns = returns[np.isfinite(returns)]
+    returns = episode_returns(results)
     success_lo, success_hi = wilson_interval(int(success.sum()), len(results))
-    error_lo, error_hi = bootstrap_mean_interval(flat, seed=seed)
-    time_lo, time_hi = bootstrap_mean_interval(finish, seed=seed)
-    return_lo, return_hi = bootstrap_mean_interval(returns, seed=seed)
     return {
         "policy": results[0].policy if results else "",
         "episodes": len(results),
         "success_rate": float(success.mean()) if results else float("nan"),
         "success_lo": success_lo,
         "success_hi": success_hi,
-        "error_mean_m": float(flat.mean()) if flat.size else float("nan"),
+        **mean_fields(flat, "error", "_m", seed),
         "error_std_m": float(flat.std()) if flat.size else float("nan"),
-        "error_lo_m": error_lo,
-        "error_hi_m": error_hi,
-        "time_mean_s": float(times[success, 0].mean()) if success.any() else float("nan"),
-        "time_lo_s": time_lo,
-        "time_hi_s": time_hi,
-        "return_mean": float(returns.mean()) if returns.size else float("nan"),
+        **mean_fields(times[success, 0] if results else [], "time", "_s", seed),
+        **mean_fields(returns, "return", seed=seed),
         "return_std": float(returns.std()) if returns.size else float("nan"),
-        "return_lo": return_lo,
-        "return_hi": return_hi,
         "mpc_failures": int(sum(r.mpc_failures for r in results)),
         "crashes": int(sum(r.crash for r in results)),
         "decision_wall_s": float(np.mean([r.decision_wall_s for r in results])) if results else float("nan"),

@@ -64,7 +64,7 @@ from hympc_train.plots import plot_level_success, plot_paths
 from hympc_train.progress import progress_bar
 from hympc_train.registry import POLICIES
 from hympc_train.rollout import EpisodeResult, episode_seed
-from hympc_train.stats import bootstrap_mean_interval, wilson_interval
+from hympc_train.stats import episode_returns, mean_fields, wilson_interval
 
 CONSTANT_GRID: tuple[tuple[float, float], ...] = tuple(
     (lam, t_p) for lam in (0.0, 0.25, 0.5, 0.75, 1.0) for t_p in (0.2, 0.4, 0.6, 0.8, 1.0)
@@ -428,25 +428,14 @@ def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:
     errors = np.array([e for r in results for e in r.gate_errors_m if math.isfinite(e)])
     finish = np.array([r.gate_times_s[-1] for r in results if r.success])
     lo, hi = wilson_interval(int(success.sum()), len(results))
-    err_lo, err_hi = bootstrap_mean_interval(errors, seed=seed)
-    time_lo, time_hi = bootstrap_mean_interval(finish, seed=seed)
-    returns = np.array([r.episode_return for r in results], dtype=float)
-    returns = returns[np.isfinite(returns)]  # logs written before returns were kept have none
-    return_lo, return_hi = bootstrap_mean_interval(returns, seed=seed)
     return {
         "episodes": len(results),
         "success_rate": float(success.mean()) if results else math.nan,
         "success_lo": lo,
         "success_hi": hi,
-        "error_mean_m": float(errors.mean()) if errors.size else math.nan,
-        "error_lo_m": err_lo,
-        "error_hi_m": err_hi,
-        "time_mean_s": float(finish.mean()) if finish.size else math.nan,
-        "time_lo_s": time_lo,
-        "time_hi_s": time_hi,
-        "return_mean": float(returns.mean()) if returns.size else math.nan,
-        "return_lo": return_lo,
-        "return_hi": return_hi,
+        **mean_fields(errors, "error", "_m", seed),
+        **mean_fields(finish, "time", "_s", seed),
+        **mean_fields(episode_returns(results), "return", seed=seed),
         "mpc_failures": int(sum(r.mpc_failures for r in results)),
         "crashes": int(sum(r.crash for r in results)),
         "decision_ms": 1e3 * float(np.mean([r.decision_wall_s for r in results])) if results else math.nan,

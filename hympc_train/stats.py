@@ -44,3 +44,23 @@ def bootstrap_mean_interval(
     alpha = (1.0 - level) / 2.0
     lo, hi = np.quantile(means, [alpha, 1.0 - alpha])
     return (float(lo), float(hi))
+
+
+def mean_fields(values, name: str, unit: str = "", seed: int = 0) -> dict[str, float]:
+    """``{name}_mean{unit}``, ``{name}_lo{unit}``, ``{name}_hi{unit}``: the mean of ``values``
+    (NaN if empty) and its 95 % percentile-bootstrap interval (:func:`bootstrap_mean_interval`),
+    the fields every summary and the levels tables write."""
+    values = np.asarray(values, dtype=float)
+    lo, hi = bootstrap_mean_interval(values, seed=seed)
+    return {
+        f"{name}_mean{unit}": float(values.mean()) if values.size else math.nan,
+        f"{name}_lo{unit}": lo,
+        f"{name}_hi{unit}": hi,
+    }
+
+
+def episode_returns(results) -> np.ndarray:
+    """The finite episode returns of ``results`` (logs written before returns were kept have
+    NaN there)."""
+    returns = np.array([r.episode_return for r in results], dtype=float)
+    return returns[np.isfinite(returns)]

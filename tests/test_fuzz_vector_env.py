@@ -21,7 +21,9 @@ ACTION = st.floats(-1.0, 1.0, width=32)
 EXTREME = st.sampled_from([-1.0, 1.0, -1e6, 1e6, -1.5, 1.5, np.finfo(np.float32).max])
 
 
-def _machine(env_id: str, kwargs: dict):
+def _machine(env_id: str, kwargs: dict, runs: list):
+    """The state machine; each run appends ``(calls, problems)`` of its checker to ``runs``."""
+
     class VectorEnvMachine(RuleBasedStateMachine):
         def __init__(self) -> None:
             super().__init__()
@@ -64,6 +66,7 @@ def _machine(env_id: str, kwargs: dict):
             assert not self.checker.problems
 
         def teardown(self):
+            runs.append((self.checker.calls, list(self.checker.problems)))
             self.checker.close()
 
     return VectorEnvMachine
@@ -79,7 +82,8 @@ CASES = [(env_id, {"predictor": "oracle"}) for env_id in all_ids()] + [
 
 @pytest.mark.parametrize(("env_id", "kwargs"), CASES, ids=[f"{c[0]}-{c[1]['predictor']}" for c in CASES])
 def test_vector_env_state_machine(env_id, kwargs):
-    machine = _machine(env_id, kwargs)
+    runs: list = []
+    machine = _machine(env_id, kwargs, runs)
     machine.TestCase.settings = settings(
         max_examples=3,
         stateful_step_count=10,
@@ -88,6 +92,8 @@ def test_vector_env_state_machine(env_id, kwargs):
         suppress_health_check=[HealthCheck.too_slow],
     )
     machine.TestCase().runTest()
+    assert len(runs) >= 1 and sum(calls for calls, _ in runs) > len(runs)  # the machines did step
+    assert [problems for _, problems in runs if problems] == []
 
 
 @pytest.mark.parametrize("predictor", ["oracle", "mlp"])

@@ -29,4 +29,5 @@ def test_level0_episode_is_bit_for_bit_unchanged(case):
     if STORED is None:
         pytest.skip("no level-0 recording for this kind of CPU (numpy's SIMD level)")
     name, env_id, kwargs, seed, options, mode = case
-    record.check(STORED, name, record.fly(env_id, kwargs, seed, options, mode))
+    episode = record.fly(env_id, kwargs, seed, options, mode)
+    assert episode and record.mismatches(STORED, name, episode) == []

@@ -23,19 +23,22 @@ FILE = record.reference_file()
 STORED = np.load(FILE) if FILE is not None and FILE.is_file() else None
 
 
-def _check(name: str, episode: dict[str, np.ndarray]) -> None:
+def _skip_without_recording() -> None:
     if STORED is None:
         pytest.skip("no levels recording for this kind of CPU (numpy's SIMD level)")
-    record.level0.check(STORED, name, episode)
 
 
 @pytest.mark.parametrize("case", record.CASES, ids=[c[0] for c in record.CASES])
 def test_level_episode_is_bit_for_bit_unchanged(case):
+    _skip_without_recording()
     name, env_id, kwargs, seed, options, mode = case
-    _check(name, record.level0.fly(env_id, kwargs, seed, options, mode))
+    episode = record.level0.fly(env_id, kwargs, seed, options, mode)
+    assert episode and record.level0.mismatches(STORED, name, episode) == []
 
 
 @pytest.mark.parametrize("case", record.VECTOR_CASES, ids=[c[0] for c in record.VECTOR_CASES])
 def test_level_vector_env_is_bit_for_bit_unchanged(case):
+    _skip_without_recording()
     name, env_id, kwargs, seed = case
-    _check(name, record.fly_vector(env_id, kwargs, seed))
+    episode = record.fly_vector(env_id, kwargs, seed)
+    assert episode and record.level0.mismatches(STORED, name, episode) == []

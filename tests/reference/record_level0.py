@@ -150,14 +150,26 @@ def write(out: Path | None, arrays: dict[str, np.ndarray]) -> None:
     print(f"wrote {out}")
 
 
-def check(stored, name: str, episode: dict[str, np.ndarray]) -> None:
-    """Assert that ``episode`` is case ``name`` of the recording ``stored``, bit for bit."""
+def mismatches(stored, name: str, episode: dict[str, np.ndarray]) -> list[str]:
+    """What differs between ``episode`` and case ``name`` of the recording ``stored`` (bit for
+    bit): an empty list when they are the same."""
     stored_keys = sorted(k.split("/", 1)[1] for k in stored.files if k.startswith(f"{name}/"))
-    assert sorted(episode) == stored_keys
+    if sorted(episode) != stored_keys:
+        return [f"{name}: keys {sorted(episode)} != {stored_keys}"]
+    out = []
     for key, value in episode.items():
         expected = stored[f"{name}/{key}"]
-        assert value.shape == expected.shape, f"{name}/{key}: {value.shape} != {expected.shape}"
-        assert np.array_equal(value, expected, equal_nan=True), f"{name}/{key} differs from the reference"
+        if value.shape != expected.shape:
+            out.append(f"{name}/{key}: shape {value.shape} != {expected.shape}")
+        elif not np.array_equal(value, expected, equal_nan=True):
+            out.append(f"{name}/{key} differs from the reference")
+    return out
+
+
+def check(stored, name: str, episode: dict[str, np.ndarray]) -> None:
+    """Assert that ``episode`` is case ``name`` of the recording ``stored``, bit for bit."""
+    problems = mismatches(stored, name, episode)
+    assert not problems, problems
 
 
 if __name__ == "__main__":
