@@ -219,8 +219,9 @@ class EnvConfig:
     thrust_factor_range: tuple[float, float] | None = None
     """Draw the simulated thrust factor k ~ U[k_min, k_max] per episode (replaces thrust_factor)."""
     cold_predictor: bool = False
-    """The mlp predictor starts every episode untrained (no watching, nothing loaded) and
-    learns only online during the flight."""
+    """The mlp predictor starts every episode untrained (nothing loaded, nothing carried over
+    from earlier episodes) and learns only online during the episode: while it watches the
+    gate for ``predictor_warmup_s`` before the drone starts, and during the flight."""
     course_spacing_m: tuple[float, float] | None = None
     """Course: draw the distance between consecutive pivots along x ~ U[min, max] per episode
     (None: the fixed gate_spacing_m)."""
@@ -310,8 +311,9 @@ class EnvConfig:
     predictor_replay: int = 32
     """Past transitions replayed with the newest one in each gradient step (0 = newest only)."""
     predictor_warmup_s: float = 0.0
-    """At reset, the mlp predictor watches the gate swing this long before the drone starts
-    (the gate's initial condition is the one at the end of the warm-up)."""
+    """At reset, the predictors watch the gate swing this long before the drone starts (the
+    gate's initial condition is the one at the end of the warm-up); with ``cold_predictor``
+    the untrained predictor learns from that watching alone before the flight."""
     predictor_seed: int = 0
     """Seed of the mlp predictor's initial weights and replay sampling (gate k uses seed + k)."""
     predictor_rollout: RolloutKind = "exact"
@@ -553,8 +555,6 @@ def _validate_levels(cfg: EnvConfig) -> None:
             "starts the predictor untrained every episode, so predictor_path cannot be loaded; "
             "drop one of them",
         )
-    if cfg.cold_predictor and cfg.predictor_warmup_s > 0:
-        raise field_error("cold_predictor", "does not watch the gate first; set predictor_warmup_s to 0")
 
 
 def check_type(value: Any, hint: Any) -> bool:

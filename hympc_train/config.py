@@ -154,7 +154,7 @@ class EvalConfig(_Checked):
     seed: int = 100_000
     """Seed of the evaluation episodes (kept apart from the search's)."""
     tp_grid_step_s: float = TP_GRID_STEP_S
-    """t_p grid of the grid-search baselines (high-mpc, manual-mpc, privileged)."""
+    """t_p grid of the grid-search baselines (high-mpc, manual-mpc, privileged, planner, decider)."""
     constant_decision: tuple[float, float] = (0.0, 0.6)
     """``(lambda, t_p in s)`` of the ``constant`` policy."""
     workers: int = 1
@@ -180,6 +180,8 @@ LEVEL_METHODS = (
     "random",
     "best-constant",
     "standard-mpc",
+    "planner",
+    "decider",
     "privileged",
     "hympc-gaussian",
     "hympc-nn",

@@ -75,8 +75,13 @@ TARGETS = {
     "privileged_min": 0.95,
     "random_max": 0.40,
     "constant_gap_min": 0.20,
+    "decider_min": 0.80,
+    "window_min": 0.40,
 }
-"""SPEC section 10's design targets for every level above 0."""
+"""The design targets of every level above 0: SPEC section 10's (the privileged reference at
+least 95 %, random actions at most 40 %, the best constant at least 20 points below the
+privileged reference) and section 11's (the decider at least 80 % and at least 40 points
+above random actions, the best constant at least 20 points below the decider)."""
 
 
 @dataclass(frozen=True)
@@ -326,6 +331,7 @@ def run_levels(
         }
         row.update(_metrics(res, seed=cell.level.number))
         rows.append(row)
+    add_normalised_scores(rows)
     files.append(_write_csv(rows, run_dir / "levels.csv"))
     missing = {
         lv.number: [m for m in methods if not flown_on(m, lv, artifacts, gaussian_levels)] for lv in chosen
@@ -442,6 +448,29 @@ def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:
     }
 
 
+def normalised(success: float, random: float | None, reference: float | None) -> float:
+    """SPEC section 11's normalised score ``(success - random) / (reference - random)``: 0 is
+    random actions, 1 the reference (the decider; also reported against the privileged
+    reference). NaN without both references or when the reference is not above random."""
+    if random is None or reference is None or not reference > random:
+        return math.nan
+    return (success - random) / (reference - random)
+
+
+def add_normalised_scores(rows: list[dict[str, Any]]) -> None:
+    """Add to every row its normalised score against the decider (``score``, with ``score_lo``
+    and ``score_hi``: the success's Wilson interval mapped the same way, the two references
+    taken as fixed) and against the privileged reference (``score_privileged``)."""
+    for level in {r["level"] for r in rows}:
+        by = {r["method"]: r["success_rate"] for r in rows if r["level"] == level}
+        rand, decider, priv = by.get("random"), by.get("decider"), by.get("privileged")
+        for r in (r for r in rows if r["level"] == level):
+            r["score"] = normalised(r["success_rate"], rand, decider)
+            r["score_lo"] = normalised(r["success_lo"], rand, decider)
+            r["score_hi"] = normalised(r["success_hi"], rand, decider)
+            r["score_privileged"] = normalised(r["success_rate"], rand, priv)
+
+
 def _constant_label(c: tuple[float, float]) -> str:
     return f"(lambda {c[0]:g}, t_p {c[1]:g} s)"
 
@@ -453,10 +482,14 @@ def _write_csv(rows: list[dict[str, Any]], path: Path) -> Path:
 
 
 def _ci(value: float, lo: float, hi: float, digits: int, pct: bool = False) -> str:
-    if not math.isfinite(value):
+    if value is None or not math.isfinite(value):
         return "-"
     scale, unit = (100.0, " %") if pct else (1.0, "")
     return f"{scale * value:.{digits}f}{unit} [{scale * lo:.{digits}f}, {scale * hi:.{digits}f}]"
+
+
+def _number_or_dash(value: float | None, digits: int) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
 
 
 def target_checks(rows: list[dict[str, Any]], level: int) -> dict[str, Any]:
@@ -465,15 +498,25 @@ def target_checks(rows: list[dict[str, Any]], level: int) -> dict[str, Any]:
     priv = by.get("privileged", {}).get("success_rate")
     rand = by.get("random", {}).get("success_rate")
     const = by.get(BEST_CONSTANT, {}).get("success_rate")
+    decider = by.get("decider", {}).get("success_rate")
+    tol = 1e-9  # rates are ratios of counts: 0.2 must pass a 0.2 gap
+
+    def check(*values, ok):
+        return None if any(v is None for v in values) else bool(ok())
+
     return {
         "privileged": priv,
         "random": rand,
         "best_constant": const,
-        "privileged_ok": None if priv is None else priv >= TARGETS["privileged_min"],
-        "random_ok": None if rand is None else rand <= TARGETS["random_max"],
-        "gap_ok": None
-        if priv is None or const is None
-        else priv - const >= TARGETS["constant_gap_min"] - 1e-9,
+        "decider": decider,
+        "privileged_ok": check(priv, ok=lambda: priv >= TARGETS["privileged_min"] - tol),
+        "random_ok": check(rand, ok=lambda: rand <= TARGETS["random_max"] + tol),
+        "gap_ok": check(priv, const, ok=lambda: priv - const >= TARGETS["constant_gap_min"] - tol),
+        "decider_ok": check(decider, ok=lambda: decider >= TARGETS["decider_min"] - tol),
+        "window_ok": check(decider, rand, ok=lambda: decider - rand >= TARGETS["window_min"] - tol),
+        "decider_gap_ok": check(
+            decider, const, ok=lambda: decider - const >= TARGETS["constant_gap_min"] - tol
+        ),
     }
 
 
@@ -487,14 +530,17 @@ def _write_markdown(
             "",
             lv.summary + ".",
             "",
-            "| method | episodes | success [95 % CI] | traversal error (m) [95 % CI] "
-            "| time to pass (s) [95 % CI] | MPC failures | crashes | ms per decision |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+            "| method | episodes | success [95 % CI] | normalised score [95 % CI] | vs privileged "
+            "| traversal error (m) [95 % CI] | time to pass (s) [95 % CI] | MPC failures | crashes "
+            "| ms per decision |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in (r for r in rows if r["level"] == lv.number):
             success = _ci(r["success_rate"], r["success_lo"], r["success_hi"], 0, True)
+            score = _ci(r.get("score"), r.get("score_lo"), r.get("score_hi"), 2)
             lines.append(
-                f"| {r['label']} | {r['episodes']} | {success} "
+                f"| {r['label']} | {r['episodes']} | {success} | {score} "
+                f"| {_number_or_dash(r.get('score_privileged'), 2)} "
                 f"| {_ci(r['error_mean_m'], r['error_lo_m'], r['error_hi_m'], 3)} "
                 f"| {_ci(r['time_mean_s'], r['time_lo_s'], r['time_hi_s'], 2)} | {r['mpc_failures']} "
                 f"| {r['crashes']} | {r['decision_ms']:.1f} |"
@@ -507,27 +553,36 @@ def _write_markdown(
             ]
         lines.append("")
     lines += [
-        "### Calibration targets (SPEC section 10)",
+        "Normalised score: `(success - random) / (decider - random)` (0: random actions, 1: the "
+        "privileged decider; its interval is the success's, mapped the same way); \"vs "
+        'privileged": the same with the fully privileged reference in place of the decider.',
         "",
-        "| level | privileged >= 95 % | random <= 40 % | best constant >= 20 points below privileged "
+        "### Calibration targets (SPEC sections 10 and 11)",
+        "",
+        "| level | privileged >= 95 % | random <= 40 % | decider >= 80 % | decider >= random + 40 "
+        "| best constant >= 20 points below privileged | best constant >= 20 points below decider "
         "| best constant below the previous level's |",
-        "| --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     previous = None
     for lv in levels:
         t = target_checks(rows, lv.number)
 
-        def mark(ok, value):
-            return "-" if ok is None else f"{'yes' if ok else 'NO'} ({100 * value:.0f} %)"
+        def mark(ok, value, unit=" %"):
+            return "-" if ok is None else f"{'yes' if ok else 'NO'} ({100 * value:.0f}{unit})"
 
         falling = "-"
         if previous is not None and t["best_constant"] is not None and lv.number > 1:
             falling = f"{'yes' if t['best_constant'] < previous else 'NO'}"
         if lv.number > 0:
+            window = None if t["decider"] is None or t["random"] is None else t["decider"] - t["random"]
             lines.append(
                 f"| {lv.number} | {mark(t['privileged_ok'], t['privileged'] or 0)} "
                 f"| {mark(t['random_ok'], t['random'] or 0)} "
-                f"| {mark(t['gap_ok'], t['best_constant'] or 0)} | {falling} |"
+                f"| {mark(t['decider_ok'], t['decider'] or 0)} "
+                f"| {mark(t['window_ok'], window or 0, ' points')} "
+                f"| {mark(t['gap_ok'], t['best_constant'] or 0)} "
+                f"| {mark(t['decider_gap_ok'], t['best_constant'] or 0)} | {falling} |"
             )
         previous = t["best_constant"]
     path.write_text("\n".join(lines) + "\n")

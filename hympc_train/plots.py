@@ -192,7 +192,8 @@ def plot_level_success(rows: Sequence[dict[str, Any]], path: Path, title: str = 
                 for r in mine
             ]
         ).T
-        colours = ["tab:green" if r["method"] == "privileged" else "tab:blue" for r in mine]
+        reference = {"privileged": "tab:green", "decider": "tab:olive", "random": "tab:grey"}
+        colours = [reference.get(r["method"], "tab:blue") for r in mine]
         ax.barh(y, rate, xerr=err, color=colours, alpha=0.8, capsize=3)
         ax.set_yticks(y, [r["method"] for r in mine], fontsize=8)
         ax.set_xlim(0, 100)

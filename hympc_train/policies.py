@@ -8,6 +8,8 @@
 | ``manual-mpc`` | ``||p^q_t - p^g_t|| / ||p^q_0 - p^g_0||`` clipped to [0, 1] | best on the grid | mlp |
 | ``standard-mpc`` | - (the env's ``cost_mode="standard"`` ignores the action) | - | mlp |
 | ``privileged`` | 0 | best on the grid | oracle; the MPC told wind and thrust factor (SPEC sec. 10) |
+| ``planner`` | 0 | best on the grid, scored on the env's own prediction | the env's |
+| ``decider`` | 0 | best on the grid, scored on the gate's true future (SPEC sec. 11) | the env's |
 | ``random`` | uniform in [0, 1] at every step | uniform in [0, T_p] | the env's |
 | ``constant`` | a fixed ``lambda`` | a fixed ``t_p`` | the env's |
 | ``agent`` | an outside agent's ``predict(obs) -> action`` (:mod:`hympc_train.agents`) | same | the env's |
@@ -110,9 +112,12 @@ class NetworkPolicy(Policy):
         return float(lam), float(t_p), {}
 
 
-def best_passing_time(core, lam: float, grid_step_s: float) -> tuple[float, float]:
-    """The grid ``t_p`` with the highest ``R(Gamma)`` for ``lam``, and that reward."""
-    plan = core.plan(lam, core.passing_time_grid(grid_step_s))
+def best_passing_time(
+    core, lam: float, grid_step_s: float, score_on: np.ndarray | None = None
+) -> tuple[float, float]:
+    """The grid ``t_p`` with the highest ``R(Gamma)`` for ``lam``, and that reward, scored on
+    the env's gate prediction or on ``score_on`` (:meth:`SwingingGateEnv.plan`)."""
+    plan = core.plan(lam, core.passing_time_grid(grid_step_s), score_on=score_on)
     best = plan.best()
     return float(plan.passing_times_s[best]), float(plan.reward[best])
 
@@ -132,6 +137,29 @@ class HighMPCPolicy(Policy):
 
     def decide(self, core, obs):
         t_p, reward = best_passing_time(core, 0.0, self.grid_step_s)
+        return 0.0, t_p, {"reward": reward}
+
+
+class PlannerPolicy(HighMPCPolicy):
+    """The unprivileged online planner (SPEC section 11): high-MPC's decision (lambda = 0, the
+    best t_p on the grid by R(Gamma)) made with the env's own predictor, noise and model,
+    candidates scored on the env's own gate prediction. The strongest simple baseline in the
+    env's action space: what plain planning gets without learning anything."""
+
+    name = "planner"
+    env_overrides: dict[str, Any] = {}
+
+
+class DeciderPolicy(PlannerPolicy):
+    """The privileged decider (SPEC section 11): the planner's candidates, planned by the env's
+    own MPC with its own predictor, scored against the *true* future of the gate
+    (:meth:`SwingingGateEnv.true_gate_future`). Only the decision layer is told the truth, so
+    its success is the ceiling of an agent that chooses ``(lambda, t_p)``."""
+
+    name = "decider"
+
+    def decide(self, core, obs):
+        t_p, reward = best_passing_time(core, 0.0, self.grid_step_s, score_on=core.true_gate_future())
         return 0.0, t_p, {"reward": reward}
 
 

@@ -162,6 +162,12 @@ POLICIES: Registry[PolicyEntry] = Registry(
         PolicyEntry(
             "privileged", "high-mpc told the gate, wind and thrust (SPEC 10)", _P + "PrivilegedPolicy"
         ),
+        PolicyEntry("planner", "lambda 0, best t_p on the env's own prediction", _P + "PlannerPolicy"),
+        PolicyEntry(
+            "decider",
+            "the planner's candidates scored on the true gate future (SPEC 11)",
+            _P + "DeciderPolicy",
+        ),
         PolicyEntry("random", "a uniform random action at every step", _P + "RandomPolicy"),
         PolicyEntry("constant", "eval.constant_decision at every step", _P + "ConstantPolicy", "constant"),
         PolicyEntry("agent", "an outside agent (--agent)", _P + "AgentPolicy", "agent", nameable=False),

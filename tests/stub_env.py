@@ -2,7 +2,7 @@
 
 The trainer (search, policies, experiments, levels, bench, the CLI) touches the env only
 through its Gymnasium interface and the planning API (``plan``, ``passing_time_grid``,
-``action_to_decision``, ``decision_to_action``, ``drone_state``, ``gate_states``,
+``action_to_decision``, ``decision_to_action``, ``drone_state``, ``gate_states``, ``true_gate_future``,
 ``time_s``, ``steps``, ``cfg``, ``watch_gates``, ``save_predictor``) and the ``info`` keys of
 the last step. This env has all of them, with a world simple enough to step in microseconds:
 
@@ -171,7 +171,15 @@ class StubGateEnv(gym.Env):
     def decision_to_action(self, lam: float, t_p: float) -> np.ndarray:
         return decision_to_action(lam, t_p, self.cfg.prediction_horizon_s)
 
-    def plan(self, lambdas, passing_times_s) -> PlanResult:
+    def true_gate_future(self) -> np.ndarray:
+        """The next gate's true poses (H+1, 10) from now (the stub's prediction is the truth)."""
+        gate = min(self.next_gate, self.cfg.n_gates - 1)
+        t = self.time_s + self.cfg.dt_s * np.arange(self.cfg.horizon_steps + 1)
+        out = np.repeat(self.gate_states()[gate][None], t.size, axis=0)
+        out[:, 1] = self._gate_y(t, gate)
+        return out
+
+    def plan(self, lambdas, passing_times_s, score_on=None) -> PlanResult:
         lam, t_p = np.broadcast_arrays(np.asarray(lambdas, float), np.asarray(passing_times_s, float))
         lam = np.clip(lam.reshape(-1), 0.0, 1.0)
         t_p = np.clip(t_p.reshape(-1), 0.0, self.cfg.prediction_horizon_s)
@@ -188,7 +196,8 @@ class StubGateEnv(gym.Env):
             states[:, k + 1] = states[:, 0]
             states[:, k + 1, 0], states[:, k + 1, 1] = x, y
             if x >= self.gate_x[gate] and np.all(np.isnan(error)):
-                error = np.abs(y - self._gate_y(t + dt, gate))
+                gate_y = self._gate_y(t + dt, gate) if score_on is None else score_on[k + 1, 1]
+                error = np.abs(y - gate_y)
         crossed = np.isfinite(error)
         reward = np.where(crossed, 10 * (1 - np.nan_to_num(error, nan=0.0) / 0.4), -5.0)
         return PlanResult(
@@ -201,7 +210,9 @@ class StubGateEnv(gym.Env):
             predicted_error_m=error,
             ok=np.ones(batch, dtype=bool),
             solve_time_s=np.zeros(batch),
-            gate_prediction=np.repeat(self.gate_states()[gate][None], horizon + 1, axis=0),
+            gate_prediction=np.repeat(self.gate_states()[gate][None], horizon + 1, axis=0)
+            if score_on is None
+            else np.asarray(score_on)[: horizon + 1],
         )
 
     # --- gate predictor (nothing to learn here) ----------------------------------------------

@@ -260,7 +260,6 @@ def test_stressors_leave_level_0_draws_alone():
         ({"wind_gust_time_s": 0.0}, "wind_gust_time_s"),
         ({"gate_sliding_frequency_hz": (0.0, 1.0)}, "gate_sliding_frequency_hz"),
         ({"start_distance_m": (-1.0, 2.0)}, "start_distance_m"),
-        ({"cold_predictor": True, "predictor_warmup_s": 1.0}, "cold_predictor"),
     ],
 )
 def test_bad_level_parameter_is_a_one_line_error_naming_the_field(kwargs, field):

@@ -20,8 +20,10 @@ from hympc_train.levels_experiment import (
     BEST_CONSTANT,
     CONSTANT_GRID,
     _write_markdown,
+    add_normalised_scores,
     flown_on,
     level_config,
+    normalised,
     target_checks,
     training_seeds,
 )
@@ -134,7 +136,28 @@ def test_target_checks():
     ]
     t = target_checks(rows, 1)
     assert t["privileged_ok"] and t["random_ok"] and not t["gap_ok"]
+    assert t["decider_ok"] is None and t["window_ok"] is None  # no decider flown
     assert target_checks(rows, 2)["privileged_ok"] is None
+    rows.append({"level": 1, "method": "decider", "success_rate": 0.70})
+    t = target_checks(rows, 1)
+    assert not t["decider_ok"] and t["window_ok"] and not t["decider_gap_ok"]  # 70 < 80; 40 >= 40; 10 < 20
+    rows[-1]["success_rate"] = 1.0
+    t = target_checks(rows, 1)
+    assert t["decider_ok"] and t["window_ok"] and t["decider_gap_ok"]
+
+
+def test_normalised_score_puts_random_at_0_and_the_decider_at_1():
+    rows = [
+        {"level": 2, "method": m, "success_rate": r, "success_lo": r - 0.1, "success_hi": r + 0.1}
+        for m, r in (("random", 0.2), ("planner", 0.5), ("decider", 0.8), ("privileged", 1.0))
+    ]
+    add_normalised_scores(rows)
+    score = {r["method"]: r["score"] for r in rows}
+    assert score == pytest.approx({"random": 0.0, "planner": 0.5, "decider": 1.0, "privileged": 4 / 3})
+    planner = rows[1]
+    assert (planner["score_lo"], planner["score_hi"]) == pytest.approx((1 / 3, 2 / 3))
+    assert planner["score_privileged"] == pytest.approx(0.375)
+    assert math.isnan(normalised(0.5, 0.3, 0.3)) and math.isnan(normalised(0.5, None, 0.9))
 
 
 # --- the experiment end to end (smoke config) --------------------------------------------------------
@@ -149,7 +172,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         "--config",
         str(SMOKE),
         "--methods",
-        "random,best-constant,privileged",
+        "random,best-constant,planner,decider,privileged",
         "--episodes",
         "1",
         "--set",
@@ -167,8 +190,10 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
     run = run_dir_of(result.output)
     rows = list(csv.DictReader((run / "levels.csv").open()))
     assert [(r["level"], r["method"]) for r in rows] == [
-        (str(n), m) for n in (4,) for m in ("random", "best-constant", "privileged")
+        (str(n), m) for n in (4,) for m in ("random", "best-constant", "planner", "decider", "privileged")
     ]
+    decider = next(r for r in rows if r["method"] == "decider")
+    assert decider["score"] in ("1", "")  # normalised by itself (empty: random did as well)
     for r in rows:
         assert r["episodes"] == "1"
         lo, rate, hi = float(r["success_lo"]), float(r["success_rate"]), float(r["success_hi"])
@@ -185,6 +210,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         assert chosen and float(chosen[0]["success_rate"]) == top
     text = (run / "levels.md").read_text()
     assert "Calibration targets" in text and "[95 % CI]" in text and "SwingingGateWindy-v0" in text
+    assert "normalised score" in text and "decider >= 80 %" in text
     for name in ("levels_success.png", "levels_paths_L4.png", "levels_summary.json"):
         assert (run / name).stat().st_size > 0
 

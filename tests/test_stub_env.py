@@ -16,6 +16,7 @@ API = (
     "decision_to_action",
     "drone_state",
     "gate_states",
+    "true_gate_future",
     "time_s",
     "steps",
     "cfg",

@@ -57,7 +57,8 @@ class PlanResult:
     reward: (B,) R(Gamma); crossed: (B,) whether the prediction crosses the gate plane;
     predicted_error_m: (B,) predicted traversal error (NaN if not crossed).
     ok: (B,) solver success; solve_time_s: (B,) wall time per solve.
-    gate_prediction: (H+1, 10) the predicted gate trajectory the candidates were scored on.
+    gate_prediction: (H+1, 10) the gate trajectory the candidates were scored on (the env's
+    prediction, or ``plan``'s ``score_on``).
     """
 
     lambdas: np.ndarray
@@ -762,6 +763,25 @@ class SwingingGateEnv(gym.Env):
         """Predicted states (max(H, P)+1, 10) of the next gate from now (cached per step)."""
         return self.bank.prediction(self)
 
+    def true_gate_future(self) -> np.ndarray:
+        """Privileged: the true future poses (max(H, P)+1, 10) of the next gate from now (world
+        frame), the oracle's roll-out of its true model from its true state (what the gate
+        will do; no noise). The decider of SPEC section 11 scores its candidates on it; with
+        the oracle predictor it equals :meth:`gate_prediction`. Cached per step."""
+        if self._drone is None:
+            raise RuntimeError("call reset() before true_gate_future()")
+        index = min(self.gate_index, self.cfg.n_gates - 1)
+        key = (index, self.steps, self.gates[index].state)
+        cached = getattr(self, "_truth_cache", None)
+        if cached is None or cached[0][:2] != key[:2] or cached[0][2] is not key[2]:
+            gate = self.gates[index]
+            oracle = OraclePredictor(gate.model, self.cfg.dt_s, self.cfg.sim_substeps)
+            oracle.reset(self.gate_states()[index], gate.state)
+            future = oracle.predict(self.n_predict)
+            future.flags.writeable = False
+            cached = self._truth_cache = (key, future)
+        return cached[1]
+
     def cost_terms(self, lambdas: np.ndarray, passing_times_s: np.ndarray) -> CostTerms:
         """MPC cost numbers for B decisions from the current state (hybrid or standard)."""
         lambdas = np.asarray(lambdas, dtype=np.float64).reshape(-1)
@@ -771,13 +791,17 @@ class SwingingGateEnv(gym.Env):
         return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, self.gate_now(), prediction)
 
     @in_step_threads
-    def plan(self, lambdas: Any, passing_times_s: Any) -> PlanResult:
+    def plan(self, lambdas: Any, passing_times_s: Any, score_on: np.ndarray | None = None) -> PlanResult:
         """Solve the MPC for B decisions from the current state without advancing time.
 
         ``lambdas`` and ``passing_times_s`` broadcast to (B,) (natural units, clipped to their
         ranges). Candidates are solved in order of (lambda, t_p), each warm-started from its
         neighbour's solution (the first from the shifted current plan); results come back
-        in the order given. Scored with ``R(Gamma)`` against the predicted gate trajectory.
+        in the order given. The MPC always plans with the env's own gate prediction; the
+        candidates are scored with ``R(Gamma)`` against ``score_on``, a gate trajectory
+        (>= H+1, 10) from now (world frame, ``dt_s`` apart), by default that same predicted
+        trajectory. ``score_on=env.true_gate_future()`` is the privileged decider's scoring
+        (SPEC section 11): the same candidates, judged against what the gate will really do.
         """
         if self._drone is None:
             raise RuntimeError("call reset() before plan()")
@@ -797,12 +821,17 @@ class SwingingGateEnv(gym.Env):
         inputs = np.stack([solution.inputs for solution in solutions])
         ok = np.array([solution.ok for solution in solutions], dtype=bool)
         times = np.array([solution.solve_time_s for solution in solutions])
-        prediction = self.gate_prediction()[: horizon + 1]
-        normals = self.gates[min(self.gate_index, self.cfg.n_gates - 1)].model.normals(prediction)
+        scored = self.gate_prediction() if score_on is None else np.asarray(score_on, dtype=np.float64)
+        if scored.ndim != 2 or scored.shape[0] < horizon + 1 or scored.shape[1] != 10:
+            raise ValueError(
+                f"score_on must be a gate trajectory ({horizon + 1} or more, 10), got {scored.shape}"
+            )
+        scored = scored[: horizon + 1]
+        normals = self.gates[min(self.gate_index, self.cfg.n_gates - 1)].model.normals(scored)
         reward, crossed, error = trajectory_reward(
-            states, prediction, t_p, self.cfg.dt_s, self.reward_params, normals=normals
+            states, scored, t_p, self.cfg.dt_s, self.reward_params, normals=normals
         )
-        return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, prediction)
+        return PlanResult(lam, t_p, states, inputs, reward, crossed, error, ok, times, scored)
 
     def mpc_model(self) -> tuple[np.ndarray, float]:
         """What the MPC's model is told at this step: a known extra acceleration (3,) m/s^2 in
