@@ -36,7 +36,11 @@ class Level:
     watched predictor (``predictor_path="pretrained"``) where the protocol watches the gate
     before flying (:mod:`hympc_env.registration`)."""
     previous_ids: tuple[str, ...] = ()
-    """Older versions of the id, still registered (:mod:`hympc_env.registration`)."""
+    """Older versions of the id with the same world (only ``task_kwargs`` differ), still
+    registered (:mod:`hympc_env.registration`)."""
+    previous_worlds: tuple[Level, ...] = ()
+    """Older versions of the id whose world was different: each is a :class:`Level` of its own
+    (the same number, its old id and preset), still registered, with its shipped artefacts."""
 
     def config(self, **overrides: Any) -> EnvConfig:
         """The level's :class:`EnvConfig`, with ``overrides`` applied on top."""
@@ -50,7 +54,12 @@ _FAST_GATES = {
     "gate_sliding_frequency_hz": (0.8, 1.5),
     "start_distance_m": (2.0, 6.0),
 }
-_UNKNOWN = {"cold_predictor": True, "gate_noise_position_m": 0.05, "gate_noise_velocity_mps": 0.2}
+_NOISY = {"gate_noise_position_m": 0.05, "gate_noise_velocity_mps": 0.2}
+_UNKNOWN = {"cold_predictor": True, **_NOISY}
+"""Level 2 v0's stressors (and the course's): an untrained predictor every episode, noise."""
+_WATCHED = {"predictor_path": "pretrained"}
+"""The task of a level whose predictor watched that level's gates before flying (60 s,
+through the level's own sensing noise; shipped in :mod:`hympc_env.pretrained`)."""
 _WINDY = {
     "wind_mean_mps2": 2.0,
     "wind_gust_mps2": 1.5,
@@ -58,6 +67,14 @@ _WINDY = {
     "gate_noise_position_m": 0.1,
     "gate_noise_velocity_mps": 0.4,
 }
+_GUSTY = {
+    "wind_mean_mps2": 1.5,
+    "wind_gust_mps2": 1.0,
+    "thrust_factor_range": (0.9, 1.0),
+    "gate_noise_position_m": 0.1,
+    "gate_noise_velocity_mps": 0.4,
+}
+"""Level 4 v1's stressors: level 4 v0's wind and motor, milder (calibration, docs/BENCHMARK.md)."""
 _COURSE = {
     "n_gates": 5,
     "gate_models": ("planar", "axial", "spring", "spherical", "sliding"),
@@ -90,10 +107,21 @@ LEVELS: tuple[Level, ...] = (
     ),
     Level(
         2,
-        "SwingingGateUnknown-v0",
-        "level 1 with an unknown gate: the predictor starts every episode untrained, the gate is "
-        "seen with noise",
-        {**_FAST_GATES, **_UNKNOWN},
+        "SwingingGateUnknown-v1",
+        "level 1 seen through noisy sensors (gate position 0.05 m, velocity 0.2 m/s): the "
+        "predictor watched this level's gates through the same noise, and every gate state the "
+        "predictor, the MPC and the agent get is noisy",
+        {**_FAST_GATES, **_NOISY},
+        task_kwargs=dict(_WATCHED),
+        previous_worlds=(
+            Level(
+                2,
+                "SwingingGateUnknown-v0",
+                "level 1 with an unknown gate: the predictor starts every episode untrained, the "
+                "gate is seen with noise",
+                {**_FAST_GATES, **_UNKNOWN},
+            ),
+        ),
     ),
     Level(
         3,
@@ -106,21 +134,37 @@ LEVELS: tuple[Level, ...] = (
     ),
     Level(
         4,
-        "SwingingGateWindy-v0",
-        "level 2 with wind (a mean of 2 m/s^2 and 1.5 m/s^2 gusts), a weaker motor (thrust "
-        "factor 0.75-0.95) and twice the sensing noise",
-        {**_FAST_GATES, **_UNKNOWN, **_WINDY},
+        "SwingingGateWindy-v1",
+        "level 2 with wind (a mean of up to 1.5 m/s^2 and 1.0 m/s^2 gusts), a weaker motor "
+        "(thrust factor 0.9-1.0) and twice the sensing noise (the predictor watched through it)",
+        {**_FAST_GATES, **_GUSTY},
+        task_kwargs=dict(_WATCHED),
+        previous_worlds=(
+            Level(
+                4,
+                "SwingingGateWindy-v0",
+                "level 2 v0 with wind (a mean of 2 m/s^2 and 1.5 m/s^2 gusts), a weaker motor "
+                "(thrust factor 0.75-0.95) and twice the sensing noise",
+                {**_FAST_GATES, **_UNKNOWN, **_WINDY},
+            ),
+        ),
     ),
 )
 """Every level, by number."""
 
-LEVEL_IDS = {env_id: level for level in LEVELS for env_id in (level.env_id, *level.previous_ids)}
-"""Every id of a level, its previous versions included, -> the level."""
+LEVEL_IDS = {
+    **{env_id: level for level in LEVELS for env_id in (level.env_id, *level.previous_ids)},
+    **{old.env_id: old for level in LEVELS for old in level.previous_worlds},
+}
+"""Every id of a level, its previous versions included, -> the level (a previous version
+with another world -> that version's own :class:`Level`)."""
 
 
 def get_level(name: str | int) -> Level:
-    """The level with this number or id (``3``, ``"3"``, ``"SwingingGateWindy-v0"``, or with
-    the ``hympc_env:`` prefix; a previous version's id names its level too)."""
+    """The level with this number or id (``3``, ``"3"``, ``"SwingingGateWindy-v1"``, or with
+    the ``hympc_env:`` prefix). A number is the current version; a previous version's id
+    names its level, or, where that version's world was different, that version
+    (:attr:`Level.previous_worlds`)."""
     key = str(name).removeprefix("hympc_env:")
     if key.isdigit() and int(key) < len(LEVELS):
         return LEVELS[int(key)]

@@ -53,6 +53,9 @@ def _ids() -> list[tuple[str, str, str, int, dict[str, Any], bool]]:
                 out.append(
                     (old_id, entry, vector, level.max_episode_steps, {**level.env_kwargs, **extra}, False)
                 )
+        for old in level.previous_worlds:
+            world = {**old.env_kwargs, **old.task_kwargs}
+            out.append((old.env_id, _SINGLE, _VECTOR, old.max_episode_steps, world, False))
     return out
 
 

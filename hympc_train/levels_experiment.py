@@ -165,7 +165,7 @@ def shipped_artifacts() -> dict[str, dict[str, str]]:
     from hympc_env.pretrained import find
 
     out: dict[str, dict[str, str]] = {}
-    for level in LEVELS[1:]:
+    for level in (v for lv in LEVELS[1:] for v in (lv, *lv.previous_worlds)):
         for method, kind in (("hympc-nn", "policy"), ("ppo", "ppo")):
             path = find(level.env_id, kind)
             if path is not None:
