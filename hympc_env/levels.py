@@ -5,11 +5,15 @@ level above it changes only the world and what the controller is not told; the M
 solver and the baselines are the same everywhere. ``gym.make(level_id, **kwargs)`` starts
 from the preset and applies ``kwargs`` on top (any :class:`~hympc_env.EnvConfig` field).
 
-The presets were calibrated (docs/BENCHMARK.md, "Levels") toward SPEC section 10's targets:
-the privileged reference passes at least 95 %, random actions at most 40 %, the best constant
-decision at least 20 points below the privileged reference, and the best constant falls from
-level to level. On the evaluation seeds all hold except on the course (level 3), where the
-privileged reference passes 94 % [88, 97] (one episode short of 95; docs/BENCHMARK.md).
+The presets were calibrated (docs/BENCHMARK.md, "How the levels were calibrated") toward
+SPEC section 10's targets (the privileged reference passes at least 95 %, random actions at
+most 40 %, the best constant decision at least 20 points below the privileged reference and
+lower from level to level) and section 11's (the privileged decider, which scores the env's
+own MPC candidates on the gate's true future, passes at least 80 % and at least 40 points more
+than random actions, and the best constant is at least 20 points below it). Levels 2 and 4
+were recalibrated for section 11 (v1: the predictor watches the level's gates through its
+noise before flying; level 4's wind and motor milder); their v0 worlds stay registered
+(:attr:`Level.previous_worlds`). docs/BENCHMARK.md says which targets hold.
 """
 
 from __future__ import annotations

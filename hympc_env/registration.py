@@ -2,14 +2,23 @@
 
 **The id is the task.** ``gym.make(id)`` with no keyword is exactly the env that
 ``hympc-train eval``, ``bench`` and the levels leaderboard score on. Where the protocol flies
-the mlp gate predictor after watching the gate (level 0 and level 1), the current version of
+the mlp gate predictor after watching the gate (levels 0, 1, 2 and 4), the current version of
 the id loads the shipped, watched predictor by default (``predictor_path="pretrained"``);
-``predictor_path=None`` gives the untrained one. Levels 2-4 start every episode with an
-untrained predictor (``cold_predictor``): their ids were the task already.
+``predictor_path=None`` gives the untrained one. The course (level 3) starts every episode
+with untrained predictors (``cold_predictor``): its id was the task already.
 
 Version history (Gymnasium's rule: a change of an id's behaviour is a new version; the old
 version stays registered and reproducible):
 
+- ``SwingingGateUnknown-v1``, ``SwingingGateWindy-v1`` (issue 23): a new world, calibrated so
+  that the privileged decider (SPEC section 11) can pass. In v0 the predictor started every
+  episode untrained, and even a decision layer told the gate's true future passed only about
+  half the episodes (the MPC plans with the prediction, which no agent controls). In v1 the
+  predictor watched that level's gates for 60 s, through the level's own sensing noise, before
+  flying (shipped, as for level 1), and level 4's wind and motor are milder (wind 1.5 + 1.0
+  m/s^2 instead of 2 + 1.5, thrust factor 0.9-1.0 instead of 0.75-0.95). The v0 worlds stay
+  registered with their shipped networks and PPO agents, which were trained on them
+  (docs/BENCHMARK.md).
 - ``SwingingGate-v1``, ``SwingingGates-v1``, ``SwingingGateAgile-v1`` (issue 22): the shipped
   watched gate predictor by default; ``SwingingGates-v1`` loads level 0's for each of its
   three gates (the same pendulum). Otherwise the same world as v0.

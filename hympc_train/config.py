@@ -228,9 +228,9 @@ class ExperimentConfig(_Checked):
     """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
     levels: tuple[str | int, ...] = (
         "SwingingGateAgile-v1",
-        "SwingingGateUnknown-v0",
+        "SwingingGateUnknown-v1",
         "SwingingGateCourse-v0",
-        "SwingingGateWindy-v0",
+        "SwingingGateWindy-v1",
     )
     """Levels of the ``levels`` experiment (ids or numbers; ``hympc_env.levels``); tables are in
     level order."""

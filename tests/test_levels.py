@@ -386,3 +386,24 @@ def test_cold_predictors_of_crossed_gates_stop_learning_without_changing_the_epi
     assert info["gate_index"] >= 1  # the first gate was crossed
     assert core.predictors[0].updates < reference.predictors[0].updates  # it stopped learning there
     np.testing.assert_array_equal(fast, slow)
+
+
+@pytest.mark.parametrize("number", [2, 4])
+def test_a_recalibrated_level_is_a_new_version_and_the_old_world_stays(number):
+    """Issue 23: levels 2 and 4 changed their world (v1); v0 is still registered as it was."""
+    from hympc_env.levels import get_level
+    from hympc_env.registration import PREVIOUS_IDS, registered_kwargs
+    from hympc_train.config import load_config
+
+    current = LEVELS[number]
+    (old,) = current.previous_worlds
+    assert current.env_id.endswith("-v1") and old.env_id == current.env_id.replace("-v1", "-v0")
+    assert old.env_id in PREVIOUS_IDS and get_level(old.env_id) is old and get_level(number) is current
+    assert registered_kwargs(old.env_id) == old.env_kwargs and old.env_kwargs["cold_predictor"]
+    assert "cold_predictor" not in current.env_kwargs
+    assert registered_kwargs(current.env_id)["predictor_path"] == "pretrained"
+    # a config naming the old version flies the old world
+    cfg = load_config(None, [f"level={old.env_id}"])
+    assert cfg.level == old.env_id and cfg.env == old.config() and cfg.env.cold_predictor
+    assert gym.make(old.env_id).unwrapped.cfg.cold_predictor
+    assert not gym.make(current.env_id).unwrapped.cfg.cold_predictor

@@ -209,7 +209,7 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
         chosen = [c for c in grid if f"(lambda {float(c['lambda']):g}, t_p {float(c['t_p_s']):g} s)" in label]
         assert chosen and float(chosen[0]["success_rate"]) == top
     text = (run / "levels.md").read_text()
-    assert "Calibration targets" in text and "[95 % CI]" in text and "SwingingGateWindy-v0" in text
+    assert "Calibration targets" in text and "[95 % CI]" in text and "SwingingGateWindy-v1" in text
     assert "normalised score" in text and "decider >= 80 %" in text
     for name in ("levels_success.png", "levels_paths_L4.png", "levels_summary.json"):
         assert (run / name).stat().st_size > 0

@@ -28,16 +28,26 @@ SHIPPED = sorted(p for p in pretrained.PRETRAINED_DIR.glob("*/*") if p.suffix in
 
 
 def test_levels_0_to_4_ship_what_they_have_been_trained_for():
-    every_level = {lv.env_id for lv in hympc_env.LEVELS}
-    assert every_level | {"SwingingGates-v1"} <= set(pretrained.available("policy"))
-    assert {"SwingingGate-v1", "SwingingGates-v1", "SwingingGateAgile-v1"} <= set(
-        pretrained.available("gate_predictor")
-    )
+    # the networks and PPO agents were trained on the worlds levels 0-4 had before issue 23's
+    # recalibration: the ids of those worlds ship them; the recalibrated versions (levels 2
+    # and 4 v1) get theirs when the leaderboard retrains on them
+    trained = {lv.env_id for lv in hympc_env.LEVELS if not lv.previous_worlds}
+    trained |= {old.env_id for lv in hympc_env.LEVELS for old in lv.previous_worlds}
+    assert trained | {"SwingingGates-v1"} <= set(pretrained.available("policy"))
+    assert not {"SwingingGateUnknown-v1", "SwingingGateWindy-v1"} & set(pretrained.available("policy"))
+    watched = {lv.env_id for lv in hympc_env.LEVELS if lv.task_kwargs.get("predictor_path") == "pretrained"}
+    assert watched == {
+        "SwingingGate-v1",
+        "SwingingGateAgile-v1",
+        "SwingingGateUnknown-v1",
+        "SwingingGateWindy-v1",
+    }
+    assert watched | {"SwingingGates-v1"} <= set(pretrained.available("gate_predictor"))
     assert {"SwingingGateAgile-v1", "SwingingGateUnknown-v0", "SwingingGateWindy-v0"} <= set(
         pretrained.available("ppo")
     )
     assert "SwingingGateCourse-v0" not in pretrained.available("ppo")
-    assert len(list(pretrained.PRETRAINED_DIR.glob("*/gate_predictor.pt"))) == 2  # level 0 and level 1
+    assert len(list(pretrained.PRETRAINED_DIR.glob("*/gate_predictor.pt"))) == 4  # levels 0, 1, 2, 4
     assert len(list(pretrained.PRETRAINED_DIR.glob("SwingingGates-v1/gate_predictor.g*.pt"))) == 3
 
 
@@ -130,7 +140,7 @@ def test_shipped_networks_still_fly_level_0(tmp_path):
 
 def test_configs_are_named_or_given_as_paths():
     assert load_config("paper") == load_config(CONFIG_DIR / "paper.yaml") == load_config("paper.yaml")
-    assert load_config("levels/windy").level == "SwingingGateWindy-v0" == load_config("levels/level4").level
+    assert load_config("levels/windy").level == "SwingingGateWindy-v1" == load_config("levels/level4").level
     with pytest.raises(ConfigError, match="did you mean 'levels/windy'"):
         load_config("levels/windi")
 
