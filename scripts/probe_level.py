@@ -57,9 +57,10 @@ def main() -> None:
             for k in range(args.episodes)
         ]
         lo, hi = wilson_interval(int(np.sum(success)), len(success))
+        rate = f"{100 * np.mean(success):.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] of {len(success)}"
         print(
-            f"{args.env_id} {world} {method}: {100 * np.mean(success):.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] "
-            f"of {len(success)} ({(time.perf_counter() - start) / len(success):.1f} s per episode)",
+            f"{args.env_id} {world} {method}: {rate} "
+            f"({(time.perf_counter() - start) / len(success):.1f} s per episode)",
             flush=True,
         )
 

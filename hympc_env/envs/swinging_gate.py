@@ -183,7 +183,7 @@ class SwingingGateEnv(gym.Env):
     | level | id | the world | time limit |
     | --- | --- | --- | --- |
     | 1 | ``SwingingGateAgile-v1`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
-    | 2 | ``SwingingGateUnknown-v1`` | + gate seen with noise 0.05 m / 0.2 m/s (predictor watched through it) | 250 |
+    | 2 | ``SwingingGateUnknown-v1`` | + noise 0.05 m / 0.2 m/s, the predictor watched through it | 250 |
     | 3 | ``SwingingGateCourse-v0`` | 5 gates of every model, 5-6.5 m apart, level 4 v0's wind | 500 |
     | 4 | ``SwingingGateWindy-v1`` | level 2 + wind 1.5 + 1.0 m/s^2, k 0.9-1.0, noise x2 | 250 |
 
