@@ -75,7 +75,13 @@ def test_the_id_is_the_task_eval_and_bench_fly(env_id, tmp_path):
 
 
 def test_previous_versions_stay_registered_with_the_untrained_predictor():
-    assert set(PREVIOUS_IDS) == {"SwingingGate-v0", "SwingingGates-v0", "SwingingGateAgile-v0"}
+    assert set(PREVIOUS_IDS) == {
+        "SwingingGate-v0",
+        "SwingingGates-v0",
+        "SwingingGateAgile-v0",
+        "SwingingGateUnknown-v0",  # previous worlds (issue 23): cold predictors
+        "SwingingGateWindy-v0",
+    }
     for env_id in PREVIOUS_IDS:
         env = gym.make(env_id).unwrapped
         assert env.cfg.predictor_path is None and env.predictors[0].updates == 0
