@@ -137,3 +137,14 @@ def test_bench_rejects_unknown_algorithm(tmp_path):
     result = _invoke("bench", "--agent", "dqn", "--set", f"run.root={tmp_path}")
     assert result.exit_code == 2
     assert "dqn" in result.output
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_every_current_id_has_its_own_shipped_hyperparameters(algo):
+    import yaml
+
+    from hympc_env.registration import CURRENT_IDS
+    from hympc_train.bench import HYPERPARAMS_DIR
+
+    table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
+    assert set(CURRENT_IDS) <= set(table)

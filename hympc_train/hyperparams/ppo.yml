@@ -84,3 +84,27 @@ SwingingGateWindy-v0:
   gamma: 0.99
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# SwingingGateUnknown-v1: SwingingGateUnknown-v0's settings (the same gates and action space; issue 23 changed the world)
+SwingingGateUnknown-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+# SwingingGateWindy-v1: SwingingGateWindy-v0's settings (the same gates and action space; issue 23 changed the world)
+SwingingGateWindy-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
