@@ -32,6 +32,10 @@ Protocol (docs/BENCHMARK.md, "Levels"):
   run continues and a finished one can be given more methods; the same seed gives the same
   episode, so the split into sessions changes no number. ``levels_sessions.json`` lists the
   wall time of every session.
+- ``planner`` and ``decider`` (SPEC section 11) are the planner's candidates scored on the env's
+  own gate prediction and on the gate's true future; every row carries its normalised score
+  ``(success - random) / (decider - random)`` (:func:`add_normalised_scores`), and ``levels.md``
+  checks sections 10 and 11's targets (:data:`TARGETS`).
 - Every rate and mean carries a 95 % interval: Wilson for success rates, the percentile
   bootstrap for the mean traversal error (over crossed gates) and the mean time to pass the
   last gate (over successful episodes) (:mod:`hympc_train.stats`).
