@@ -10,7 +10,8 @@ levels were calibrated"): the success of each method on the calibration seeds
 ``--set FIELD=VALUE`` changes any ``EnvConfig`` field of the id's world (YAML values); the
 methods are policy names of ``hympc-train eval`` (each with its own env settings on top). A
 predictor watched in a candidate world: ``--watch PATH`` first watches the gate for 60 s
-(seed 0, the protocol's) in that world, saves it at PATH and flies with it.
+(seed 0, the protocol's; ``--watch-s`` to change) in that world, saves it at PATH and flies
+with it.
 """
 
 from __future__ import annotations
@@ -36,7 +37,8 @@ def main() -> None:
     parser.add_argument("methods", help="comma-separated policy names")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
-    parser.add_argument("--watch", help="watch the gate 60 s in this world first, save the predictor here")
+    parser.add_argument("--watch", help="watch the gate in this world first, save the predictor here")
+    parser.add_argument("--watch-s", type=float, default=60.0, help="seconds watched (the protocol's 60)")
     args = parser.parse_args()
     world = {}
     for item in args.set:
@@ -45,7 +47,7 @@ def main() -> None:
     world = {k: tuple(v) if isinstance(v, list) else v for k, v in world.items()}
     if args.watch:
         env = gym.make(args.env_id, **{**world, "cold_predictor": False, "predictor_path": None})
-        env.unwrapped.watch_gates(60.0, seed=0)
+        env.unwrapped.watch_gates(args.watch_s, seed=0)
         env.unwrapped.save_predictor(args.watch)
         world = {**world, "cold_predictor": False, "predictor_path": args.watch}
     for method in args.methods.split(","):
