@@ -497,7 +497,8 @@ def _number_or_dash(value: float | None, digits: int) -> str:
 
 
 def target_checks(rows: list[dict[str, Any]], level: int) -> dict[str, Any]:
-    """SPEC section 10's targets for one level, from its rows (None where a method is missing)."""
+    """SPEC sections 10 and 11's targets (:data:`TARGETS`) for one level, from its rows (None
+    where a method is missing)."""
     by = {r["method"]: r for r in rows if r["level"] == level}
     priv = by.get("privileged", {}).get("success_rate")
     rand = by.get("random", {}).get("success_rate")

@@ -771,16 +771,17 @@ class SwingingGateEnv(gym.Env):
         if self._drone is None:
             raise RuntimeError("call reset() before true_gate_future()")
         index = min(self.gate_index, self.cfg.n_gates - 1)
-        key = (index, self.steps, self.gates[index].state)
+        gate = self.gates[index]
+        # a gate's state array is replaced whenever it moves, so its identity says whether the
+        # cached future is current (as for gate_states)
         cached = getattr(self, "_truth_cache", None)
-        if cached is None or cached[0][:2] != key[:2] or cached[0][2] is not key[2]:
-            gate = self.gates[index]
+        if cached is None or cached[0] != index or cached[1] is not gate.state:
             oracle = OraclePredictor(gate.model, self.cfg.dt_s, self.cfg.sim_substeps)
             oracle.reset(self.gate_states()[index], gate.state)
             future = oracle.predict(self.n_predict)
             future.flags.writeable = False
-            cached = self._truth_cache = (key, future)
-        return cached[1]
+            cached = self._truth_cache = (index, gate.state, future)
+        return cached[2]
 
     def cost_terms(self, lambdas: np.ndarray, passing_times_s: np.ndarray) -> CostTerms:
         """MPC cost numbers for B decisions from the current state (hybrid or standard)."""
