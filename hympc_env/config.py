@@ -229,6 +229,10 @@ class EnvConfig:
     """Course: every pivot's y is shifted by U[-max, max] per episode (m)."""
     course_offset_z_m: float = 0.0
     """Course: every pivot's z is shifted by U[-max, max] per episode (m)."""
+    course_models_in_order: bool = False
+    """Course: gate k has model ``gate_models[k % len(gate_models)]`` in every episode (a fixed
+    sequence of models; spacing, offsets and gate states still drawn) instead of a model drawn
+    uniformly per gate and episode, so that each gate's predictor watches one model."""
     start_distance_m: tuple[float, float] | None = None
     """Short starts: the drone starts U[min, max] m in front of the first gate's rest centre
     along x, at drone_start_m's y and z, drawn per episode (None: at drone_start_m)."""

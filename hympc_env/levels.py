@@ -11,9 +11,11 @@ most 40 %, the best constant decision at least 20 points below the privileged re
 lower from level to level) and section 11's (the privileged decider, which scores the env's
 own MPC candidates on the gate's true future, passes at least 80 % and at least 40 points more
 than random actions, and the best constant is at least 20 points below it). Levels 2 and 4
-were recalibrated for section 11 (v1: the predictor watches the level's gates through its
-noise before flying; level 4's wind and motor milder); their v0 worlds stay registered
-(:attr:`Level.previous_worlds`). docs/BENCHMARK.md says which targets hold.
+and the course were recalibrated for section 11 (v1: the predictor watches the level's gates
+through its noise before flying; level 4's wind and motor milder; the course of four gate
+models in a fixed order, without the spherical gate, level 2's noise and level 4's v1 wind);
+their v0 worlds stay registered (:attr:`Level.previous_worlds`). docs/BENCHMARK.md says
+which targets hold.
 """
 
 from __future__ import annotations
@@ -93,6 +95,15 @@ _COURSE = {
     "course_offset_z_m": 0.3,
 }
 
+_COURSE_V1 = {
+    **{k: v for k, v in _COURSE.items() if k != "gate_spherical_tilt_max_rad"},
+    "gate_models": ("planar", "axial", "spring", "sliding"),
+    "course_models_in_order": True,
+}
+"""The course of v1 (calibration, docs/BENCHMARK.md): four gate models in a fixed order
+(planar, axial, spring, sliding, planar), so that each gate's predictor watches one model;
+no spherical gate."""
+
 LEVELS: tuple[Level, ...] = (
     Level(
         0,
@@ -129,12 +140,26 @@ LEVELS: tuple[Level, ...] = (
     ),
     Level(
         3,
-        "SwingingGateCourse-v0",
-        "a 5-gate course of every gate model (planar, axial, spring, spherical, sliding; the fast "
-        "ones somewhat slower, the spherical one tilted less) at random spacing and offsets, "
-        "with level 2's untrained predictor, level 4's wind and noise, full thrust",
-        {**_FAST_GATES, **_UNKNOWN, **_WINDY, **_COURSE},
+        "SwingingGateCourse-v1",
+        "a 5-gate course of four gate models in a fixed order (planar, axial, spring, sliding, "
+        "planar; the fast ones somewhat slower) at random spacing and offsets, level 2's sensing "
+        "noise, level 4's wind, full thrust: each gate's predictor watched that gate's model "
+        "through the noise",
+        {**_FAST_GATES, **_NOISY, "wind_mean_mps2": 1.5, "wind_gust_mps2": 1.0, **_COURSE_V1},
         max_episode_steps=500,
+        task_kwargs=dict(_WATCHED),
+        previous_worlds=(
+            Level(
+                3,
+                "SwingingGateCourse-v0",
+                "a 5-gate course of every gate model (planar, axial, spring, spherical, sliding; "
+                "the fast ones somewhat slower, the spherical one tilted less), each drawn per "
+                "gate, at random spacing and offsets, with level 2's untrained predictor, level "
+                "4's wind and noise, full thrust",
+                {**_FAST_GATES, **_UNKNOWN, **_WINDY, **_COURSE},
+                max_episode_steps=500,
+            ),
+        ),
     ),
     Level(
         4,

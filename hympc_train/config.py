@@ -229,7 +229,7 @@ class ExperimentConfig(_Checked):
     levels: tuple[str | int, ...] = (
         "SwingingGateAgile-v1",
         "SwingingGateUnknown-v1",
-        "SwingingGateCourse-v0",
+        "SwingingGateCourse-v1",
         "SwingingGateWindy-v1",
     )
     """Levels of the ``levels`` experiment (ids or numbers; ``hympc_env.levels``); tables are in

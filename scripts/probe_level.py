@@ -11,7 +11,7 @@ levels were calibrated"): the success of each method on the calibration seeds
 methods are policy names of ``hympc-train eval`` (each with its own env settings on top). A
 predictor watched in a candidate world: ``--watch PATH`` first watches the gate for 60 s
 (seed 0, the protocol's; ``--watch-s`` to change) in that world, saves it at PATH and flies
-with it.
+with it. On a course, each gate model's pass rate and median crossing error are printed too.
 """
 
 from __future__ import annotations
@@ -54,10 +54,11 @@ def main() -> None:
         env = gym.make(args.env_id, **{**world, **policy_env_overrides(method)})
         policy = make_policy(PolicySpec(method))
         start = time.perf_counter()
-        success = [
-            run_episode(env, policy, k, episode_seed(CALIBRATION_SEED, k)).success
-            for k in range(args.episodes)
-        ]
+        results, models = [], []
+        for k in range(args.episodes):
+            results.append(run_episode(env, policy, k, episode_seed(CALIBRATION_SEED, k)))
+            models.append([gate.model.name for gate in env.unwrapped.gates])  # the episode's layout
+        success = [r.success for r in results]
         lo, hi = wilson_interval(int(np.sum(success)), len(success))
         rate = f"{100 * np.mean(success):.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] of {len(success)}"
         print(
@@ -65,6 +66,17 @@ def main() -> None:
             f"({(time.perf_counter() - start) / len(success):.1f} s per episode)",
             flush=True,
         )
+        if len(results[0].gate_success) > 1:  # a course: each gate model's pass rate and error
+            rows: dict[str, list[tuple[bool, float]]] = {}
+            for result, names in zip(results, models, strict=True):
+                for name, ok, error in zip(names, result.gate_success, result.gate_errors_m, strict=True):
+                    rows.setdefault(name, []).append((ok, error))
+            per_model = ", ".join(
+                f"{name} {100 * np.mean([ok for ok, _ in row]):.0f} % of {len(row)} "
+                f"(median error {np.median([e for _, e in row]):.2f} m)"
+                for name, row in sorted(rows.items())
+            )
+            print(f"  per gate model: {per_model}", flush=True)
 
 
 if __name__ == "__main__":

@@ -691,7 +691,8 @@ class SwingingGateEnv(gym.Env):
         }
 
     def _draw_layout(self, rng: np.random.Generator) -> None:
-        """A course: pivots spaced ``course_spacing_m`` apart with y/z offsets, models drawn."""
+        """A course: pivots spaced ``course_spacing_m`` apart with y/z offsets, models drawn (or
+        in order, ``course_models_in_order``)."""
         cfg = self.cfg
         px, py, pz = cfg.gate_pivot_m
         n = cfg.n_gates
@@ -701,7 +702,10 @@ class SwingingGateEnv(gym.Env):
             xs = px + np.concatenate([[0.0], np.cumsum(rng.uniform(*cfg.course_spacing_m, size=n - 1))])
         ys = py + rng.uniform(-cfg.course_offset_y_m, cfg.course_offset_y_m, size=n)
         zs = pz + rng.uniform(-cfg.course_offset_z_m, cfg.course_offset_z_m, size=n)
-        names = [cfg.gate_models[k] for k in rng.integers(0, len(cfg.gate_models), size=n)]
+        if cfg.course_models_in_order:
+            names = [cfg.gate_models[k % len(cfg.gate_models)] for k in range(n)]
+        else:
+            names = [cfg.gate_models[k] for k in rng.integers(0, len(cfg.gate_models), size=n)]
         self._set_layout(
             [
                 make_gate_model(m, cfg, (float(x), float(y), float(z)))

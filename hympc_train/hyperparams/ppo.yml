@@ -108,3 +108,15 @@ SwingingGateWindy-v1:
   gamma: 0.99
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# SwingingGateCourse-v1: SwingingGateCourse-v0's settings (the same action space; issue 23 changed the world)
+SwingingGateCourse-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_steps: 512
+  batch_size: 64
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"

@@ -106,3 +106,15 @@ SwingingGateWindy-v1:
   gamma: 0.99
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+# SwingingGateCourse-v1: SwingingGateCourse-v0's settings (the same action space; issue 23 changed the world)
+SwingingGateCourse-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  learning_starts: 1000
+  buffer_size: 100000
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64])"
