@@ -18,9 +18,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-PredictorKind = Literal["mlp", "oracle", "constant_velocity"]
+from hympc_env.registry import PREDICTORS, SOLVERS
+
+PredictorKind = str
+"""A name of :data:`hympc_env.registry.PREDICTORS`."""
 CostMode = Literal["hybrid", "standard"]
-SolverKind = Literal["ilqr", "fatrop", "ipopt"]
+SolverKind = str
+"""A name of :data:`hympc_env.registry.SOLVERS`."""
 RolloutKind = Literal["exact", "float32"]
 
 
@@ -257,9 +261,9 @@ class EnvConfig:
     """'hybrid' (hyMPC, the action sets lambda and t_p) or 'standard' (baseline that tracks
     the predicted gate at every horizon step with uniform weight; the action is ignored)."""
     mpc_solver: SolverKind = "ilqr"
-    """MPC solver: 'ilqr' (box-constrained iLQR compiled with numba, the fast default,
-    checked against the CasADi reference), or the CasADi NLP with 'fatrop'
-    (structure-exploiting interior point) or 'ipopt'."""
+    """MPC solver, a name of :data:`hympc_env.registry.SOLVERS`: 'ilqr' (box-constrained iLQR
+    compiled with numba, the fast default, checked against the CasADi reference), or the
+    CasADi NLP with 'fatrop' (structure-exploiting interior point) or 'ipopt'."""
     mpc_tol: float = 1e-5
     """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
     mpc_plan_max_iter: int = 30
@@ -298,8 +302,8 @@ class EnvConfig:
 
     # --- gate prediction (SPEC section 5) --------------------------------------------------------
     predictor: PredictorKind = "mlp"
-    """Gate predictor: 'mlp' (online-learned, hyMPC), 'oracle' (true pendulum), or
-    'constant_velocity'."""
+    """Gate predictor, a name of :data:`hympc_env.registry.PREDICTORS`: 'mlp' (online-learned,
+    hyMPC), 'oracle' (the true gate model), or 'constant_velocity'."""
     prediction_horizon_s: float = 1.0
     """T_p: predictions and the t_p range cover [0, T_p] (s)."""
     predictor_hidden: int = 256
@@ -503,6 +507,9 @@ _ENV_RANGES = {
 
 def _validate(cfg: EnvConfig) -> None:
     check_fields(cfg, _ENV_RANGES, "environment argument")
+    for name, registry in (("predictor", PREDICTORS), ("mpc_solver", SOLVERS)):
+        if getattr(cfg, name) not in registry:
+            raise field_error(name, f"must be one of {registry.choices()}, got {getattr(cfg, name)!r}")
     for name, size in (("q_input", 4), ("q_follow", 10), ("q_pass", 10), ("q_target", 10)):
         if len(getattr(cfg, name)) != size:
             raise field_error(name, f"needs {size} weights, got {getattr(cfg, name)!r}")

@@ -33,7 +33,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from hympc_env.mpc_problem import MPCConfig, MPCSolution, StepSolver
+from hympc_env.mpc_problem import NON_FINITE, MPCConfig, MPCSolution, StepSolver, finite_rows
 
 NX, NU = 10, 4
 
@@ -1189,16 +1189,9 @@ class ILQRSolver(StepSolver):
         x0 = np.asarray(x0, dtype=np.float64)
         batch = np.shape(reference)[0]
         inputs_guess = (guess if guess is not None else self.initial_guess(x0))[1]
-        params_ok = bool(
-            np.all(np.isfinite(x0))
-            and np.all(np.isfinite(reference))
-            and np.all(np.isfinite(weight))
-            and np.all(np.isfinite(target))
-            and np.all(np.isfinite(terminal_weight))
-        )
-        if not params_ok:
+        if not finite_rows(1, x0, reference, weight, target, terminal_weight)[0]:
             states, inputs = self.initial_guess(x0) if guess is None else guess
-            return [MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)] * batch
+            return [MPCSolution(states, inputs, False, NON_FINITE, 0.0, 0)] * batch
         chains = self.chains if n_chains is None else int(n_chains)
         start = time.perf_counter()
         states, inputs, cost, iters, conv = solve_batch(
@@ -1259,7 +1252,7 @@ class ILQRSolver(StepSolver):
         live = np.flatnonzero(finite)
         for i in np.flatnonzero(~finite):
             states, inputs = guesses[i] if guesses[i] is not None else self.initial_guess(batch.x0[i])
-            out[i] = MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
+            out[i] = MPCSolution(states, inputs, False, NON_FINITE, 0.0, 0)
         if not live.size:
             return out
         uhis = np.tile(self._u_high, (live.size, 1))

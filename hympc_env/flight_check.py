@@ -18,6 +18,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hympc_env.registry import PREDICTORS as _PREDICTORS
+from hympc_env.registry import SOLVERS as _SOLVERS
+
 
 @dataclass(frozen=True)
 class FlightResult:
@@ -65,8 +68,10 @@ def fly_best_passing_time(
     )
 
 
-PREDICTORS = ("oracle", "mlp", "constant_velocity")
-SOLVERS = ("ilqr", "fatrop", "ipopt")
+PREDICTORS = _PREDICTORS.names()
+"""The predictor choices (:data:`hympc_env.registry.PREDICTORS`)."""
+SOLVERS = _SOLVERS.names()
+"""The solver choices (:data:`hympc_env.registry.SOLVERS`)."""
 
 
 def run_flight_check(

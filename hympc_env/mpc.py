@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from hympc_env.config import EnvConfig
-from hympc_env.mpc_problem import MPCConfig, MPCSolution, ProblemBatch, StepSolver
+from hympc_env.mpc_problem import NON_FINITE, MPCConfig, MPCSolution, ProblemBatch, StepSolver, finite_rows
 from hympc_env.quadrotor import INPUT_DIM, STATE_DIM, casadi_dynamics
 
 
@@ -219,10 +219,10 @@ class MPCSolver(StepSolver):
             ]
         )
         start = time.perf_counter()
-        if not (np.all(np.isfinite(params)) and np.all(np.isfinite(z0))):
+        if not finite_rows(1, params, z0)[0]:
             # fatrop does not return on NaN parameters: never call it with them.
             states, inputs = self.unpack(z0)
-            return MPCSolution(states, inputs, False, "non-finite parameters", 0.0, 0)
+            return MPCSolution(states, inputs, False, NON_FINITE, 0.0, 0)
         try:
             out = self._solver(
                 x0=z0, p=params, lbx=self._lbx, ubx=self._ubx, lbg=self._zeros_g, ubg=self._zeros_g

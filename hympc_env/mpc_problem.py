@@ -14,7 +14,7 @@ in the body frame, times in seconds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -24,53 +24,54 @@ from hympc_env.quadrotor import hover_input
 
 @dataclass(frozen=True)
 class MPCConfig:
-    """The MPC's settings (SPEC section 4), taken from an :class:`~hympc_env.EnvConfig`'s
-    ``horizon_steps``, ``dt_s``, thrust and rate bounds, ``q_input`` and ``mpc_*`` fields
-    (:meth:`from_env`; their docstrings there say what each does)."""
+    """The MPC's settings (SPEC section 4), derived from an :class:`~hympc_env.EnvConfig`
+    (:meth:`from_env`): each field is the env field ``mpc_<name>`` where there is one
+    (``mpc_solver``, ``mpc_tol``, ...), else the env field of the same name (``horizon_steps``,
+    ``dt_s``, the thrust and rate bounds, ``q_input``, ``prediction_horizon_s``, the scale of
+    passing instants when warm starts are matched). Their docstrings there say what each does."""
 
-    solver: str = "ilqr"
-    horizon_steps: int = 50
-    dt_s: float = 0.02
-    gravity_mps2: float = 9.81
-    thrust_min_mps2: float = 2.0
-    thrust_max_mps2: float = 20.0
-    body_rate_max_radps: float = 6.0
-    q_input: tuple[float, ...] = (0.1, 0.1, 0.1, 0.1)
-    max_iter: int = 100
-    tol: float = 1e-5
-    plan_max_iter: int = 30
-    plan_tol: float = 1e-5
-    plan_chains: int = 2
-    threads: int | None = None
-    warm_starts: int = 3
-    objective_scale: float = 1e-3
-    prediction_horizon_s: float = 1.0
-    """T_p: the scale of passing instants when warm starts are matched (s)."""
+    solver: str
+    horizon_steps: int
+    dt_s: float
+    gravity_mps2: float
+    thrust_min_mps2: float
+    thrust_max_mps2: float
+    body_rate_max_radps: float
+    q_input: tuple[float, ...]
+    max_iter: int
+    tol: float
+    plan_max_iter: int
+    plan_tol: float
+    plan_chains: int
+    threads: int | None
+    warm_starts: int
+    objective_scale: float
+    prediction_horizon_s: float
 
     @classmethod
     def from_env(cls, cfg: Any) -> MPCConfig:
         """The MPC settings of an env config (an :class:`MPCConfig` is returned as is)."""
         if isinstance(cfg, MPCConfig):
             return cfg
-        return cls(
-            solver=cfg.mpc_solver,
-            horizon_steps=cfg.horizon_steps,
-            dt_s=cfg.dt_s,
-            gravity_mps2=cfg.gravity_mps2,
-            thrust_min_mps2=cfg.thrust_min_mps2,
-            thrust_max_mps2=cfg.thrust_max_mps2,
-            body_rate_max_radps=cfg.body_rate_max_radps,
-            q_input=tuple(cfg.q_input),
-            max_iter=cfg.mpc_max_iter,
-            tol=cfg.mpc_tol,
-            plan_max_iter=cfg.mpc_plan_max_iter,
-            plan_tol=cfg.mpc_plan_tol,
-            plan_chains=cfg.mpc_plan_chains,
-            threads=cfg.mpc_threads,
-            warm_starts=cfg.mpc_warm_starts,
-            objective_scale=cfg.mpc_objective_scale,
-            prediction_horizon_s=cfg.prediction_horizon_s,
-        )
+        values = {}
+        for f in fields(cls):
+            env_name = f"mpc_{f.name}" if hasattr(cfg, f"mpc_{f.name}") else f.name
+            values[f.name] = getattr(cfg, env_name)
+        return cls(**{**values, "q_input": tuple(values["q_input"])})
+
+
+NON_FINITE = "non-finite parameters"
+"""The status of a problem that was not solved because a parameter is NaN or infinite (its
+solution is the guess, not ok)."""
+
+
+def finite_rows(n: int, *arrays: Any) -> np.ndarray:
+    """(n,) bool: whether every number of row i of every array (each with n leading rows) is
+    finite. The one finite-parameter check of every solver (``n=1``: the whole arrays)."""
+    ok = np.ones(n, dtype=bool)
+    for array in arrays:
+        ok &= np.isfinite(np.asarray(array, dtype=np.float64)).reshape(n, -1).all(axis=1)
+    return ok
 
 
 def input_bounds(mcfg: MPCConfig, thrust_max: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -144,14 +145,15 @@ class ProblemBatch(NamedTuple):
     def finite(self) -> np.ndarray:
         """(N,) whether each problem's parameters are all finite."""
         n = self.size
-        return (
-            np.isfinite(self.x0).reshape(n, -1).all(axis=1)
-            & np.isfinite(self.reference).reshape(n, -1).all(axis=1)
-            & np.isfinite(self.weight).reshape(n, -1).all(axis=1)
-            & np.isfinite(self.target).reshape(n, -1).all(axis=1)
-            & np.isfinite(self.terminal_weight).reshape(n, -1).all(axis=1)
-            & np.isfinite(self.extra_acceleration).reshape(n, -1).all(axis=1)
-            & np.isfinite(self.thrust_max)
+        return finite_rows(
+            n,
+            self.x0,
+            self.reference,
+            self.weight,
+            self.target,
+            self.terminal_weight,
+            self.extra_acceleration,
+            self.thrust_max,
         )
 
 

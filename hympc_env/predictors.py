@@ -650,3 +650,20 @@ def predictor_file(path: str | Path, index: int, n_gates: int) -> str:
         return str(path)
     stem, dot, ext = str(path).rpartition(".")
     return f"{stem}.g{index}.{ext}" if dot else f"{path}.g{index}"
+
+
+# --- the registry's factories (:data:`hympc_env.registry.PREDICTORS`) -----------------------------
+def make_mlp(cfg: Any, model: GateModel, index: int) -> MLPPredictor:
+    """Gate ``index``'s untrained mlp predictor (:meth:`MLPPredictor.from_config`; the env
+    loads ``predictor_path`` into it). It is not told the gate: ``model`` is unused."""
+    return MLPPredictor.from_config(cfg, index)
+
+
+def make_oracle(cfg: Any, model: GateModel, index: int) -> OraclePredictor:
+    """The oracle of the gate with true model ``model``."""
+    return OraclePredictor(model, cfg.dt_s, cfg.sim_substeps)
+
+
+def make_constant_velocity(cfg: Any, model: GateModel, index: int) -> ConstantVelocityPredictor:
+    """A constant-velocity predictor (not told the gate)."""
+    return ConstantVelocityPredictor(cfg.dt_s)

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hympc_env.registry import learns
 from hympc_train import jsonio
 from hympc_train.config import TrainConfig
 from hympc_train.env_setup import env_id_for, gate_predictor_path, registered_spec
@@ -203,7 +204,7 @@ def training_env_kwargs(cfg: TrainConfig, run_dir: Path, gate_predictor: str | N
     """The keywords ``bench`` makes its training envs with (``gym.make_vec(env_id_for(cfg),
     **kwargs)``): the run's env config and its gate predictor (``"pretrained"`` when the run
     is the registered task: then the envs are ``gym.make(id)``'s)."""
-    predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor) if cfg.env.predictor == "mlp" else None
+    predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor) if learns(cfg.env.predictor) else None
     return {**dataclasses.asdict(cfg.env), "predictor_path": predictor_path, "mpc_threads": 1}
 
 

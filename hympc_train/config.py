@@ -30,11 +30,11 @@ from hympc_env.config import (
     field_error,
     make_config,
 )
+from hympc_env.registry import PREDICTORS
 from hympc_train.registry import POLICIES
 
 PAPER_POLICY_NAMES = POLICIES.names(paper=True)
 """The five policies of the paper (SPEC section 7)."""
-PREDICTOR_NAMES = ("mlp", "oracle", "constant_velocity")
 TP_GRID_STEP_S = 0.02
 """Default spacing of the t_p candidates 0, step, ..., T_p (s): one control step, 51 candidates."""
 InputKind = Literal["relative", "full"]
@@ -214,8 +214,9 @@ class ExperimentConfig(_Checked):
     """Methods of the multi-gate flight (the single-gate networks, unchanged)."""
     multigate_gates: int = 3
     """Gates in the multi-gate flight (pivots ``env.gate_spacing_m`` apart)."""
-    predictor_names: tuple[str, ...] = ("mlp", "oracle", "constant_velocity")
-    """Gate predictors whose accuracy is measured."""
+    predictor_names: tuple[str, ...] = field(default_factory=PREDICTORS.names)
+    """Gate predictors whose accuracy is measured (default: every registered one,
+    :data:`hympc_env.registry.PREDICTORS`)."""
     predictor_watch_s: tuple[float, ...] = (0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 120.0)
     """Seconds of watching the gate after which the prediction RMSE is measured (increasing)."""
     predictor_horizons_s: tuple[float, ...] = (0.5, 1.0)
@@ -270,11 +271,9 @@ class ExperimentConfig(_Checked):
             bad = [m for m in getattr(self, key) if m not in valid]
             if bad or not getattr(self, key):
                 raise field_error(key, f"has unknown or no method(s) {bad}; valid: {', '.join(valid)}", "key")
-        bad = [p for p in self.predictor_names if p not in PREDICTOR_NAMES]
+        bad = [p for p in self.predictor_names if p not in PREDICTORS]
         if bad:
-            raise field_error(
-                "predictor_names", f"has unknown {bad}; valid: {', '.join(PREDICTOR_NAMES)}", "key"
-            )
+            raise field_error("predictor_names", f"has unknown {bad}; valid: {PREDICTORS.choices()}", "key")
         if not self.predictor_watch_s or list(self.predictor_watch_s) != sorted(self.predictor_watch_s):
             raise field_error(
                 "predictor_watch_s", f"must be increasing, got {list(self.predictor_watch_s)}", "key"

@@ -13,6 +13,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from hympc_env.predictors import predictor_file
+from hympc_env.registry import learns
 from hympc_train.config import TrainConfig
 
 PREDICTOR_FILE = "gate_predictor.pt"
@@ -54,7 +55,7 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
     command can be given it with ``--gate-predictor``.
     """
     env_kwargs = {**dataclasses.asdict(cfg.env), **(overrides or {})}
-    if env_kwargs.get("predictor") != "mlp" or env_kwargs.get("cold_predictor"):
+    if not learns(env_kwargs.get("predictor")) or env_kwargs.get("cold_predictor"):
         return None
     from hympc_env.pretrained import is_registered_task
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from hympc_env.registry import learns
 from hympc_train import jsonio
 from hympc_train.config import TrainConfig
 from hympc_train.env_setup import env_id_for, gate_predictor_path
@@ -111,7 +112,7 @@ def episode_job(
     env overrides), loading the pre-trained mlp gate predictor from ``predictor_path``."""
     overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
     env_kwargs = {**dataclasses.asdict(cfg.env), **overrides, "predictor_path": predictor_path}
-    if env_kwargs["predictor"] != "mlp":
+    if not learns(env_kwargs["predictor"]):
         env_kwargs["predictor_path"] = None
     spec = PolicySpec(
         policy,
@@ -175,7 +176,7 @@ def evaluate(
     check_backend(backend)
     overrides = {**policy_env_overrides(policy), **(env_overrides or {})}
     predictor_path = None
-    if overrides.get("predictor", cfg.env.predictor) == "mlp":
+    if learns(overrides.get("predictor", cfg.env.predictor)):
         predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
     job = episode_job(
         cfg, policy, predictor_path, checkpoint, env_overrides, record_trace=record_trace, agent=agent

@@ -39,6 +39,7 @@ import gymnasium as gym
 import numpy as np
 
 from hympc_env.config import make_config
+from hympc_env.registry import learns
 from hympc_train import jsonio
 from hympc_train.config import ExperimentConfig, TrainConfig
 from hympc_train.env_setup import gate_predictor_path, prepare_gate_predictor
@@ -273,9 +274,7 @@ def _flight_experiment(request: ExperimentRequest):
     cells = experiment_cells(cfg, name, methods)
     n_episodes = cfg.eval.episodes if episodes is None else episodes
     workers = cfg.eval.workers if workers is None else workers
-    needs_mlp = any(
-        policy_env_overrides(c.method).get("predictor", cfg.env.predictor) == "mlp" for c in cells
-    )
+    needs_mlp = any(learns(policy_env_overrides(c.method).get("predictor", cfg.env.predictor)) for c in cells)
     predictor_path = None
     if needs_mlp:
         n_gates = {c.env_overrides.get("n_gates", cfg.env.n_gates) for c in cells}
@@ -461,8 +460,8 @@ def _predictor_experiment(cfg: TrainConfig, run_dir: Path) -> tuple[list[dict[st
                 "predictor_path": None,
             }
             env = gym.make("hympc_env:SwingingGate-v0", **env_kwargs)
-            learns = predictor == "mlp"
-            stages = ex.predictor_watch_s if learns else ex.predictor_watch_s[:1]
+            learning = learns(predictor)
+            stages = ex.predictor_watch_s if learning else ex.predictor_watch_s[:1]
             task = bar.add_task(f"predictor {predictor}", total=len(stages))
             start = time.perf_counter()
             curve = learning_curve(
@@ -476,7 +475,7 @@ def _predictor_experiment(cfg: TrainConfig, run_dir: Path) -> tuple[list[dict[st
             )
             env.close()
             wall = time.perf_counter() - start
-            if not learns:  # the same figure at every stage, for the curve
+            if not learning:  # the same figure at every stage, for the curve
                 curve = [{**r, "watched_s": float(w)} for w in ex.predictor_watch_s for r in curve]
             rows.extend(
                 {"experiment": "predictor", "predictor": predictor, **r, "wall_s": wall} for r in curve
@@ -542,14 +541,14 @@ def _write_markdown(name: str, rows: list[dict[str, Any]], path: Path) -> Path:
         seen = list(dict.fromkeys((r["predictor"], r["watched_s"]) for r in rows))
         first_stage = min(r["watched_s"] for r in rows)
         for predictor, watched in seen:
-            if predictor != "mlp" and watched != first_stage:
+            if not learns(predictor) and watched != first_stage:
                 continue  # does not learn: the same figure at every stage
             cells = {
                 r["horizon_s"]: r["rmse_m"]
                 for r in rows
                 if r["predictor"] == predictor and r["watched_s"] == watched
             }
-            when = f"{watched:g}" if predictor == "mlp" else "any"
+            when = f"{watched:g}" if learns(predictor) else "any"
             figures = " | ".join(f"{cells[h]:.4f}" for h in horizons)
             lines.append(f"| {predictor} | {when} | {figures} |")
         path.write_text("\n".join(lines) + "\n")

@@ -4,7 +4,8 @@ The CLI's choices and help, the config's validation and the dispatch in
 :mod:`hympc_train.policies`, :mod:`hympc_train.bench` and :mod:`hympc_train.experiments`
 read these tables and nothing else. An entry names its implementation as ``"module:attr"``
 (imported when first used, so this module and a config import neither torch nor the trainer)
-or as the object itself.
+or as the object itself. The generic :class:`~hympc_env.registry.Registry` is the env's
+(gate predictors and MPC solvers, :mod:`hympc_env.registry`).
 
 Adding one is one entry here, or one call from any file of your own (then it exists in the
 processes that import that file; the local worker pool spawns fresh processes, so fly such a
@@ -25,18 +26,10 @@ policy with one worker or import your file from a module the workers import):
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import Any
 
-
-def resolve(target: Any) -> Any:
-    """The object named by ``"module:attr"`` (imported now), or ``target`` itself."""
-    if not isinstance(target, str):
-        return target
-    module, _, attr = target.partition(":")
-    return getattr(importlib.import_module(module), attr)
+from hympc_env.registry import Registry, resolve
 
 
 @dataclass(frozen=True)
@@ -93,53 +86,6 @@ class ExperimentEntry:
 
     def load(self) -> Any:
         return resolve(self.target)
-
-
-E = TypeVar("E", PolicyEntry, AlgoEntry, ExperimentEntry)
-
-
-class Registry(Generic[E]):
-    """Entries by name, in the order they were added."""
-
-    def __init__(self, kind: str, entries: tuple[E, ...] = ()) -> None:
-        self.kind = kind
-        self._entries: dict[str, E] = {}
-        for entry in entries:
-            self.add(entry)
-
-    def add(self, entry: E) -> E:
-        """Register ``entry``; a name that is already taken is an error."""
-        if entry.name in self._entries:
-            raise ValueError(f"{self.kind} {entry.name!r} is already registered")
-        self._entries[entry.name] = entry
-        return entry
-
-    def remove(self, name: str) -> None:
-        """Unregister ``name`` (tests)."""
-        del self._entries[name]
-
-    def get(self, name: str) -> E:
-        """The entry ``name``, or a ``ValueError`` that lists the choices."""
-        try:
-            return self._entries[name]
-        except KeyError:
-            raise ValueError(f"unknown {self.kind} {name!r}; choose one of {self.choices()}") from None
-
-    def names(self, **where: Any) -> tuple[str, ...]:
-        """Names of the entries whose fields equal ``where`` (e.g. ``paper=True``)."""
-        return tuple(
-            e.name for e in self._entries.values() if all(getattr(e, k) == v for k, v in where.items())
-        )
-
-    def choices(self, **where: Any) -> str:
-        """``"a, b, c"``: the names for help texts and errors."""
-        return ", ".join(self.names(**where))
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._entries
-
-    def __iter__(self) -> Iterator[E]:
-        return iter(list(self._entries.values()))
 
 
 _P = "hympc_train.policies:"

@@ -13,14 +13,14 @@ single-env step gives (``tests/test_vector_env.py``, the recorded episodes of ev
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hympc_env.mpc_cost import hybrid_cost_terms
 from hympc_env.mpc_problem import ProblemBatch, StepSolver
-from hympc_env.predictors import ConstantVelocityPredictor, SharedMLP
+from hympc_env.predictors import SharedMLP
 
 if TYPE_CHECKING:
     from hympc_env.envs.swinging_gate import SwingingGateEnv
@@ -33,14 +33,18 @@ class PredictorBank:
 
     ``shared``: a vector env's mlp predictors shared by its envs (one per gate,
     :class:`~hympc_env.predictors.SharedMLP`), which predict for all envs of a gate in one
-    roll-out and learn from their newest transitions in :meth:`learn`. ``batch_constant_velocity``:
-    constant-velocity predictions of many envs in one array operation. Otherwise each env's own
-    predictor predicts (the oracle integrates each env's gate; a single env's mlp).
+    roll-out and learn from their newest transitions in :meth:`learn`. ``batch``: a predictor
+    kind's ``f(predictors, n_steps)`` that predicts many envs at once
+    (:attr:`hympc_env.registry.PredictorEntry.batch`, e.g. constant velocity in one array
+    operation). Otherwise each env's own predictor predicts (the oracle integrates each env's
+    gate; a single env's mlp).
     """
 
-    def __init__(self, shared: Sequence[SharedMLP] = (), batch_constant_velocity: bool = False) -> None:
+    def __init__(
+        self, shared: Sequence[SharedMLP] = (), batch: Callable[..., np.ndarray] | None = None
+    ) -> None:
         self.shared = list(shared)
-        self.batch_constant_velocity = batch_constant_velocity
+        self.batch = batch
         self._cache: dict[int, tuple[tuple[int, int], np.ndarray]] = {}
 
     @staticmethod
@@ -63,8 +67,9 @@ class PredictorBank:
     def predict(self, envs: Sequence[SwingingGateEnv]) -> np.ndarray:
         """The predictions (N, max(H, P)+1, 10) of ``envs`` at this step. Shared mlp and
         constant-velocity predictors predict every env of a gate at once (and replace what a
-        planning call of the same step cached); the others predict per env (cached)."""
-        if not (self.shared or self.batch_constant_velocity):
+        planning call of the same step cached), as do predictors with a ``batch``; the others
+        predict per env (cached)."""
+        if not (self.shared or self.batch is not None):
             return np.stack([self.prediction(env) for env in envs])
         groups: dict[int, list[int]] = {}
         for row, env in enumerate(envs):
@@ -76,7 +81,7 @@ class PredictorBank:
             if self.shared:
                 predictions = self.shared[gate].predict(views, n_steps)
             else:
-                predictions = ConstantVelocityPredictor.predict_many(views, n_steps)
+                predictions = self.batch(views, n_steps)
             for r, prediction in zip(rows, predictions, strict=True):
                 self._cache[id(envs[r])] = (self._key(envs[r]), prediction)
                 out[r] = prediction

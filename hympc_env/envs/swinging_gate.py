@@ -17,14 +17,9 @@ from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
 from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
 from hympc_env.mpc_problem import MPCSolution, StepSolver
-from hympc_env.predictors import (
-    ConstantVelocityPredictor,
-    GatePredictor,
-    MLPPredictor,
-    OraclePredictor,
-    predictor_file,
-)
+from hympc_env.predictors import GatePredictor, MLPPredictor, OraclePredictor, predictor_file
 from hympc_env.quadrotor import QuadrotorSimulator, hover_state
+from hympc_env.registry import PREDICTORS, SOLVERS, learns
 from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
 from hympc_env.threads import in_step_threads
 from hympc_env.timing import WallTime
@@ -36,10 +31,18 @@ OBS_BOUND = np.array([1e3] * 6 + [2.0] * 4 + [1e3] * 6 + [1.0] * 4, dtype=np.flo
 episode long before), quaternion differences +-2, the drone's quaternion +-1."""
 
 
+def actions_to_decisions(actions: np.ndarray, prediction_horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Map actions (N, 2), clipped to [-1, 1], to ``(lambda in [0, 1], t_p in [0, T_p] s)``,
+    each (N,): the one decision mapping of the single and the vector env."""
+    a = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, 2), -1.0, 1.0)
+    return 0.5 * (a[:, 0] + 1.0), 0.5 * (a[:, 1] + 1.0) * prediction_horizon_s
+
+
 def action_to_decision(action: np.ndarray, prediction_horizon_s: float) -> tuple[float, float]:
-    """Map an action in [-1, 1]^2 to ``(lambda in [0, 1], t_p in [0, T_p] seconds)``."""
-    a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
-    return float(0.5 * (a[0] + 1.0)), float(0.5 * (a[1] + 1.0) * prediction_horizon_s)
+    """Map an action in [-1, 1]^2 to ``(lambda in [0, 1], t_p in [0, T_p] seconds)``
+    (:func:`actions_to_decisions` of one action)."""
+    lam, t_p = actions_to_decisions(np.asarray(action, dtype=np.float64).reshape(2), prediction_horizon_s)
+    return float(lam[0]), float(t_p[0])
 
 
 def decision_to_action(lam: float, passing_time_s: float, prediction_horizon_s: float) -> np.ndarray:
@@ -271,8 +274,8 @@ class SwingingGateEnv(gym.Env):
         self.cfg = make_config(config, **kwargs)
         self._shared_predictor_file = False
         self._shipped_predictor = self.cfg.predictor_path == "pretrained"
-        if self.cfg.predictor_path == "pretrained" and self.cfg.predictor != "mlp":
-            self.cfg = self.cfg.replace(predictor_path=None)  # only the mlp loads a predictor file
+        if self.cfg.predictor_path == "pretrained" and not learns(self.cfg.predictor):
+            self.cfg = self.cfg.replace(predictor_path=None)  # only a learning predictor loads a file
         if self.cfg.predictor_path == "pretrained":
             self.cfg = self.cfg.replace(predictor_path=_pretrained_predictor(env_id))
             self._shared_predictor_file = not pretrained.is_per_gate(self.cfg.predictor_path)
@@ -326,13 +329,12 @@ class SwingingGateEnv(gym.Env):
 
     # --- construction helpers --------------------------------------------------------------------
     def _make_predictor(self, index: int) -> GatePredictor:
+        """Gate ``index``'s predictor from the registry (:data:`hympc_env.registry.PREDICTORS`);
+        one that learns loads ``predictor_path`` when it is set."""
         cfg = self.cfg
-        if cfg.predictor == "oracle":
-            return OraclePredictor(self.gates[index].model, cfg.dt_s, cfg.sim_substeps)
-        if cfg.predictor == "constant_velocity":
-            return ConstantVelocityPredictor(cfg.dt_s)
-        predictor = MLPPredictor.from_config(cfg, index)
-        if cfg.predictor_path is not None:
+        entry = PREDICTORS.get(cfg.predictor)
+        predictor = entry.load()(cfg, self.gates[index].model, index)
+        if entry.learns and cfg.predictor_path is not None:
             n_files = 1 if self._shared_predictor_file else cfg.n_gates
             file = predictor_file(cfg.predictor_path, index, n_files)
             shipped = self._shipped_predictor
@@ -449,8 +451,11 @@ class SwingingGateEnv(gym.Env):
 
     def save_predictor(self, path: str) -> list[str]:
         """Save the mlp predictor(s) (one file per gate, ``name.gK.pt`` for several gates)."""
-        if self.cfg.predictor != "mlp":
-            raise ValueError(f"predictor {self.cfg.predictor!r} has nothing to save; use 'mlp'")
+        if not learns(self.cfg.predictor):
+            raise ValueError(
+                f"predictor {self.cfg.predictor!r} has nothing to save; use one that learns "
+                f"({PREDICTORS.choices(learns=True)})"
+            )
         paths = []
         for i, predictor in enumerate(self.predictors):
             target = predictor_file(path, i, self.cfg.n_gates)
@@ -995,15 +1000,10 @@ class SwingingGateEnv(gym.Env):
 
 
 def make_solver(cfg: EnvConfig, problems: int = 1) -> StepSolver:
-    """The MPC solver named by ``cfg.mpc_solver`` (the numba iLQR or a CasADi NLP solver) for
-    ``problems`` envs (a vector env's; each keeps its own warm starts)."""
-    if cfg.mpc_solver == "ilqr":
-        from hympc_env.fast_mpc import ILQRSolver
-
-        return ILQRSolver(cfg, problems=problems)
-    from hympc_env.mpc import MPCSolver  # CasADi, imported only for its solvers
-
-    return MPCSolver(cfg, problems=problems)
+    """The MPC solver named by ``cfg.mpc_solver`` (:data:`hympc_env.registry.SOLVERS`: the
+    numba iLQR or a CasADi NLP solver, whose module is imported only now) for ``problems`` envs
+    (a vector env's; each keeps its own warm starts)."""
+    return SOLVERS.get(cfg.mpc_solver).load()(cfg, problems=problems)
 
 
 def _per_gate(value: Any, n: int, name: str) -> np.ndarray:

@@ -17,8 +17,9 @@ from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
 from hympc_env.envs.step import PredictorBank, step_envs
-from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, make_solver
-from hympc_env.predictors import SharedMLP
+from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, actions_to_decisions, make_solver
+from hympc_env.predictors import MLPPredictor, SharedMLP
+from hympc_env.registry import PREDICTORS, resolve
 from hympc_env.threads import in_step_threads
 
 
@@ -101,13 +102,13 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self.mpc = make_solver(cfg, problems=self.num_envs)
         first = self.env_class(render_mode=render_mode, config=cfg, env_id=env_id, mpc=self.mpc, slot=0)
         self.shared: list[SharedMLP] = []
-        if share_predictor and first.cfg.predictor == "mlp" and not first.cfg.cold_predictor:
+        mlps = all(isinstance(p, MLPPredictor) for p in first.predictors)
+        if share_predictor and mlps and not first.cfg.cold_predictor:
             self.shared = [SharedMLP(p, self.num_envs, cfg.mpc_threads) for p in first.predictors]
             first.use_predictors([s.views[0] for s in self.shared])
         self._shared_initial = [copy.deepcopy(s.predictor.state_dict()) for s in self.shared]
-        self.bank = PredictorBank(
-            self.shared, batch_constant_velocity=first.cfg.predictor == "constant_velocity"
-        )
+        batch = PREDICTORS.get(first.cfg.predictor).batch
+        self.bank = PredictorBank(self.shared, batch=None if batch is None else resolve(batch))
         """Predicts the next gate of all envs at once (:mod:`hympc_env.envs.step`)."""
         first.bank = self.bank
         self.envs: list[SwingingGateEnv] = [first]
@@ -206,12 +207,8 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
             raise ValueError(
                 f"actions must be finite: env(s) {bad.tolist()} got {raw[bad].tolist()} (NaN or infinite)"
             )
-        a = np.clip(raw, -1.0, 1.0)
-        return (
-            0.5 * (a[:, 0] + 1.0),
-            0.5 * (a[:, 1] + 1.0) * self.cfg.prediction_horizon_s,
-            np.any(np.abs(raw) > 1.0, axis=1),
-        )
+        lam, t_p = actions_to_decisions(raw, self.cfg.prediction_horizon_s)
+        return lam, t_p, np.any(np.abs(raw) > 1.0, axis=1)
 
     def _step_active(
         self, active: np.ndarray, lam: np.ndarray, t_p: np.ndarray, clipped: np.ndarray
