@@ -224,6 +224,28 @@ def test_course_draws_spacing_offsets_and_models_per_episode():
     np.testing.assert_array_equal(again, layouts[2])  # same seed, same course
 
 
+def test_a_course_in_order_has_the_same_models_at_every_gate_while_watching_and_flying():
+    models = ("planar", "axial", "spring", "sliding")
+    env = gym.make(
+        "SwingingGate-v0",
+        n_gates=5,
+        gate_models=models,
+        course_models_in_order=True,
+        course_spacing_m=(5.0, 6.5),
+        predictor="oracle",
+    ).unwrapped
+    layouts = []
+    for seed in range(4):
+        env.reset(seed=seed)
+        assert [g.model.name for g in env.gates] == ["planar", "axial", "spring", "sliding", "planar"]
+        layouts.append(np.array([g.model.anchor_m for g in env.gates]))
+    assert not np.allclose(layouts[0], layouts[1])  # spacing and offsets are still drawn
+    # the level's course (level 3 v1) is this course
+    course = gym.make("SwingingGateCourse-v1", predictor="oracle").unwrapped
+    course.reset(seed=0)
+    assert [g.model.name for g in course.gates] == ["planar", "axial", "spring", "sliding", "planar"]
+
+
 def test_short_starts_are_drawn_in_front_of_the_first_gate():
     env = gym.make("SwingingGate-v0", predictor="oracle", start_distance_m=(2.0, 4.0)).unwrapped
     xs = []
@@ -388,9 +410,9 @@ def test_cold_predictors_of_crossed_gates_stop_learning_without_changing_the_epi
     np.testing.assert_array_equal(fast, slow)
 
 
-@pytest.mark.parametrize("number", [2, 4])
+@pytest.mark.parametrize("number", [2, 3, 4])
 def test_a_recalibrated_level_is_a_new_version_and_the_old_world_stays(number):
-    """Issue 23: levels 2 and 4 changed their world (v1); v0 is still registered as it was."""
+    """Issue 23: levels 2, 3 and 4 changed their world (v1); v0 is still registered as it was."""
     from hympc_env.levels import get_level
     from hympc_env.registration import PREVIOUS_IDS, registered_kwargs
     from hympc_train.config import load_config

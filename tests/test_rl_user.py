@@ -80,6 +80,7 @@ def test_previous_versions_stay_registered_with_the_untrained_predictor():
         "SwingingGates-v0",
         "SwingingGateAgile-v0",
         "SwingingGateUnknown-v0",  # previous worlds (issue 23): cold predictors
+        "SwingingGateCourse-v0",
         "SwingingGateWindy-v0",
     }
     for env_id in PREVIOUS_IDS:
