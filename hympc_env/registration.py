@@ -2,14 +2,21 @@
 
 **The id is the task.** ``gym.make(id)`` with no keyword is exactly the env that
 ``hympc-train eval``, ``bench`` and the levels leaderboard score on. Where the protocol flies
-the mlp gate predictor after watching the gate (levels 0, 1, 2 and 4), the current version of
-the id loads the shipped, watched predictor by default (``predictor_path="pretrained"``);
-``predictor_path=None`` gives the untrained one. The course (level 3) starts every episode
-with untrained predictors (``cold_predictor``): its id was the task already.
+the mlp gate predictor after watching the gate (every level), the current version of the id
+loads the shipped, watched predictor by default (``predictor_path="pretrained"``; the course:
+one per gate); ``predictor_path=None`` gives the untrained one.
 
 Version history (Gymnasium's rule: a change of an id's behaviour is a new version; the old
 version stays registered and reproducible):
 
+- ``SwingingGateCourse-v1`` (issue 23): a new world, calibrated like levels 2 and 4. In v0
+  every gate's model was drawn per gate from all five, the spherical one included, and its
+  predictors started untrained; watched predictors alone left the decider at 55-65 %, since
+  each gate's predictor had to learn several models. In v1 the course has four models in a
+  fixed order (planar, axial, spring, sliding, planar: ``course_models_in_order``), each
+  gate's predictor watched its gates for 60 s through the noise (shipped, one per gate), the
+  noise is level 2's (0.05 m, 0.2 m/s) and the wind level 4 v1's (1.5 + 1.0 m/s^2). The v0
+  world stays registered with its shipped networks.
 - ``SwingingGateUnknown-v1``, ``SwingingGateWindy-v1`` (issue 23): a new world, calibrated so
   that the privileged decider (SPEC section 11) can pass. In v0 the predictor started every
   episode untrained, and even a decision layer told the gate's true future passed only about

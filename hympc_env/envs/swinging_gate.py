@@ -187,7 +187,7 @@ class SwingingGateEnv(gym.Env):
     | --- | --- | --- | --- |
     | 1 | ``SwingingGateAgile-v1`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
     | 2 | ``SwingingGateUnknown-v1`` | + noise 0.05 m / 0.2 m/s, the predictor watched through it | 250 |
-    | 3 | ``SwingingGateCourse-v0`` | 5 gates of every model, 5-6.5 m apart, level 4 v0's wind | 500 |
+    | 3 | ``SwingingGateCourse-v1`` | 5 gates: planar, axial, spring, sliding, planar; 5-6.5 m apart | 500 |
     | 4 | ``SwingingGateWindy-v1`` | level 2 + wind 1.5 + 1.0 m/s^2, k 0.9-1.0, noise x2 | 250 |
 
     They change only the world:
@@ -235,6 +235,9 @@ class SwingingGateEnv(gym.Env):
     Any change to the dynamics, observation, reward, episode end or default task bumps the id;
     the previous version stays registered (:mod:`hympc_env.registration`).
 
+    * v1 of levels 2, 3 and 4 (``SwingingGateUnknown-v1``, ``SwingingGateCourse-v1``,
+      ``SwingingGateWindy-v1``, issue 23): new worlds calibrated against the privileged
+      decider (:mod:`hympc_env.registration` says what changed); their v0 worlds stay.
     * v1 (``SwingingGate-v1``, ``SwingingGates-v1``, ``SwingingGateAgile-v1``): the id is the
       task that ``hympc-train eval``, ``bench`` and the leaderboard score: the mlp gate
       predictor is the shipped one, watched for 60 s (seed 0), by default
