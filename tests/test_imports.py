@@ -1,5 +1,6 @@
 """Import hygiene, checked in a fresh interpreter: loading a config needs neither torch nor the
-trainer, and inference (``hympc_train.nn_policy``) does not import the trainer."""
+trainer, inference (``hympc_train.nn_policy``) does not import the trainer, and the env loads
+CasADi only when a CasADi solver is chosen."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
-WATCHED = ("torch", "hympc_train.distill", "hympc_train.collect")
+WATCHED = ("torch", "hympc_train.distill", "hympc_train.collect", "casadi")
 
 
 def imported_after(code: str) -> list[str]:
@@ -31,6 +32,20 @@ def test_loading_a_config_imports_neither_torch_nor_the_trainer():
         f"load_config({str(SMOKE)!r}, [])\n"
     )
     assert imported_after(code) == []
+
+
+def test_casadi_is_imported_only_when_a_casadi_solver_is_chosen():
+    assert "casadi" not in imported_after("import hympc_env")
+    step = (
+        "import gymnasium as gym, numpy as np, hympc_env\n"
+        "env = gym.make('SwingingGate-v1', predictor='oracle')\n"
+        "env.reset(seed=0)\n"
+        "env.step(np.zeros(2, dtype=np.float32))\n"
+    )
+    assert "casadi" not in imported_after(step)  # the default iLQR flies without it
+    assert "casadi" in imported_after(
+        step.replace("predictor='oracle'", "predictor='oracle', mpc_solver='ipopt'")
+    )
 
 
 def test_nn_policy_does_not_import_the_trainer():
