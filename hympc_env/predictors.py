@@ -23,9 +23,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hympc_env.config import first_line
 from hympc_env.gate_models import GateModel
 from hympc_env.mlp_kernels import bias_elu, welford_rows
+from hympc_env.validation import first_line
 
 
 class GatePredictor(Protocol):

@@ -25,7 +25,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from hympc_env.config import ConfigError, first_line
+from hympc_env.validation import ConfigError, first_line
 from hympc_train import jsonio
 from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, missing_requirement
 

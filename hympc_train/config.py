@@ -20,17 +20,16 @@ from typing import Any, ClassVar, Literal
 
 import yaml
 
-from hympc_env.config import (
+from hympc_env.config import EnvConfig, make_config
+from hympc_env.registry import PREDICTORS
+from hympc_env.validation import (
     ConfigError,
-    EnvConfig,
     check_fields,
     check_type,
     coerce_value,
     describe_type,
     field_error,
-    make_config,
 )
-from hympc_env.registry import PREDICTORS
 from hympc_train.registry import POLICIES
 
 PAPER_POLICY_NAMES = POLICIES.names(paper=True)

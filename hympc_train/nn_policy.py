@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from hympc_env.config import first_line
+from hympc_env.validation import first_line
 from hympc_train.config import INPUT_KINDS
 
 #: Checkpoint format written by :func:`make_checkpoint` and read by :meth:`NNPolicy.from_checkpoint`.

@@ -60,10 +60,12 @@ def test_every_entry_resolves_and_the_choices_come_from_the_registries():
 
 def test_unknown_names_are_one_line_errors_that_list_the_choices():
     with pytest.raises(
-        ConfigError, match=r"'predictor' must be one of mlp, oracle, constant_velocity, got 'kalman'"
+        ConfigError, match=r"'predictor' must be one of 'mlp', 'oracle', 'constant_velocity', got 'kalman'"
     ):
         make_config(predictor="kalman")
-    with pytest.raises(ConfigError, match=r"'mpc_solver' must be one of ilqr, fatrop, ipopt, got 'osqp'"):
+    with pytest.raises(
+        ConfigError, match=r"'mpc_solver' must be one of 'ilqr', 'fatrop', 'ipopt', got 'osqp'"
+    ):
         make_config(mpc_solver="osqp")
     with pytest.raises(ValueError, match="already registered"):
         PREDICTORS.add(PredictorEntry("mlp", "again", StillPredictor))
