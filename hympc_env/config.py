@@ -23,6 +23,7 @@ from hympc_env.validation import (  # noqa: F401  (first_line, check_type: re-ex
     coerce_value,
     field_error,
     first_line,
+    ranged,
 )
 
 PredictorKind = str
@@ -45,41 +46,41 @@ class EnvConfig:
     """
 
     # --- time and physics -----------------------------------------------------------------
-    dt_s: float = 0.02
+    dt_s: float = ranged(0.02, "> 0")
     """Control and simulation step d (s)."""
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = ranged(9.81, "> 0")
     """Gravitational acceleration g (m/s^2)."""
-    sim_substeps: int = 4
+    sim_substeps: int = ranged(4, "> 0")
     """RK4 stages per step in the simulator (drone and gates)."""
     thrust_min_mps2: float = 2.0
     """Lower bound of the mass-normalised collective thrust c (m/s^2)."""
-    thrust_max_mps2: float = 20.0
+    thrust_max_mps2: float = ranged(20.0, "> 0")
     """Upper bound of c that the MPC plans with (m/s^2)."""
-    body_rate_max_radps: float = 6.0
+    body_rate_max_radps: float = ranged(6.0, "> 0")
     """Bound on each body rate |w_i| (rad/s)."""
-    thrust_factor: float = 1.0
+    thrust_factor: float = ranged(1.0, "> 0")
     """k: the simulated drone's maximum thrust is k * thrust_max_mps2 (robustness test)."""
-    arm_length_m: float = 0.3
+    arm_length_m: float = ranged(0.3, "> 0")
     """Drone arm length, for drawing (m)."""
 
     # --- gates ------------------------------------------------------------------------------
-    n_gates: int = 1
+    n_gates: int = ranged(1, "> 0")
     """Number of gates in a row (SwingingGates-v1 uses 3)."""
     gate_pivot_m: tuple[float, float, float] = (2.0, 0.0, 3.0)
     """Pivot of the first gate (m)."""
-    gate_spacing_m: float = 4.0
+    gate_spacing_m: float = ranged(4.0, "> 0")
     """Distance between consecutive pivots along x (m)."""
-    gate_arm_length_m: float = 2.0
+    gate_arm_length_m: float = ranged(2.0, "> 0")
     """Pendulum arm L from pivot to gate centre (m)."""
-    gate_damping_per_s: float = 0.05
+    gate_damping_per_s: float = ranged(0.05, ">= 0")
     """Pendulum damping b (1/s)."""
-    gate_width_m: float = 1.0
+    gate_width_m: float = ranged(1.0, "> 0")
     """Opening width along the gate's own y axis (m)."""
-    gate_height_m: float = 0.8
+    gate_height_m: float = ranged(0.8, "> 0")
     """Opening height along the gate's own z axis (m)."""
-    gate_theta_max_rad: float = math.pi / 4
+    gate_theta_max_rad: float = ranged(math.pi / 4, "> 0")
     """Initial angle theta ~ U[-max, max] (rad)."""
-    gate_theta_dot_max_radps: float = math.pi / 20
+    gate_theta_dot_max_radps: float = ranged(math.pi / 20, ">= 0")
     """Initial rate theta' ~ U[-max, max] (rad/s)."""
     gate_theta_min_rad: float = 0.0
     """Pendulum gates: draw the initial |theta| ~ U[min, gate_theta_max_rad] with a random sign
@@ -88,50 +89,50 @@ class EnvConfig:
     """Gate model of every gate (SPEC section 10; :mod:`hympc_env.gate_models`): ``planar``
     (the paper's), ``axial``, ``spring``, ``spherical``, ``sliding``. With several names,
     each gate's model is drawn uniformly from them at every reset."""
-    gate_spring_per_s2: float = 73.6
+    gate_spring_per_s2: float = ranged(73.6, ">= 0")
     """kappa of the ``spring`` gate: theta'' = -(g/L) sin th - kappa th - b th' (1/s^2); with
     L = 2 m the small-angle frequency is sqrt(g/L + kappa) / 2 pi = 1.41 Hz (the pendulum's 0.35 Hz)."""
-    gate_spherical_rate_max_radps: float = 1.0
+    gate_spherical_rate_max_radps: float = ranged(1.0, ">= 0")
     """``spherical`` gate: initial angular-velocity components about x and y ~ U[-max, max] (rad/s)."""
-    gate_spherical_tilt_max_rad: float | None = None
+    gate_spherical_tilt_max_rad: float | None = ranged(None, ">= 0")
     """``spherical`` gate: initial tilts about x and y ~ U[-max, max] (rad; None: gate_theta_max_rad)."""
     gate_sliding_amplitude_m: tuple[float, float] = (0.5, 1.0)
     """``sliding`` gate: lateral amplitude A ~ U[min, max] per episode (m)."""
     gate_sliding_frequency_hz: tuple[float, float] = (0.5, 1.0)
     """``sliding`` gate: frequency f ~ U[min, max] per episode (Hz)."""
-    gate_sliding_vertical_m: float = 0.0
+    gate_sliding_vertical_m: float = ranged(0.0, ">= 0")
     """``sliding`` gate: vertical amplitude A_z ~ U[-max, max] per episode (m; 0 = lateral only)."""
 
     # --- scene and episode --------------------------------------------------------------------
     drone_start_m: tuple[float, float, float] = (-5.0, 0.0, 1.5)
     """Drone start position, at rest and level (m)."""
-    target_behind_gate_m: float = 2.0
+    target_behind_gate_m: float = ranged(2.0, ">= 0")
     """x_target lies this far behind the (next) gate along its normal, at rest height (m)."""
-    success_radius_m: float = 0.4
+    success_radius_m: float = ranged(0.4, "> 0")
     """A crossing with traversal error below this is a success (m)."""
     box_z_min_m: float = 0.0
     """Flight box: lowest allowed z (m)."""
     box_z_max_m: float = 8.0
     """Flight box: highest allowed z (m)."""
-    box_y_abs_max_m: float = 5.0
+    box_y_abs_max_m: float = ranged(5.0, "> 0")
     """Flight box: largest allowed |y| (m)."""
-    box_behind_start_m: float = 10.0
+    box_behind_start_m: float = ranged(10.0, ">= 0")
     """Flight box: how far behind its start (along -x) the drone may go (m)."""
-    box_past_last_gate_m: float = 6.0
+    box_past_last_gate_m: float = ranged(6.0, ">= 0")
     """Flight box: how far past the last gate plane (along +x) the drone may go (m)."""
     terminate_on_miss: bool = False
     """With several gates, end the episode at the first missed gate."""
 
     # --- stressors of the levels (SPEC section 10); every one is off by default -------------------
-    wind_mean_mps2: float = 0.0
+    wind_mean_mps2: float = ranged(0.0, ">= 0")
     """Wind: radius of the horizontal disc the episode's mean acceleration is drawn from (m/s^2)."""
-    wind_gust_mps2: float = 0.0
+    wind_gust_mps2: float = ranged(0.0, ">= 0")
     """Wind: stationary std sigma of the Ornstein-Uhlenbeck gust on each axis (m/s^2)."""
-    wind_gust_time_s: float = 1.0
+    wind_gust_time_s: float = ranged(1.0, "> 0")
     """Wind: correlation time tau of the gusts (s)."""
-    gate_noise_position_m: float = 0.0
+    gate_noise_position_m: float = ranged(0.0, ">= 0")
     """Sensing noise: std of the gate centre position the controller sees (m); traversal uses the truth."""
-    gate_noise_velocity_mps: float = 0.0
+    gate_noise_velocity_mps: float = ranged(0.0, ">= 0")
     """Sensing noise: std of the gate centre velocity the controller sees (m/s)."""
     thrust_factor_range: tuple[float, float] | None = None
     """Draw the simulated thrust factor k ~ U[k_min, k_max] per episode (replaces thrust_factor)."""
@@ -142,9 +143,9 @@ class EnvConfig:
     course_spacing_m: tuple[float, float] | None = None
     """Course: draw the distance between consecutive pivots along x ~ U[min, max] per episode
     (None: the fixed gate_spacing_m)."""
-    course_offset_y_m: float = 0.0
+    course_offset_y_m: float = ranged(0.0, ">= 0")
     """Course: every pivot's y is shifted by U[-max, max] per episode (m)."""
-    course_offset_z_m: float = 0.0
+    course_offset_z_m: float = ranged(0.0, ">= 0")
     """Course: every pivot's z is shifted by U[-max, max] per episode (m)."""
     course_models_in_order: bool = False
     """Course: gate k has model ``gate_models[k % len(gate_models)]`` in every episode (a fixed
@@ -160,19 +161,19 @@ class EnvConfig:
     gate state and model.)"""
 
     # --- MPC (SPEC section 4) ----------------------------------------------------------------
-    horizon_steps: int = 50
+    horizon_steps: int = ranged(50, "> 0")
     """MPC horizon H (steps of dt_s)."""
-    q_input: tuple[float, ...] = _diag(0.1, 0.1, 0.1, 0.1)
+    q_input: tuple[float, ...] = ranged(_diag(0.1, 0.1, 0.1, 0.1), ">= 0")
     """Q_u: input regularisation around hover [c, wx, wy, wz]."""
-    q_follow: tuple[float, ...] = _diag(0, 100, 100, 0, 10, 10, 10, 10, 10, 10)
+    q_follow: tuple[float, ...] = ranged(_diag(0, 100, 100, 0, 10, 10, 10, 10, 10, 10), ">= 0")
     """Q_f: gate-following weights on [p, v, q]."""
-    q_pass: tuple[float, ...] = _diag(0, 100, 100, 0, 10, 10, 10, 10, 10, 10)
+    q_pass: tuple[float, ...] = ranged(_diag(0, 100, 100, 0, 10, 10, 10, 10, 10, 10), ">= 0")
     """Q_p: gate-passing weights on [p, v, q]."""
-    q_target: tuple[float, ...] = _diag(100, 100, 100, 10, 10, 10, 10, 10, 10, 10)
+    q_target: tuple[float, ...] = ranged(_diag(100, 100, 100, 10, 10, 10, 10, 10, 10, 10), ">= 0")
     """Q_g: terminal weights towards x_target on [p, v, q]."""
-    temporal_spread_per_s2: float = 10.0
+    temporal_spread_per_s2: float = ranged(10.0, "> 0")
     """eta in xi(t) = exp(-eta (t - t_ref)^2) (1/s^2)."""
-    follow_time_s: float | None = None
+    follow_time_s: float | None = ranged(None, ">= 0")
     """t_f of the following term; None means t_f = t_p."""
     cost_mode: CostMode = "hybrid"
     """'hybrid' (hyMPC, the action sets lambda and t_p) or 'standard' (baseline that tracks
@@ -181,35 +182,35 @@ class EnvConfig:
     """MPC solver, a name of :data:`hympc_env.registry.SOLVERS`: 'ilqr' (box-constrained iLQR
     compiled with numba, the fast default, checked against the CasADi reference), or the
     CasADi NLP with 'fatrop' (structure-exploiting interior point) or 'ipopt'."""
-    mpc_tol: float = 1e-5
+    mpc_tol: float = ranged(1e-5, "> 0")
     """iLQR stops when an iteration lowers the cost by less than this fraction of it."""
-    mpc_plan_max_iter: int = 30
+    mpc_plan_max_iter: int = ranged(30, "> 0")
     """iLQR iteration limit per planning candidate (the step's own solve uses mpc_max_iter);
     a candidate stopped early keeps its improved, feasible plan."""
-    mpc_threads: int | None = None
+    mpc_threads: int | None = ranged(None, "> 0")
     """numba threads the iLQR uses for a batch of planning candidates and for a vector env's
     step problems (None: all cores). Parallel worker processes should use 1 each. Results do
     not depend on it. See ``step_threads`` and :mod:`hympc_env.threads`."""
-    step_threads: int | None = 1
+    step_threads: int | None = ranged(1, "> 0")
     """Threads of numpy's BLAS and of torch inside every call of the env (reset, step, plan;
     set on entry, restored on return, so the process's own settings are untouched outside).
     1 (default): the predictor's products and learning are small, and more threads leave
     idle workers spinning on the cores the MPC's numba threads need (:mod:`hympc_env.threads`
     has the figures). None leaves both libraries as the process set them. Results do not
     depend on it."""
-    mpc_plan_chains: int = 2
+    mpc_plan_chains: int = ranged(2, "> 0")
     """The planning API splits a batch into this many warm-start chains (run in parallel
     threads); part of the solver's definition, so results depend on it."""
-    mpc_plan_tol: float = 1e-5
+    mpc_plan_tol: float = ranged(1e-5, "> 0")
     """Relative tolerance of the iLQR on planning candidates (the step's solve uses ``mpc_tol``)."""
-    mpc_warm_starts: int = 3
+    mpc_warm_starts: int = ranged(3, ">= 0")
     """iLQR warm starts: besides the shifted plan and the chain predecessor, each candidate
     (and the step's solve) tries this many remembered solutions of this and the previous
     control step nearest in (lambda, passing instant) and starts from the one with the lowest
     objective (0: off). Part of the solver's definition: results depend on it."""
-    mpc_objective_scale: float = 1e-3
+    mpc_objective_scale: float = ranged(1e-3, "> 0")
     """The MPC objective is multiplied by this before solving (conditioning)."""
-    mpc_max_iter: int = 100
+    mpc_max_iter: int = ranged(100, "> 0")
     """Iteration limit of the step's MPC solve (the planning API's candidates use
     ``mpc_plan_max_iter``). 100 lets the iLQR converge (about 9 iterations a step from its
     warm start); a small cap (1-5) is a faster, real-time-iteration-like MPC that users may
@@ -221,21 +222,21 @@ class EnvConfig:
     predictor: PredictorKind = "mlp"
     """Gate predictor, a name of :data:`hympc_env.registry.PREDICTORS`: 'mlp' (online-learned,
     hyMPC), 'oracle' (the true gate model), or 'constant_velocity'."""
-    prediction_horizon_s: float = 1.0
+    prediction_horizon_s: float = ranged(1.0, "> 0")
     """T_p: predictions and the t_p range cover [0, T_p] (s)."""
-    predictor_hidden: int = 256
+    predictor_hidden: int = ranged(256, "> 0")
     """Width of the two hidden ELU layers of the mlp predictor."""
-    predictor_lr: float = 1e-3
+    predictor_lr: float = ranged(1e-3, "> 0")
     """Adam learning rate of the mlp predictor."""
-    predictor_updates_per_step: int = 1
+    predictor_updates_per_step: int = ranged(1, ">= 0")
     """Gradient steps on the newest transition per observed gate state."""
-    predictor_replay: int = 32
+    predictor_replay: int = ranged(32, ">= 0")
     """Past transitions replayed with the newest one in each gradient step (0 = newest only)."""
-    predictor_warmup_s: float = 0.0
+    predictor_warmup_s: float = ranged(0.0, ">= 0")
     """At reset, the predictors watch the gate swing this long before the drone starts (the
     gate's initial condition is the one at the end of the warm-up); with ``cold_predictor``
     the untrained predictor learns from that watching alone before the flight."""
-    predictor_seed: int = 0
+    predictor_seed: int = ranged(0, ">= 0")
     """Seed of the mlp predictor's initial weights and replay sampling (gate k uses seed + k)."""
     predictor_rollout: RolloutKind = "exact"
     """How the mlp predictor rolls its network out over the horizon: 'exact' (float64, the
@@ -247,9 +248,9 @@ class EnvConfig:
     """Load mlp predictor weights from this file at construction."""
 
     # --- R(Gamma) (SPEC section 6) --------------------------------------------------------------
-    reward_spread_per_s2: float = 10.0
+    reward_spread_per_s2: float = ranged(10.0, "> 0")
     """varrho of psi_t in R(Gamma) (1/s^2)."""
-    reward_success_radius_m: float = 0.3
+    reward_success_radius_m: float = ranged(0.3, "> 0")
     """epsilon: predicted traversal error below this is a predicted success (m)."""
     reward_failure_penalty: float = 99999.0
     """Omega, the penalty of a predicted failed crossing."""
@@ -319,76 +320,8 @@ def _coerce(name: str, value: Any) -> Any:
     return coerce_value(_HINTS[name], value)
 
 
-_ENV_RANGES = {
-    name: "> 0"
-    for name in (
-        "dt_s",
-        "gravity_mps2",
-        "sim_substeps",
-        "thrust_max_mps2",
-        "body_rate_max_radps",
-        "thrust_factor",
-        "n_gates",
-        "gate_arm_length_m",
-        "gate_width_m",
-        "gate_height_m",
-        "success_radius_m",
-        "horizon_steps",
-        "temporal_spread_per_s2",
-        "mpc_objective_scale",
-        "mpc_max_iter",
-        "mpc_tol",
-        "mpc_plan_chains",
-        "mpc_plan_max_iter",
-        "mpc_plan_tol",
-        "prediction_horizon_s",
-        "predictor_hidden",
-        "predictor_lr",
-        "reward_spread_per_s2",
-        "reward_success_radius_m",
-        "wind_gust_time_s",
-        "mpc_threads",
-        "step_threads",
-        "arm_length_m",
-        "gate_spacing_m",
-        "gate_theta_max_rad",
-        "box_y_abs_max_m",
-    )
-} | {
-    name: ">= 0"
-    for name in (
-        "predictor_updates_per_step",
-        "predictor_replay",
-        "predictor_warmup_s",
-        "mpc_warm_starts",
-        "q_input",
-        "q_follow",
-        "q_pass",
-        "q_target",
-        "gate_spherical_tilt_max_rad",
-        "gate_spring_per_s2",
-        "gate_spherical_rate_max_radps",
-        "gate_sliding_vertical_m",
-        "wind_mean_mps2",
-        "wind_gust_mps2",
-        "gate_noise_position_m",
-        "gate_noise_velocity_mps",
-        "course_offset_y_m",
-        "course_offset_z_m",
-        "gate_damping_per_s",
-        "gate_theta_dot_max_radps",
-        "target_behind_gate_m",
-        "box_behind_start_m",
-        "box_past_last_gate_m",
-        "predictor_seed",
-        "follow_time_s",
-    )
-}
-"""Ranges of the :class:`EnvConfig` fields checked one by one (:func:`check_range` specs)."""
-
-
 def _validate(cfg: EnvConfig) -> None:
-    check_fields(cfg, _ENV_RANGES, "environment argument")
+    check_fields(cfg, "environment argument")
     for name, registry in (("predictor", PREDICTORS), ("mpc_solver", SOLVERS)):
         if getattr(cfg, name) not in registry:
             names = ", ".join(repr(n) for n in registry.names())

@@ -1,11 +1,13 @@
 """The generic checks of every configuration section of both packages: types (the subset of
-``typing`` that configs use), ranges (``"> 0"``, ``"[0, 1)"``...), YAML/CLI-friendly coercion,
-and :class:`ConfigError`, whose message names the offending key. :mod:`hympc_env.config` and
-:mod:`hympc_train.config` check their fields with :func:`check_fields`.
+``typing`` that configs use), ranges beside their fields (:func:`ranged`: ``"> 0"``,
+``"[0, 1)"``...), coercion of YAML/CLI values, and :class:`ConfigError`, whose message names
+the offending key. :mod:`hympc_env.config` and :mod:`hympc_train.config` check their fields
+with :func:`check_fields`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import re
@@ -90,10 +92,24 @@ def check_range(value: Any, spec: str) -> bool:
     return above and below
 
 
-def check_fields(obj: Any, ranges: dict[str, str], what: str) -> None:
+def ranged(default: Any, spec: str) -> Any:
+    """A dataclass field with ``default`` and its range ``spec`` beside it (a :func:`check_range`
+    spec, ``"> 0"``, ``"[0, 1)"``...), which :func:`check_fields` checks."""
+    if _RANGE.fullmatch(spec) is None:
+        raise ValueError(f"bad range spec {spec!r}")
+    return dataclasses.field(default=default, metadata={"range": spec})
+
+
+def field_ranges(cls: type) -> dict[str, str]:
+    """The ranges of a dataclass's fields (:func:`ranged`), by name."""
+    return {f.name: f.metadata["range"] for f in dataclasses.fields(cls) if "range" in f.metadata}
+
+
+def check_fields(obj: Any, what: str) -> None:
     """The one field check of every config section: each field's type (finite numbers), and
-    its range from ``ranges`` (name -> spec of :func:`check_range`); raises :func:`field_error`."""
+    the range beside it (:func:`ranged`); raises :func:`field_error` naming ``what`` and the field."""
     hints = typing.get_type_hints(type(obj))
+    ranges = field_ranges(type(obj))
     for name, hint in hints.items():
         if name.isupper() or typing.get_origin(hint) is typing.ClassVar:
             continue
@@ -184,5 +200,7 @@ __all__ = [
     "coerce_value",
     "describe_type",
     "field_error",
+    "field_ranges",
     "first_line",
+    "ranged",
 ]

@@ -29,6 +29,7 @@ from hympc_env.validation import (
     coerce_value,
     describe_type,
     field_error,
+    ranged,
 )
 from hympc_train.registry import POLICIES
 
@@ -43,56 +44,40 @@ INPUT_KINDS = typing.get_args(InputKind)
 
 class _Checked:
     """A config section whose fields are checked on construction: types, finite numbers and
-    the ranges of its ``RANGES`` (:func:`hympc_env.config.check_range` specs)."""
-
-    RANGES: ClassVar[dict[str, str]] = {}
+    the ranges beside the fields (:func:`hympc_env.validation.ranged`)."""
 
     def __post_init__(self) -> None:
-        check_fields(self, self.RANGES, "key")
+        check_fields(self, "key")
 
 
 @dataclass(frozen=True)
 class SearchConfig(_Checked):
     """Algorithm 1 (Gaussian policy search at each step) and Algorithm 2's data collection."""
 
-    RANGES: ClassVar[dict[str, str]] = {
-        "mu0": "[0, 1]",
-        "sigma0": "> 0",
-        "n_samples": ">= 1",
-        "tp_grid_step_s": "> 0",
-        "zeta": ">= 0",
-        "sigma_min": ">= 0",
-        "sigma_tol": ">= 0",
-        "max_iters": ">= 1",
-        "budget_samples": ">= 1",
-        "predictor_pretrain_s": ">= 0",
-        "workers": ">= 1",
-    }
-
-    mu0: float = 0.5
+    mu0: float = ranged(0.5, "[0, 1]")
     """Initial mean of the Gaussian over lambda."""
-    sigma0: float = 0.3
+    sigma0: float = ranged(0.3, "> 0")
     """Initial standard deviation over lambda."""
-    n_samples: int = 5
+    n_samples: int = ranged(5, ">= 1")
     """N: lambdas drawn per iteration (samples are clipped to [0, 1])."""
-    tp_grid_step_s: float = TP_GRID_STEP_S
+    tp_grid_step_s: float = ranged(TP_GRID_STEP_S, "> 0")
     """Spacing of the t_p candidates 0, step, ..., T_p (s)."""
-    zeta: float = 3.0
+    zeta: float = ranged(3.0, ">= 0")
     """Inverse temperature of the soft-max weights w_i = exp(zeta (R_i - max R))."""
-    sigma_min: float = 0.01
+    sigma_min: float = ranged(0.01, ">= 0")
     """Floor of the updated standard deviation."""
-    sigma_tol: float = 0.02
+    sigma_tol: float = ranged(0.02, ">= 0")
     """Stop iterating when sigma falls below this."""
-    max_iters: int = 5
+    max_iters: int = ranged(5, ">= 1")
     """Iteration limit of Algorithm 1 per control step."""
     output: Literal["mean", "sample"] = "mean"
     """Decision lambda* = the final mean, or one sample of the final Gaussian."""
-    budget_samples: int = 3000
+    budget_samples: int = ranged(3000, ">= 1")
     """Samples (control steps) to collect; the dataset ends with exactly this many."""
-    predictor_pretrain_s: float = 60.0
+    predictor_pretrain_s: float = ranged(60.0, ">= 0")
     """Seconds the mlp gate predictor watches the gate swing (random swings of 5 s) before
     any flight; saved in the run folder and loaded by every episode."""
-    workers: int = 1
+    workers: int = ranged(1, ">= 1")
     """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
 
 
@@ -100,39 +85,27 @@ class SearchConfig(_Checked):
 class DistillConfig(_Checked):
     """Hyper-parameters of the Algorithm 2 distillation (SPEC section 8)."""
 
-    RANGES: ClassVar[dict[str, str]] = {
-        "hidden": ">= 1",
-        "layers": ">= 1",
-        "lr": "> 0",
-        "batch_size": ">= 1",
-        "max_epochs": ">= 1",
-        "val_fraction": "[0, 1)",
-        "patience": ">= 1",
-        "weight_decay": ">= 0",
-        "min_delta": ">= 0",
-    }
-
-    hidden: int = 256
+    hidden: int = ranged(256, ">= 1")
     """Units in each hidden layer of both MLPs (paper: 256)."""
-    layers: int = 2
+    layers: int = ranged(2, ">= 1")
     """Number of hidden ELU layers of both MLPs (paper: 2)."""
-    lr: float = 1e-3
+    lr: float = ranged(1e-3, "> 0")
     """Adam learning rate."""
-    batch_size: int = 256
+    batch_size: int = ranged(256, ">= 1")
     """Mini-batch size (samples)."""
-    max_epochs: int = 300
+    max_epochs: int = ranged(300, ">= 1")
     """Upper bound on the number of passes over the training split."""
-    val_fraction: float = 0.2
+    val_fraction: float = ranged(0.2, "[0, 1)")
     """Fraction of the episodes held out for validation (samples if there is a single episode);
     0 trains on everything and early-stops on the training loss."""
-    patience: int = 25
+    patience: int = ranged(25, ">= 1")
     """Early stopping: stop after this many epochs in which neither net improved its validation loss."""
-    weight_decay: float = 0.0
+    weight_decay: float = ranged(0.0, ">= 0")
     """Adam L2 weight decay."""
     inputs: InputKind = "relative"
     """Network input: ``"relative"`` = ``obs[:, :10]`` (the paper's o_t = x^g - x^q),
     ``"full"`` = all 20 entries."""
-    min_delta: float = 0.0
+    min_delta: float = ranged(0.0, ">= 0")
     """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
 
 
@@ -140,25 +113,17 @@ class DistillConfig(_Checked):
 class EvalConfig(_Checked):
     """``hympc-train eval``: seeded evaluation episodes."""
 
-    RANGES: ClassVar[dict[str, str]] = {
-        "episodes": ">= 1",
-        "seed": ">= 0",
-        "tp_grid_step_s": "> 0",
-        "workers": ">= 1",
-        "vector_envs": ">= 0",
-    }
-
-    episodes: int = 20
+    episodes: int = ranged(20, ">= 1")
     """E: episodes per policy."""
-    seed: int = 100_000
+    seed: int = ranged(100_000, ">= 0")
     """Seed of the evaluation episodes (kept apart from the search's)."""
-    tp_grid_step_s: float = TP_GRID_STEP_S
+    tp_grid_step_s: float = ranged(TP_GRID_STEP_S, "> 0")
     """t_p grid of the grid-search baselines (high-mpc, manual-mpc, privileged, planner, decider)."""
     constant_decision: tuple[float, float] = (0.0, 0.6)
     """``(lambda, t_p in s)`` of the ``constant`` policy."""
-    workers: int = 1
+    workers: int = ranged(1, ">= 1")
     """Worker processes (or Ray actors, ``run.backend``) over episodes (results do not depend on it)."""
-    vector_envs: int = 0
+    vector_envs: int = ranged(0, ">= 0")
     """Fly up to this many episodes at once in one native vector env (one batched MPC solve
     per step, each env with its own predictors and policy; the same results as one by one).
     0: one episode per worker (``workers``). Used for ``eval --policy/--agent``; not with
@@ -203,28 +168,28 @@ class ExperimentConfig(_Checked):
     """Methods of the ``policies`` table (single gate)."""
     distance_methods: tuple[str, ...] = ("hympc-nn", "high-mpc")
     """Methods of the initial-distance sweep."""
-    distances_m: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    distances_m: tuple[float, ...] = ranged((1.0, 2.0, 3.0, 4.0, 5.0, 6.0), "> 0")
     """Initial axial distances from the gate plane (m); the drone starts at the default y, z."""
     thrust_methods: tuple[str, ...] = ("hympc-nn",)
     """Methods of the thrust-degradation sweep."""
-    thrust_factors: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9, 1.0)
+    thrust_factors: tuple[float, ...] = ranged((0.6, 0.7, 0.8, 0.9, 1.0), "> 0")
     """Simulated maximum-thrust factors k (the MPC still plans with the full thrust)."""
     multigate_methods: tuple[str, ...] = ("hympc-nn",)
     """Methods of the multi-gate flight (the single-gate networks, unchanged)."""
-    multigate_gates: int = 3
+    multigate_gates: int = ranged(3, ">= 2")
     """Gates in the multi-gate flight (pivots ``env.gate_spacing_m`` apart)."""
     predictor_names: tuple[str, ...] = field(default_factory=PREDICTORS.names)
     """Gate predictors whose accuracy is measured (default: every registered one,
     :data:`hympc_env.registry.PREDICTORS`)."""
-    predictor_watch_s: tuple[float, ...] = (0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 120.0)
+    predictor_watch_s: tuple[float, ...] = ranged((0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 120.0), ">= 0")
     """Seconds of watching the gate after which the prediction RMSE is measured (increasing)."""
-    predictor_horizons_s: tuple[float, ...] = (0.5, 1.0)
+    predictor_horizons_s: tuple[float, ...] = ranged((0.5, 1.0), "> 0")
     """Look-ahead times of the prediction RMSE (s)."""
-    predictor_eval_swings: int = 10
+    predictor_eval_swings: int = ranged(10, ">= 1")
     """Held-out swings (seeded from ``eval.seed``) the RMSE is measured on."""
-    predictor_swing_s: float = 3.0
+    predictor_swing_s: float = ranged(3.0, "> 0")
     """Length of one evaluation swing (s)."""
-    video_fps: int = 25
+    video_fps: int = ranged(25, ">= 1")
     """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
     levels: tuple[str | int, ...] = (
         "SwingingGateAgile-v1",
@@ -237,31 +202,17 @@ class ExperimentConfig(_Checked):
     levels_methods: tuple[str, ...] = LEVEL_METHODS
     """Methods of the ``levels`` experiment: policy names, ``best-constant``, or keys of
     ``levels_artifacts`` (outside agents such as ``ppo``)."""
-    levels_train_episodes: int = 20
+    levels_train_episodes: int = ranged(20, ">= 1")
     """Training-seed episodes per constant decision when choosing the best constant."""
-    levels_train_seed: int = 200_000
+    levels_train_seed: int = ranged(200_000, ">= 0")
     """Seed of those training episodes (disjoint from ``eval.seed``'s episodes; checked)."""
-    levels_gaussian_episodes: int = 20
+    levels_gaussian_episodes: int = ranged(20, ">= 1")
     """Evaluation episodes of ``hympc-gaussian`` per level (Algorithm 1 online is slow)."""
     levels_gaussian_levels: tuple[str | int, ...] | None = None
     """Levels ``hympc-gaussian`` flies on (None: all of ``levels``); the table says where it did not."""
     levels_artifacts: str | None = None
     """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip);
     None: the artefacts shipped in the package (``hympc_env/pretrained/``)."""
-
-    RANGES: ClassVar[dict[str, str]] = {
-        "distances_m": "> 0",
-        "thrust_factors": "> 0",
-        "multigate_gates": ">= 2",
-        "predictor_watch_s": ">= 0",
-        "predictor_horizons_s": "> 0",
-        "predictor_eval_swings": ">= 1",
-        "predictor_swing_s": "> 0",
-        "video_fps": ">= 1",
-        "levels_train_episodes": ">= 1",
-        "levels_train_seed": ">= 0",
-        "levels_gaussian_episodes": ">= 1",
-    }
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -296,64 +247,46 @@ class BenchConfig(_Checked):
     everything not listed here.
     """
 
-    timesteps: int = 50_000
+    timesteps: int = ranged(50_000, ">= 1")
     """Environment steps of training (summed over the parallel envs)."""
-    n_envs: int = 16
+    n_envs: int = ranged(16, ">= 1")
     """Parallel training envs (summed steps count towards ``timesteps``)."""
     vec_env: Literal["native", "subproc"] = "native"
     """How they run: ``native`` (one native vector env in this process, one batched MPC solve
     per step, a gate predictor shared by the envs) or ``subproc`` (SB3's ``SubprocVecEnv`` of
     single envs, spawned, one process each: what the PPO/SAC rows of docs/BENCHMARK.md used)."""
-    learning_rate: float | None = None
+    learning_rate: float | None = ranged(None, "> 0")
     """Adam learning rate. This field and the six below override the id's shipped
     hyperparameters (``hympc_train/hyperparams/<algo>.yml``, rl-zoo3's format); None takes them
     from there."""
-    net_arch: tuple[int, ...] | None = None
+    net_arch: tuple[int, ...] | None = ranged(None, ">= 1")
     """Hidden layers of the actor and critic MLPs (None: the shipped ``policy_kwargs``)."""
-    gamma: float | None = None
+    gamma: float | None = ranged(None, "(0, 1]")
     """Discount factor (None: shipped)."""
-    ppo_n_steps: int | None = None
+    ppo_n_steps: int | None = ranged(None, ">= 1")
     """PPO: steps per env per rollout (None: the shipped ``n_steps``)."""
-    ppo_batch_size: int | None = None
+    ppo_batch_size: int | None = ranged(None, ">= 1")
     """PPO: minibatch size (None: the shipped ``batch_size``)."""
-    off_policy_learning_starts: int | None = None
+    off_policy_learning_starts: int | None = ranged(None, ">= 0")
     """SAC/TD3: random steps before learning starts (None: the shipped ``learning_starts``)."""
-    off_policy_buffer_size: int | None = None
+    off_policy_buffer_size: int | None = ranged(None, ">= 1")
     """SAC/TD3: replay buffer size (None: the shipped ``buffer_size``)."""
-    checkpoint_every: int = 10_000
+    checkpoint_every: int = ranged(10_000, ">= 0")
     """Save the model every this many steps into ``checkpoints/`` (0: never)."""
-    torch_threads: int = 1
+    torch_threads: int = ranged(1, ">= 1")
     """Torch threads of the learner process."""
-    eval_freq: int = 0
+    eval_freq: int = ranged(0, ">= 0")
     """Every this many training steps, fly ``eval_episodes`` episodes of the eval protocol (its
     first seeds) and log them to TensorBoard and ``evaluations.csv``, keeping the best model as
     ``best_model.zip`` (0: only the final evaluation)."""
-    eval_episodes: int = 5
+    eval_episodes: int = ranged(5, ">= 1")
     """Episodes of each evaluation during training."""
-    eval_seed: int = 300_000
+    eval_seed: int = ranged(300_000, ">= 0")
     """Seed of those episodes: validation seeds, disjoint from ``eval.seed``'s (checked), so that
     ``best_model.zip`` is not chosen on the seeds it is finally scored on."""
 
-    RANGES: ClassVar[dict[str, str]] = {
-        "eval_freq": ">= 0",
-        "eval_episodes": ">= 1",
-        "eval_seed": ">= 0",
-        "timesteps": ">= 1",
-        "n_envs": ">= 1",
-        "learning_rate": "> 0",
-        "net_arch": ">= 1",
-        "gamma": "(0, 1]",
-        "ppo_n_steps": ">= 1",
-        "ppo_batch_size": ">= 1",
-        "off_policy_learning_starts": ">= 0",
-        "off_policy_buffer_size": ">= 1",
-        "checkpoint_every": ">= 0",
-        "torch_threads": ">= 1",
-    }
-
     def __post_init__(self) -> None:
-        ranges = {k: v for k, v in self.RANGES.items() if getattr(self, k) is not None}
-        check_fields(self, ranges, "key")
+        super().__post_init__()
 
 
 @dataclass(frozen=True)
@@ -427,7 +360,6 @@ def _did_you_mean(key: str, valid: list[str]) -> str:
 def _build_section(cls: type, values: dict[str, Any], name: str, source: _Sources) -> Any:
     """One section from its values; every error names ``name.key`` and where it was set."""
     hints = {k: v for k, v in typing.get_type_hints(cls).items() if typing.get_origin(v) is not ClassVar}
-    hints.pop("RANGES", None)
     out = {}
     for key, value in values.items():
         if key not in hints:

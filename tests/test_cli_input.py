@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from hympc_env.config import _ENV_RANGES, EnvConfig
+from hympc_env.validation import field_ranges
 from hympc_train.cli import app
 from hympc_train.config import _SECTIONS
 
@@ -31,7 +31,7 @@ SKIPPED = {"env_id", "predictor_path", "levels_artifacts", "ray_address"}
 
 
 def _ranges(cls: type) -> dict[str, str]:
-    return _ENV_RANGES if cls is EnvConfig else cls.RANGES
+    return field_ranges(cls)
 
 
 def _violations(spec: str, as_int: bool, k: int) -> list[float]:
