@@ -315,8 +315,16 @@ class TrainConfig:
     """One seed for env resets, the search's random numbers and torch."""
     level: str | None = None
     """Registered id of the level flown (``hympc_env.levels``), or None for level 0 (the id
-    then follows ``env.n_gates``). ``env`` holds the level's preset with the file's changes."""
-    env: EnvConfig = field(default_factory=EnvConfig)
+    then follows ``env.n_gates``)."""
+    env_overrides: dict[str, Any] = field(default_factory=dict, compare=False)
+    """The env fields this run changes on top of the level's preset: the file's ``env``
+    section and ``--set env.*`` (checked, coerced; a key set to the preset's own value is no
+    change). Saved as the ``env`` section of the run's ``config.yaml``."""
+    env: EnvConfig = field(init=False)
+    """The full env config, derived: the level's preset (:meth:`hympc_env.levels.Level.config`)
+    with :attr:`env_overrides` on top. Change it with :meth:`with_env` (or ``level`` with
+    ``dataclasses.replace``); it is never diffed back into overrides. Two configs are equal when
+    they fly the same env, whatever the overrides that gave it."""
     env_id: str | None = None
     """Registered id to fly instead (``"module:Id"`` for spawned workers): any env with the
     planning API of ``SwingingGateEnv`` that takes the ``env`` fields as keywords (the tests fly
@@ -328,9 +336,26 @@ class TrainConfig:
     bench: BenchConfig = field(default_factory=BenchConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
+    def __post_init__(self) -> None:
+        from hympc_env.levels import LEVELS, get_level
+
+        level = LEVELS[0] if self.level is None else get_level(self.level)
+        object.__setattr__(self, "env", level.config(**self.env_overrides))
+
+    def with_env(self, **changes: Any) -> TrainConfig:
+        """This config with more env overrides (the env is derived again)."""
+        return dataclasses.replace(self, env_overrides={**self.env_overrides, **changes})
+
     def to_dict(self) -> dict[str, Any]:
-        """Plain dict (tuples as lists) for YAML."""
-        return _plain(dataclasses.asdict(self))
+        """Plain dict (tuples as lists) for YAML: ``level`` and the ``env`` overrides (what the
+        run changed on top of the level's preset), then the other sections in full."""
+        out = {}
+        for f in dataclasses.fields(self):
+            if f.name == "env_overrides":
+                continue
+            value = self.env_overrides if f.name == "env" else getattr(self, f.name)
+            out[f.name] = dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+        return _plain(out)
 
 
 _SECTIONS = {
@@ -525,15 +550,21 @@ def load_config(
         except ValueError as exc:
             raise source.error("level", str(exc)) from None
     sections = {}
+    overrides: dict[str, Any] = {}
     for name, cls in _SECTIONS.items():
         values = data.get(name) or {}
         if not isinstance(values, dict):
             raise source.error(name, f"must be a mapping of keys, got {values!r}")
-        if name == "env" and level is not None:
-            values = {**level.env_kwargs, **values}
+        if name == "env":  # checked on top of the level's preset; the run keeps what it changes
+            preset = level.config() if level else EnvConfig()
+            env = _build_section(cls, {**(level.env_kwargs if level else {}), **values}, name, source)
+            # as checked and coerced; a key set to the preset's own value changes nothing (the
+            # full env sections of run folders saved before issue 25 load as their changes)
+            overrides = {k: getattr(env, k) for k in values if getattr(env, k) != getattr(preset, k)}
+            continue
         sections[name] = _build_section(cls, values, name, source)
     level_id = None if level is None or level.number == 0 else level.env_id
-    return TrainConfig(seed=seed, level=level_id, env_id=env_id, **sections)
+    return TrainConfig(seed=seed, level=level_id, env_id=env_id, env_overrides=overrides, **sections)
 
 
 def save_config(cfg: TrainConfig, path: str | Path) -> None:

@@ -38,7 +38,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hympc_env.config import make_config
 from hympc_env.registry import learns
 from hympc_train import jsonio
 from hympc_train.config import ExperimentConfig, TrainConfig
@@ -280,7 +279,7 @@ def _flight_experiment(request: ExperimentRequest):
         n_gates = {c.env_overrides.get("n_gates", cfg.env.n_gates) for c in cells}
         if n_gates != {cfg.env.n_gates}:  # the cells fly other gates: watch those (multigate)
             (n,) = n_gates
-            other = dataclasses.replace(cfg, env=make_config(cfg.env, n_gates=n))
+            other = cfg.with_env(n_gates=n)
             predictor_path = prepare_gate_predictor(other, run_dir, {"predictor": "mlp"})
         else:
             predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)

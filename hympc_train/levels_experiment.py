@@ -100,16 +100,9 @@ class LevelCell:
 
 
 def level_config(cfg: TrainConfig, level: Level) -> TrainConfig:
-    """``cfg`` moved to ``level``: the level's preset with ``cfg``'s own env changes on top."""
-    base = get_level(cfg.level).config() if cfg.level is not None else LEVELS[0].config()
-    changes = {
-        f.name: getattr(cfg.env, f.name)
-        for f in dataclasses.fields(cfg.env)
-        if getattr(cfg.env, f.name) != getattr(base, f.name)
-    }
-    return dataclasses.replace(
-        cfg, level=None if level.number == 0 else level.env_id, env=level.config(**changes)
-    )
+    """``cfg`` moved to ``level``: the level's preset with ``cfg``'s own env overrides on top
+    (:attr:`~hympc_train.config.TrainConfig.env_overrides`)."""
+    return dataclasses.replace(cfg, level=None if level.number == 0 else level.env_id)
 
 
 def training_seeds(cfg: TrainConfig, episodes: int) -> list[tuple[int, int]]:
@@ -165,7 +158,6 @@ def _is_entry_point(spec: str) -> bool:
 
 def shipped_artifacts() -> dict[str, dict[str, str]]:
     """Level id -> method -> the shipped artefact (``hympc-nn``: policy.pt, ``ppo``: ppo.zip)."""
-    from hympc_env.levels import LEVELS
     from hympc_env.pretrained import find
 
     out: dict[str, dict[str, str]] = {}

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import hashlib
 import json
 import shutil
@@ -75,7 +74,7 @@ def ship(args: argparse.Namespace, source: str | Path, gate: int | None) -> None
     level = get_level(args.env_id.replace("Gates-", "Gate-"))
     cfg = load_config(args.run / "config.yaml")
     if gate is not None:
-        cfg = dataclasses.replace(cfg, env=cfg.env.replace(n_gates=args.gates))
+        cfg = cfg.with_env(n_gates=args.gates)
     meta = json.loads((args.run / "meta.json").read_text())
     config_text = (args.run / "config.yaml").read_bytes()
     base = PRETRAINED_DIR / args.env_id / KINDS[args.kind]

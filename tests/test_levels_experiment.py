@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -95,12 +96,36 @@ def test_level_key_starts_the_env_from_the_preset(tmp_path):
 
 
 @pytest.mark.parametrize("level", LEVELS[1:], ids=lambda lv: lv.env_id)
-def test_level_config_files_match_the_registered_presets(level):
+def test_level_config_files_name_the_level_and_fly_its_preset(level):
     path = ROOT / "configs" / "levels" / f"level{level.number}.yaml"
     cfg = load_config(path)
-    assert cfg.level == level.env_id
-    assert yaml.safe_load(path.read_text())["env"] == _plain(level.env_kwargs)
+    assert cfg.level == level.env_id and cfg.env_overrides == {}
+    assert "env" not in yaml.safe_load(path.read_text())  # the preset's numbers live once
     assert cfg.env == level.config()
+
+
+def test_a_run_config_records_the_level_and_its_overrides_and_derives_the_env(tmp_path):
+    from hympc_train.config import save_config
+
+    level = LEVELS[4]
+    cfg = load_config(None, [f"level={level.env_id}", "env.predictor_hidden=16", "env.wind_mean_mps2=1.5"])
+    assert cfg.env_overrides == {"predictor_hidden": 16}  # 1.5 is the preset's own wind: no change
+    assert cfg.env == level.config(predictor_hidden=16)
+    save_config(cfg, tmp_path / "config.yaml")
+    saved = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    assert saved["level"] == level.env_id and saved["env"] == {"predictor_hidden": 16}
+    again = load_config(tmp_path / "config.yaml")
+    assert again == cfg and again.env_overrides == cfg.env_overrides
+    # moving to another level keeps the overrides and derives that level's env
+    moved = level_config(cfg, LEVELS[1])
+    assert moved.env == LEVELS[1].config(predictor_hidden=16) and moved.level == LEVELS[1].env_id
+    assert cfg.with_env(n_gates=2).env == level.config(predictor_hidden=16, n_gates=2)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.env = level.config()  # derived, never set
+    # a saved config of before issue 25 (the full env section) loads as its changes
+    old = {**saved, "env": _plain(dataclasses.asdict(cfg.env))}
+    (tmp_path / "old.yaml").write_text(yaml.safe_dump(old))
+    assert load_config(tmp_path / "old.yaml").env_overrides == {"predictor_hidden": 16}
 
 
 def _plain(kwargs):

@@ -118,7 +118,7 @@ def test_shipped_predictor_is_used_only_when_it_is_what_watching_would_train(tmp
     other = dataclasses.replace(cfg, seed=1)
     assert not pretrained.is_registered_task(env_id_for(other), other.env, 60.0, 1)
     (tmp_path / "b").mkdir()
-    longer_arm = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, gate_arm_length_m=2.5))
+    longer_arm = cfg.with_env(gate_arm_length_m=2.5)
     assert not pretrained.is_registered_task(env_id_for(cfg), longer_arm.env, 60.0, 0)
     assert (
         pretrained.matching_predictor(env_id_for(other), other.env, other.search.predictor_pretrain_s, 1)
