@@ -209,4 +209,4 @@ def test_fly_is_the_flight_check_of_python_m_hympc_env(monkeypatch):
     result = runner.invoke(app, ["fly", "--episodes", "1", "--seed", "3", "--min-success", "1"])
     assert result.exit_code == 0 and "passed 1/1" in result.output  # one real flight
     bad = runner.invoke(app, ["fly", "--predictor", "nope"])
-    assert bad.exit_code == 2 and "choose one of oracle" in bad.output
+    assert bad.exit_code == 2 and "choose one of mlp, oracle, constant_velocity" in bad.output
