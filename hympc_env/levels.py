@@ -13,7 +13,7 @@ own MPC candidates on the gate's true future, passes at least 80 % and at least 
 than random actions, and the best constant is at least 20 points below it). Levels 2 and 4
 and the course were recalibrated for section 11 (v1: the predictor watches the level's gates
 through its noise before flying; level 4's wind and motor milder; the course of four gate
-models in a fixed order, without the spherical gate, level 2's noise and level 4's v1 wind);
+models in a fixed order, without the spherical gate and the wind, with level 2's noise);
 their v0 worlds stay registered (:attr:`Level.previous_worlds`). docs/BENCHMARK.md says
 which targets hold.
 """
@@ -99,10 +99,13 @@ _COURSE_V1 = {
     **{k: v for k, v in _COURSE.items() if k != "gate_spherical_tilt_max_rad"},
     "gate_models": ("planar", "axial", "spring", "sliding"),
     "course_models_in_order": True,
+    "course_spacing_m": (6.5, 8.0),
+    "gate_sliding_amplitude_m": (0.5, 0.8),
+    "gate_sliding_frequency_hz": (0.4, 0.8),
 }
 """The course of v1 (calibration, docs/BENCHMARK.md): four gate models in a fixed order
 (planar, axial, spring, sliding, planar), so that each gate's predictor watches one model;
-no spherical gate."""
+no spherical gate; the gates 6.5-8 m apart and the slide gentler (0.5-0.8 m, 0.4-0.8 Hz)."""
 
 LEVELS: tuple[Level, ...] = (
     Level(
@@ -142,10 +145,10 @@ LEVELS: tuple[Level, ...] = (
         3,
         "SwingingGateCourse-v1",
         "a 5-gate course of four gate models in a fixed order (planar, axial, spring, sliding, "
-        "planar; the fast ones somewhat slower) at random spacing and offsets, level 2's sensing "
-        "noise, level 4's wind, full thrust: each gate's predictor watched that gate's model "
-        "through the noise",
-        {**_FAST_GATES, **_NOISY, "wind_mean_mps2": 1.5, "wind_gust_mps2": 1.0, **_COURSE_V1},
+        "planar; the fast ones slower) 6.5-8 m apart with random offsets, level 2's sensing "
+        "noise, no wind, full thrust: each gate's predictor watched that gate's model through "
+        "the noise",
+        {**_FAST_GATES, **_NOISY, **_COURSE_V1},
         max_episode_steps=500,
         task_kwargs=dict(_WATCHED),
         previous_worlds=(

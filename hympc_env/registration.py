@@ -15,8 +15,9 @@ version stays registered and reproducible):
   each gate's predictor had to learn several models. In v1 the course has four models in a
   fixed order (planar, axial, spring, sliding, planar: ``course_models_in_order``), each
   gate's predictor watched its gates for 60 s through the noise (shipped, one per gate), the
-  noise is level 2's (0.05 m, 0.2 m/s) and the wind level 4 v1's (1.5 + 1.0 m/s^2). The v0
-  world stays registered with its shipped networks.
+  noise is level 2's (0.05 m, 0.2 m/s), there is no wind, the gates are 6.5-8 m apart and the
+  slide is gentler (0.5-0.8 m at 0.4-0.8 Hz). The v0 world stays registered with its shipped
+  networks.
 - ``SwingingGateUnknown-v1``, ``SwingingGateWindy-v1`` (issue 23): a new world, calibrated so
   that the privileged decider (SPEC section 11) can pass. In v0 the predictor started every
   episode untrained, and even a decision layer told the gate's true future passed only about

@@ -187,7 +187,7 @@ class SwingingGateEnv(gym.Env):
     | --- | --- | --- | --- |
     | 1 | ``SwingingGateAgile-v1`` | spring gate (1.41 Hz) or slide (1-1.5 m, 0.8-1.5 Hz), 2-6 m out | 250 |
     | 2 | ``SwingingGateUnknown-v1`` | + noise 0.05 m / 0.2 m/s, the predictor watched through it | 250 |
-    | 3 | ``SwingingGateCourse-v1`` | 5 gates: planar, axial, spring, sliding, planar; 5-6.5 m apart | 500 |
+    | 3 | ``SwingingGateCourse-v1`` | 5 gates: planar, axial, spring, sliding, planar; 6.5-8 m apart | 500 |
     | 4 | ``SwingingGateWindy-v1`` | level 2 + wind 1.5 + 1.0 m/s^2, k 0.9-1.0, noise x2 | 250 |
 
     They change only the world:
