@@ -23,6 +23,7 @@ with the rotation's sign left open; this is the one that keeps the arm in the op
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import ClassVar
@@ -65,7 +66,7 @@ class PlanarGate(HangingGate):
             cfg.gravity_mps2,
             cfg.gate_theta_max_rad,
             cfg.gate_theta_dot_max_radps,
-            cfg.gate_spring_per_s2 if cls.name == "spring" else 0.0,
+            0.0,
             cfg.gate_theta_min_rad,
         )
 
@@ -188,6 +189,11 @@ class SpringGate(PlanarGate):
     amplitudes, a shorter period, accelerations beyond what the drone can follow."""
 
     name: ClassVar[str] = "spring"
+
+    @classmethod
+    def from_config(cls, cfg, pivot_m):
+        """The planar pendulum's parameters and its own spring, ``gate_spring_per_s2``."""
+        return dataclasses.replace(super().from_config(cfg, pivot_m), spring_per_s2=cfg.gate_spring_per_s2)
 
 
 @dataclass(frozen=True)
