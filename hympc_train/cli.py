@@ -19,6 +19,7 @@ resolved ``config.yaml`` and ``meta.json`` (versions, git commit) next to its re
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import typer
@@ -246,9 +247,10 @@ def eval_(
     ),
     resume: Path | None = typer.Option(
         None,
-        help="With --experiment levels: continue the run in this folder (its config.yaml; --set "
-        "may change only experiments.levels*, eval.workers and run.*), flying only the "
-        "episodes its levels_episodes.jsonl does not hold yet; --methods may add methods.",
+        help="With --experiment: continue the run in this folder (its config.yaml; --set may "
+        "change only the experiment's methods, eval.workers and run.*, and for levels "
+        "experiments.levels*), flying only the episodes its <name>_episodes.jsonl does not hold "
+        "yet; --methods may add methods.",
     ),
     backend: str | None = BackendOpt,
     address: str | None = AddressOpt,
@@ -271,17 +273,18 @@ def eval_(
         options = {"episodes": ("eval.episodes", episodes), "workers": ("eval.workers", workers)}
         cfg = _with_backend(_load(config, set_, **options), backend, address)
     method_list = [m.strip() for m in methods.split(",") if m.strip()] if methods else None
-    if checkpoint is None and experiment != "levels" and agent is None:
+    if resume is not None:
+        method_list, checkpoint, gate_predictor = _resumed_request(
+            resume, experiment, method_list, checkpoint, gate_predictor
+        )
+    reads_checkpoint = experiment is None or EXPERIMENTS.get(experiment).checkpoint
+    if checkpoint is None and reads_checkpoint and agent is None:
         checkpoint = _shipped_checkpoint(cfg, policy, experiment, method_list)
     if experiment is not None:
         from hympc_train.experiments import check_request
 
         try:
             check_request(cfg, experiment, method_list, None if checkpoint is None else str(checkpoint))
-            if experiment == "levels":
-                from hympc_train.levels_experiment import check_inputs
-
-                check_inputs(cfg, method_list)
         except (ConfigError, FileNotFoundError, ValueError) as exc:
             _fail(str(exc))
         _run_experiment(
@@ -466,27 +469,50 @@ def bench_(
     typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {run_dir}")
 
 
-_RESUMABLE_KEYS = ("experiments.levels", "eval.workers", "run.")
+_RESUMABLE_KEYS = ("eval.workers", "run.")
 
 
 def _resume_config(resume: Path, experiment: str | None, config: Path | None, sets):
     """The config of the run in ``resume``, with the few ``--set`` changes a resume allows."""
-    resumable = EXPERIMENTS.names(resumable=True)
-    if experiment not in resumable:
-        _fail(f"--resume works with --experiment {' or '.join(resumable)} only")
-    log = f"{experiment}_episodes.jsonl"
-    if not (resume / "config.yaml").is_file() or not (resume / log).is_file():
-        _fail(f"{resume} is not a {experiment} run folder (no config.yaml or {log})")
+    if experiment is None:
+        _fail("--resume continues an experiment: give --experiment NAME")
+    entry = EXPERIMENTS.get(experiment)
+    if not (resume / "config.yaml").is_file() or not (resume / entry.log_name).is_file():
+        _fail(f"{resume} is not a {experiment} run folder (no config.yaml or {entry.log_name})")
     if config is not None:
         console.print("[yellow]--resume uses the run's own config.yaml; --config is ignored[/yellow]")
-    bad = [s for s in sets or [] if not s.split("=", 1)[0].strip().startswith(_RESUMABLE_KEYS)]
+    methods = () if entry.methods_key is None else (f"experiments.{entry.methods_key}",)
+    allowed = (*methods, *entry.resume_keys, *_RESUMABLE_KEYS)
+    bad = [s for s in sets or [] if not s.split("=", 1)[0].strip().startswith(allowed)]
     if bad:
+        shown = ", ".join(k + "*" if k.endswith(".") or k in entry.resume_keys else k for k in allowed)
         console.print(
             f"[red]error:[/red] --resume may not change {bad}: the episodes already flown would no "
-            "longer match (allowed: experiments.levels*, eval.workers, run.*)"
+            f"longer match (allowed: {shown})"
         )
         raise typer.Exit(2)
     return _load(resume / "config.yaml", sets)
+
+
+def _request_file(run_dir: Path, experiment: str) -> Path:
+    return run_dir / f"{experiment}_request.json"
+
+
+def _resumed_request(resume: Path, experiment, methods, checkpoint, gate_predictor):
+    """The methods, checkpoint and gate predictor of a resumed run: what its
+    ``<name>_request.json`` recorded unless given again (new methods may be given; another
+    checkpoint or gate predictor is an error: the episodes flown would no longer match)."""
+    file = _request_file(resume, experiment)
+    if not file.is_file():  # a run from before the request was recorded
+        return methods, checkpoint, gate_predictor
+    asked = json.loads(file.read_text())
+    given = {"checkpoint": checkpoint, "gate_predictor": gate_predictor}
+    for key, value in given.items():
+        if value is not None and asked.get(key) is not None and str(value) != asked[key]:
+            flag = "--" + key.replace("_", "-")
+            _fail(f"--resume: the run flew {flag} {asked[key]}, not {value}")
+    kept = {k: v if v is not None or asked.get(k) is None else Path(asked[k]) for k, v in given.items()}
+    return methods or asked.get("methods"), kept["checkpoint"], kept["gate_predictor"]
 
 
 def _run_experiment(
@@ -503,6 +529,12 @@ def _run_experiment(
     else:
         cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, name=f"{cfg.run.name}-{experiment}"))
         run_dir = new_run_dir(cfg, "eval")
+    asked = {
+        "methods": methods,
+        "checkpoint": None if checkpoint is None else str(checkpoint),
+        "gate_predictor": None if gate_predictor is None else str(gate_predictor),
+    }
+    _request_file(run_dir, experiment).write_text(jsonio.dumps(asked, indent=2))  # what a resume flies
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
     out = run_experiment(

@@ -1,4 +1,4 @@
-"""The paper's experiments (SPEC section 9) as ``hympc-train eval --experiment NAME``.
+"""``hympc-train eval --experiment NAME``: the experiments of :data:`~hympc_train.registry.EXPERIMENTS`.
 
 | name | cells (one per method and swept value) |
 | --- | --- |
@@ -9,26 +9,32 @@
 | ``predictor`` | gate-prediction RMSE at 0.5 s and 1 s: mlp (as it learns), oracle, constant velocity |
 | ``levels`` | every level of SPEC section 10 x every method, 95 % intervals (``levels_experiment``) |
 
-Every cell flies the same ``eval.episodes`` seeded episodes (seeds from ``eval.seed``); all
-episodes of an experiment go through one pool of ``--workers`` processes and come back in
-order, so the files do not depend on the number of workers. The mlp gate predictor is the
-one given (``--gate-predictor``) or is pre-trained once in the run folder by watching the
-gate(s) for ``search.predictor_pretrain_s`` seconds (the multi-gate flight always watches its
-own gates). Each experiment writes, in the run folder:
+The paper's experiments (the first five; their cells, tables and plots) are
+:mod:`hympc_train.paper_experiments`; ``levels`` is :mod:`hympc_train.levels_experiment`.
+
+A flight experiment (runner :func:`flight`) is a registry entry with ``cells`` (its cells
+from the ``experiments`` config and the methods) and ``report`` (its rows, tables and plots
+from the flown episodes, :class:`Flights`). Every cell flies the same ``eval.episodes`` seeded
+episodes (seeds from ``eval.seed``) through the one pipeline (:mod:`hympc_train.pipeline`):
+all episodes of an experiment go through one pool of ``--workers`` processes and come back in
+order, so the files do not depend on the number of workers; each is appended to
+``<name>_episodes.jsonl`` as it lands, and ``eval --resume RUN_DIR`` flies only what that log
+does not hold. The mlp gate predictor is the one given (``--gate-predictor``) or is
+pre-trained once in the run folder by watching the gate(s) for ``search.predictor_pretrain_s``
+seconds (cells that fly another number of gates watch their own). Every experiment writes, in
+the run folder:
 
 - ``<name>.csv`` and ``<name>.md``: one row per cell (per gate for ``multigate``), with the
   paper's figures next to ours in the Markdown table where the paper reports them;
-- ``<name>_episodes.jsonl``: every episode; ``<name>_traces.npz``: episode 0 of every cell;
-- plots (PNG): ``<name>_paths.png`` (top and side views of episode 0 per method),
-  ``<name>_decisions.png`` (lambda and t_p over time in one flight), ``distance_curve.png``,
-  ``thrust_curve.png``, ``predictor_rmse.png``; with ``video=True`` ``<name>_flight.gif``;
-- ``<name>_summary.json``: wall time, workers, files.
+- ``<name>_episodes.jsonl``: every episode; ``<name>_traces.npz``: episode 0 of every cell
+  (also ``traces/<cell>.npz``, saved as it lands, for a resume);
+- its plots (PNG); with ``video=True`` ``<name>_flight.gif`` (episode 0 of the first cell);
+- ``<name>_summary.json``: wall time, workers, files; ``<name>_sessions.json``: every session.
 """
 
 from __future__ import annotations
 
 import csv
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -40,59 +46,34 @@ import numpy as np
 
 from hympc_env.registry import learns
 from hympc_train import jsonio
-from hympc_train.config import ExperimentConfig, TrainConfig
+from hympc_train.config import TrainConfig
 from hympc_train.env_setup import gate_predictor_path, prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds, summarize
-from hympc_train.parallel import check_backend, run_tasks
-from hympc_train.plots import plot_decisions, plot_paths, plot_prediction, plot_sweep, write_gif
+from hympc_train.parallel import EpisodeJob, check_backend
+from hympc_train.pipeline import EpisodeLog, FlightCell, Pool, fly, record_session, slug
+from hympc_train.plots import plot_decisions, plot_paths, write_gif
 from hympc_train.policies import make_policy, policy_env_overrides
 from hympc_train.progress import progress_bar
-from hympc_train.registry import EXPERIMENTS, POLICIES, missing_requirement, resolve
+from hympc_train.registry import EXPERIMENTS, POLICIES, ExperimentEntry, missing_requirement, resolve
 from hympc_train.rollout import EpisodeResult, run_episode
-
-# The paper's figures (SPEC section 9), for the tables and the curves.
-PAPER: dict[str, Any] = {
-    "policies": {
-        "hympc-gaussian": {"error_mean_m": 0.124, "time_mean_s": 1.52},
-        "hympc-nn": {"success_rate": 1.0, "error_mean_m": 0.101, "time_mean_s": 1.49},
-        "high-mpc": {"error_mean_m": 0.160, "time_mean_s": 1.18},
-        "manual-mpc": {"error_mean_m": 0.121, "time_mean_s": 2.48},
-        "standard-mpc": {"success_rate": 0.5, "error_mean_m": 0.410},
-    },
-    "distance": {
-        "high-mpc": {
-            "success_rate": [0.40, 0.60, 0.80, 0.90, 0.90, 0.95],
-            "error_mean_m": [0.563, 0.367, 0.274, 0.253, 0.238, 0.176],
-        },
-        "hympc-nn": {
-            "success_rate": [1.00, 0.95, 0.95, 0.95, 1.00, 1.00],
-            "error_mean_m": [0.156, 0.146, 0.141, 0.125, 0.101, 0.078],
-        },
-    },
-    "multigate": {
-        "success_rate": [1.0, 1.0, 1.0],
-        "error_mean_m": [0.097, 0.154, 0.167],
-        "time_mean_s": [1.506, 2.527, 3.865],
-    },
-}
-PAPER_DISTANCES_M = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
-
-SWEEP_KEY = {"distance": "distance_m", "thrust": "thrust_factor"}
 
 
 @dataclass(frozen=True)
 class Cell:
-    """One method flown in one setting of an experiment."""
+    """One method flown in one setting of an experiment: env keywords (``env_overrides``) and
+    ``reset(options=...)``; a swept setting has its ``value`` under the name ``sweep``."""
 
     method: str
     value: float | None = None
     env_overrides: dict[str, Any] = field(default_factory=dict)
     reset_options: dict[str, Any] = field(default_factory=dict)
+    sweep: str | None = None
+    """The swept quantity's column name (e.g. ``"distance_m"``; None: not a sweep)."""
 
-    def label(self, experiment: str) -> str:
+    def label(self) -> str:
         if self.value is None:
             return self.method
-        return f"{self.method} {SWEEP_KEY[experiment]}={self.value:g}"
+        return f"{self.method} {self.sweep}={self.value:g}"
 
 
 @dataclass
@@ -104,44 +85,6 @@ class ExperimentOutput:
     rows: list[dict[str, Any]]
     files: list[Path]
     wall_s: float
-
-
-def experiment_cells(cfg: TrainConfig, name: str, methods: list[str] | None = None) -> list[Cell]:
-    """The cells of a flight experiment, in the order they are flown and reported: its
-    registry entry's ``cells(experiments_config, methods)``."""
-    entry = EXPERIMENTS.get(name)
-    if entry.cells is None:
-        raise ValueError(f"{name!r} is not a flight experiment")
-    ex = cfg.experiments
-    return resolve(entry.cells)(ex, list(methods or getattr(ex, entry.methods_key)))
-
-
-def policies_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
-    """One cell per method, the single gate."""
-    return [Cell(m) for m in methods]
-
-
-def distance_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
-    """Each method from every ``distances_m`` in front of the gate plane."""
-    return [
-        Cell(m, float(d), reset_options={"axial_distance_m": float(d)})
-        for m in methods
-        for d in ex.distances_m
-    ]
-
-
-def thrust_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
-    """Each method with every simulated thrust factor."""
-    return [
-        Cell(m, float(k), env_overrides={"thrust_factor": float(k)})
-        for m in methods
-        for k in ex.thrust_factors
-    ]
-
-
-def multigate_cells(ex: ExperimentConfig, methods: list[str]) -> list[Cell]:
-    """Each method through ``multigate_gates`` gates."""
-    return [Cell(m, env_overrides={"n_gates": ex.multigate_gates}) for m in methods]
 
 
 @dataclass(frozen=True)
@@ -161,13 +104,57 @@ class ExperimentRequest:
     address: str | None = None
     resume: bool = False
 
+    @property
+    def pool(self) -> Pool:
+        return Pool(
+            self.cfg.eval.workers if self.workers is None else self.workers, self.backend, self.address
+        )
+
+    @property
+    def chosen_methods(self) -> list[str]:
+        """``--methods``, or the experiment's ``experiments.*_methods`` config."""
+        key = EXPERIMENTS.get(self.name).methods_key
+        return list(self.methods or (getattr(self.cfg.experiments, key) if key else []))
+
+
+@dataclass
+class Flights:
+    """A flight experiment's flown cells, for its registry entry's ``report``."""
+
+    cfg: TrainConfig
+    name: str
+    run_dir: Path
+    cells: list[Cell]
+    results: list[list[EpisodeResult]]
+    """Per cell, its episodes in seed order (each with episode 0's trace)."""
+    jobs: list[EpisodeJob]
+    seeds: list[tuple[int, int]]
+
+    def path(self, suffix: str) -> Path:
+        """``<run_dir>/<name><suffix>``."""
+        return self.run_dir / f"{self.name}{suffix}"
+
+
+def experiment_cells(cfg: TrainConfig, name: str, methods: list[str] | None = None) -> list[Cell]:
+    """The cells of a flight experiment, in the order they are flown and reported: its
+    registry entry's ``cells(experiments_config, methods)``."""
+    entry = EXPERIMENTS.get(name)
+    if entry.cells is None:
+        raise ValueError(f"{name!r} is not a flight experiment")
+    ex = cfg.experiments
+    return resolve(entry.cells)(ex, list(methods or getattr(ex, entry.methods_key)))
+
 
 def check_request(cfg: TrainConfig, name: str, methods: list[str] | None, checkpoint: str | None) -> None:
-    """Raise ``ValueError`` for an unknown experiment, or a method it cannot fly (an unknown
-    policy, hympc-nn without a checkpoint), before anything is flown."""
+    """Raise ``ValueError`` (or ``ConfigError``, ``FileNotFoundError``) for an unknown
+    experiment, or a method it cannot fly (an unknown policy, hympc-nn without a checkpoint),
+    before anything is flown; an entry with its own ``check`` checks its own inputs."""
     entry = EXPERIMENTS.get(name)
-    if entry.methods_key is None or entry.name == "levels":
-        return  # the levels experiment checks its own methods (artefacts per level)
+    if entry.check is not None:
+        resolve(entry.check)(cfg, methods)
+        return
+    if entry.methods_key is None:
+        return
     valid = POLICIES.names(nameable=True)
     chosen = list(methods or getattr(cfg.experiments, entry.methods_key))
     bad = [m for m in chosen if m not in valid]
@@ -195,8 +182,8 @@ def run_experiment(
     address: str | None = None,
     resume: bool = False,
 ) -> ExperimentOutput:
-    """Run experiment ``name`` (``registry.EXPERIMENTS``) and write its CSV, Markdown table,
-    plots (and GIF).
+    """Run experiment ``name`` (``registry.EXPERIMENTS``) and write its tables and plots (and
+    GIF); ``resume`` continues the run in ``run_dir`` (its episode log).
 
     ``workers``, ``backend`` and ``address`` default to ``eval.workers``, ``run.backend`` and
     ``run.ray_address`` (see :func:`hympc_train.parallel.run_tasks`).
@@ -222,100 +209,84 @@ def run_experiment(
         resume,
     )
     rows, files = entry.load()(request)
-    wall = time.perf_counter() - start
-    return _finish(
-        cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor
-    )
+    return _finish(request, entry, rows, files, time.perf_counter() - start)
 
 
-def flight(request: ExperimentRequest) -> tuple[list[dict[str, Any]], list[Path]]:
-    """Runner of the flight experiments (``policies``, ``distance``, ``thrust``, ``multigate``)."""
-    r = request
-    rows, files = _flight_experiment(r)
-    files.append(write_csv(rows, r.run_dir / f"{r.name}.csv"))
-    files.append(_write_markdown(r.name, rows, r.run_dir / f"{r.name}.md"))
-    return rows, files
-
-
-def predictor(request: ExperimentRequest) -> tuple[list[dict[str, Any]], list[Path]]:
-    """Runner of the ``predictor`` experiment (gate-prediction RMSE)."""
-    rows, files = _predictor_experiment(request.cfg, request.run_dir)
-    files.append(write_csv(rows, request.run_dir / f"{request.name}.csv"))
-    files.append(_write_markdown(request.name, rows, request.run_dir / f"{request.name}.md"))
-    return rows, files
-
-
-def _finish(cfg, run_dir, name, rows, files, wall, workers, backend, episodes, checkpoint, gate_predictor):
+def _finish(r: ExperimentRequest, entry: ExperimentEntry, rows, files, wall: float) -> ExperimentOutput:
     summary = {
-        "experiment": name,
+        "experiment": r.name,
         "wall_s": wall,
-        "workers": cfg.eval.workers if workers is None else workers,
-        "backend": backend,
-        "episodes_per_cell": None
-        if name == "predictor"
-        else (cfg.eval.episodes if episodes is None else episodes),
-        "checkpoint": checkpoint,
-        "gate_predictor": gate_predictor,
+        "workers": r.pool.workers,
+        "backend": r.backend,
+        "episodes_per_cell": (r.cfg.eval.episodes if r.episodes is None else r.episodes)
+        if entry.flies
+        else None,
+        "checkpoint": r.checkpoint,
+        "gate_predictor": r.gate_predictor,
         "files": [p.name for p in files],
     }
-    summary_path = run_dir / f"{name}_summary.json"
+    summary_path = r.run_dir / f"{r.name}_summary.json"
     summary_path.write_text(jsonio.dumps(summary, indent=2))
     files.append(summary_path)
-    return ExperimentOutput(name, run_dir, rows, files, wall)
+    return ExperimentOutput(r.name, r.run_dir, rows, files, wall)
 
 
-# --- flights -------------------------------------------------------------------------------------------
-def _flight_experiment(request: ExperimentRequest):
+# --- flight experiments ---------------------------------------------------------------------------------
+def flight(request: ExperimentRequest) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Runner of the flight experiments: the entry's cells flown through the pipeline (resumed
+    from the episode log with ``request.resume``), then the entry's ``report``."""
     r = request
-    cfg, run_dir, name, checkpoint, workers = r.cfg, r.run_dir, r.name, r.checkpoint, r.workers
-    methods, video, backend, address = r.methods, r.video, r.backend, r.address
-    gate_predictor, episodes = r.gate_predictor, r.episodes
-    cells = experiment_cells(cfg, name, methods)
-    n_episodes = cfg.eval.episodes if episodes is None else episodes
-    workers = cfg.eval.workers if workers is None else workers
-    needs_mlp = any(learns(policy_env_overrides(c.method).get("predictor", cfg.env.predictor)) for c in cells)
-    predictor_path = None
-    if needs_mlp:
-        n_gates = {c.env_overrides.get("n_gates", cfg.env.n_gates) for c in cells}
-        if n_gates != {cfg.env.n_gates}:  # the cells fly other gates: watch those (multigate)
-            (n,) = n_gates
-            other = cfg.with_env(n_gates=n)
-            predictor_path = prepare_gate_predictor(other, run_dir, {"predictor": "mlp"})
-        else:
-            predictor_path = gate_predictor_path(cfg, run_dir, gate_predictor)
+    start = time.perf_counter()
+    cfg, name = r.cfg, r.name
+    entry = EXPERIMENTS.get(name)
+    cells = experiment_cells(cfg, name, r.methods)
+    n_episodes = cfg.eval.episodes if r.episodes is None else r.episodes
+    predictor_path = _gate_predictor_for(r, cells)
     jobs = [
         episode_job(
-            cfg, c.method, predictor_path, checkpoint, c.env_overrides, c.reset_options, record_trace=True
+            cfg, c.method, predictor_path, r.checkpoint, c.env_overrides, c.reset_options, record_trace=True
         )
         for c in cells
     ]
     seeds = evaluation_seeds(cfg, n_episodes)
-    tasks = [(job, k, seed) for job in jobs for k, seed in seeds]
-    results: list[list[EpisodeResult]] = [[] for _ in cells]
-    log = run_dir / f"{name}_episodes.jsonl"
-    with progress_bar(cfg.run.progress) as bar, log.open("w") as f:
-        task = bar.add_task(f"{name} ({len(cells)} cells x {n_episodes})", total=len(tasks))
-        for i, result in enumerate(run_tasks(tasks, workers, backend, address)):
-            cell = cells[i // n_episodes]
-            results[i // n_episodes].append(result)
-            f.write(jsonio.dumps({"cell": cell.label(name), "value": cell.value, **result.summary()}) + "\n")
-            f.flush()
-            bar.update(task, completed=i + 1)
-    rows = _flight_rows(name, cells, results)
-    files = [log, _save_traces(name, cells, results, run_dir / f"{name}_traces.npz")]
-    files += _flight_plots(cfg, name, cells, results, rows, run_dir)
-    if video:
-        files.append(_video(cfg, name, jobs[0], seeds[0], run_dir / f"{name}_flight.gif"))
+    flights = [
+        FlightCell({"cell": c.label(), "value": c.value}, job, tuple(seeds), slug(c.label()))
+        for c, job in zip(cells, jobs, strict=True)
+    ]
+    log = EpisodeLog.of(r.run_dir, name, ("cell", "value"), r.resume)
+    with progress_bar(cfg.run.progress) as bar, log.writer(r.resume) as f:
+        title = f"{name} ({len(cells)} cells x {n_episodes})"
+        results = fly(flights, log, f, r.pool, bar, title, r.run_dir / "traces")
+    out = Flights(cfg, name, r.run_dir, cells, results, jobs, seeds)
+    files = [log.path, save_traces(out)]
+    rows, report_files = resolve(entry.report or standard_report)(out)
+    files += report_files
+    if r.video:
+        files.append(_video(cfg, jobs[0], seeds[0], out.path("_flight.gif")))
+    files.append(record_session(r.run_dir, name, r.chosen_methods, time.perf_counter() - start, r.resume))
     return rows, files
 
 
-def _flight_rows(name: str, cells: list[Cell], results: list[list[EpisodeResult]]) -> list[dict[str, Any]]:
+def _gate_predictor_for(r: ExperimentRequest, cells: list[Cell]) -> str | None:
+    """The mlp gate predictor's file when a cell flies the mlp predictor, else None."""
+    cfg = r.cfg
+    if not any(learns(policy_env_overrides(c.method).get("predictor", cfg.env.predictor)) for c in cells):
+        return None
+    n_gates = {c.env_overrides.get("n_gates", cfg.env.n_gates) for c in cells}
+    if n_gates != {cfg.env.n_gates}:  # the cells fly other gates: watch those (multigate)
+        (n,) = n_gates
+        return prepare_gate_predictor(cfg.with_env(n_gates=n), r.run_dir, {"predictor": "mlp"})
+    return gate_predictor_path(cfg, r.run_dir, r.gate_predictor)
+
+
+def flight_rows(flights: Flights, per_gate: bool = False) -> list[dict[str, Any]]:
+    """One row per cell (the swept value under its name); ``per_gate``: then one per gate."""
     rows = []
-    for cell, res in zip(cells, results, strict=True):
+    for cell, res in zip(flights.cells, flights.results, strict=True):
         s = summarize(res)
-        base = {"experiment": name, "method": cell.method}
-        if name in SWEEP_KEY:
-            base[SWEEP_KEY[name]] = cell.value
+        base: dict[str, Any] = {"experiment": flights.name, "method": cell.method}
+        if cell.sweep is not None:
+            base[cell.sweep] = cell.value
         metrics = {
             "episodes": s["episodes"],
             "success_rate": s["success_rate"],
@@ -326,99 +297,57 @@ def _flight_rows(name: str, cells: list[Cell], results: list[list[EpisodeResult]
             "crashes": s["crashes"],
             "decision_ms": 1e3 * s["decision_wall_s"],
         }
-        if name == "multigate":
-            rows.append({**base, "gate": "all", **metrics})
-            for g in s["per_gate"]:
-                rows.append(
-                    {
-                        **base,
-                        "gate": g["gate"],
-                        **metrics,
-                        "success_rate": g["success_rate"],
-                        "error_mean_m": g["error_mean_m"],
-                        "error_std_m": g["error_std_m"],
-                        "time_mean_s": g["time_mean_s"],
-                    }
-                )
-        else:
+        if not per_gate:
             rows.append({**base, **metrics})
+            continue
+        rows.append({**base, "gate": "all", **metrics})
+        for g in s["per_gate"]:
+            per = {k: g[k] for k in ("success_rate", "error_mean_m", "error_std_m", "time_mean_s")}
+            rows.append({**base, "gate": g["gate"], **metrics, **per})
     return rows
 
 
-def _save_traces(name: str, cells: list[Cell], results: list[list[EpisodeResult]], path: Path) -> Path:
+def save_traces(flights: Flights) -> Path:
+    """``<name>_traces.npz``: episode 0's trace of every cell (``cell<i>_<key>``) and ``labels``."""
     arrays = {}
-    for i, res in enumerate(results):
+    for i, res in enumerate(flights.results):
         for key, value in res[0].trace.items():
             arrays[f"cell{i}_{key}"] = value
-    arrays["labels"] = np.array([c.label(name) for c in cells])
+    arrays["labels"] = np.array([c.label() for c in flights.cells])
+    path = flights.path("_traces.npz")
     np.savez_compressed(path, **arrays)
     return path
 
 
-def _flight_plots(cfg, name, cells, results, rows, run_dir) -> list[Path]:
-    files = []
-    first = {}
-    for cell, res in zip(cells, results, strict=True):
-        if name == "policies" or name == "multigate":
-            first[cell.method] = res[0].trace
-    n = len(results[0])
-    if first:
-        title = f"{name}: episode 0 (seed {results[0][0].seed}) of {n}"
-        files.append(plot_paths(first, run_dir / f"{name}_paths.png", title))
-    # lambda and t_p over time: the first hyMPC cell (the largest distance / full thrust for sweeps)
-    pick = [i for i, c in enumerate(cells) if c.method.startswith("hympc")] or [0]
-    idx = pick[-1] if name in SWEEP_KEY else pick[0]
-    trace = results[idx][0].trace
-    files.append(
-        plot_decisions(trace, run_dir / f"{name}_decisions.png", f"{cells[idx].label(name)}: episode 0")
-    )
-    if name == "distance":
-        paper = {
-            m: {
-                k: [
-                    v
-                    for d, v in zip(PAPER_DISTANCES_M, vals, strict=True)
-                    if d in cfg.experiments.distances_m
-                ]
-                for k, vals in figs.items()
-            }
-            for m, figs in PAPER["distance"].items()
-        }
-        files.append(
-            plot_sweep(
-                rows,
-                "distance_m",
-                "initial axial distance (m)",
-                [
-                    ("error_mean_m", "traversal error (m)", "error_std_m"),
-                    ("success_rate", "success rate", None),
-                ],
-                run_dir / "distance_curve.png",
-                f"initial distance, {n} episodes per point",
-                paper
-                if tuple(sorted(cfg.experiments.distances_m)) == tuple(cfg.experiments.distances_m)
-                else None,
-            )
-        )
-    if name == "thrust":
-        files.append(
-            plot_sweep(
-                rows,
-                "thrust_factor",
-                "simulated max-thrust factor k",
-                [
-                    ("error_mean_m", "traversal error (m)", "error_std_m"),
-                    ("time_mean_s", "traversal time (s)", None),
-                    ("success_rate", "success rate", None),
-                ],
-                run_dir / "thrust_curve.png",
-                f"thrust degradation (MPC plans with full thrust), {n} episodes per point",
-            )
-        )
-    return files
+def paths_plot(flights: Flights) -> Path:
+    """``<name>_paths.png``: top and side views of episode 0 of every method."""
+    first = {cell.method: res[0].trace for cell, res in zip(flights.cells, flights.results, strict=True)}
+    n = len(flights.results[0])
+    title = f"{flights.name}: episode 0 (seed {flights.results[0][0].seed}) of {n}"
+    return plot_paths(first, flights.path("_paths.png"), title)
 
 
-def _video(cfg: TrainConfig, name: str, job, seed_pair: tuple[int, int], path: Path) -> Path:
+def decisions_plot(flights: Flights, last: bool = False) -> Path:
+    """``<name>_decisions.png``: lambda and t_p over time in episode 0 of the first hyMPC cell
+    (``last``: the last one, e.g. the largest distance of a sweep; no hyMPC cell: the first)."""
+    pick = [i for i, c in enumerate(flights.cells) if c.method.startswith("hympc")] or [0]
+    idx = pick[-1] if last else pick[0]
+    trace = flights.results[idx][0].trace
+    return plot_decisions(trace, flights.path("_decisions.png"), f"{flights.cells[idx].label()}: episode 0")
+
+
+def standard_report(flights: Flights) -> tuple[list[dict[str, Any]], list[Path]]:
+    """The report of a flight experiment that names none: one row per cell in ``<name>.csv``
+    and ``<name>.md``, and the decisions plot."""
+    rows = flight_rows(flights)
+    column = next((c.sweep for c in flights.cells if c.sweep is not None), None)
+    files = [write_csv(rows, flights.path(".csv"))]
+    files.append(write_table(rows, flights.path(".md"), column, column))
+    files.append(decisions_plot(flights))
+    return rows, files
+
+
+def _video(cfg: TrainConfig, job: EpisodeJob, seed_pair: tuple[int, int], path: Path) -> Path:
     """Fly ``job``'s episode again in this process with rgb_array frames and write a GIF."""
     env = gym.make(job.env_id, render_mode="rgb_array", **job.env_kwargs)
     try:
@@ -438,55 +367,6 @@ def _video(cfg: TrainConfig, name: str, job, seed_pair: tuple[int, int], path: P
     if len(frames) and (len(frames) - 1) % every:
         kept.append(frames[-1])
     return write_gif(kept, path, cfg.experiments.video_fps)
-
-
-# --- predictor accuracy ----------------------------------------------------------------------------------
-def _predictor_experiment(cfg: TrainConfig, run_dir: Path) -> tuple[list[dict[str, Any]], list[Path]]:
-    from hympc_env.prediction_accuracy import draw_swings, learning_curve
-
-    ex = cfg.experiments
-    from hympc_env.gate_models import make_gate_model
-
-    model = make_gate_model(cfg.env.gate_models[0], cfg.env, cfg.env.gate_pivot_m)
-    swings = draw_swings(model, ex.predictor_eval_swings, cfg.eval.seed)
-    rows: list[dict[str, Any]] = []
-    with progress_bar(cfg.run.progress) as bar:
-        for predictor in ex.predictor_names:
-            env_kwargs = {
-                **dataclasses.asdict(cfg.env),
-                "n_gates": 1,
-                "predictor": predictor,
-                "predictor_path": None,
-            }
-            env = gym.make("hympc_env:SwingingGate-v0", **env_kwargs)
-            learning = learns(predictor)
-            stages = ex.predictor_watch_s if learning else ex.predictor_watch_s[:1]
-            task = bar.add_task(f"predictor {predictor}", total=len(stages))
-            start = time.perf_counter()
-            curve = learning_curve(
-                env.unwrapped,
-                stages,
-                swings,
-                ex.predictor_horizons_s,
-                ex.predictor_swing_s,
-                seed=cfg.seed,
-                on_stage=lambda _w, task=task: bar.advance(task),
-            )
-            env.close()
-            wall = time.perf_counter() - start
-            if not learning:  # the same figure at every stage, for the curve
-                curve = [{**r, "watched_s": float(w)} for w in ex.predictor_watch_s for r in curve]
-            rows.extend(
-                {"experiment": "predictor", "predictor": predictor, **r, "wall_s": wall} for r in curve
-            )
-    files = [
-        plot_prediction(
-            rows,
-            run_dir / "predictor_rmse.png",
-            f"gate prediction, {ex.predictor_eval_swings} held-out swings",
-        )
-    ]
-    return rows, files
 
 
 # --- tables ----------------------------------------------------------------------------------------------
@@ -518,64 +398,26 @@ def _pct(value: Any) -> str:
     return f"{100 * value:.0f} %"
 
 
-def _paper_value(name: str, row: dict[str, Any], key: str) -> Any:
-    if name == "policies":
-        return PAPER["policies"].get(row["method"], {}).get(key)
-    if name == "distance":
-        figs = PAPER["distance"].get(row["method"], {}).get(key)
-        d = row["distance_m"]
-        return figs[PAPER_DISTANCES_M.index(d)] if figs is not None and d in PAPER_DISTANCES_M else None
-    if name == "multigate":
-        figs = PAPER["multigate"].get(key)
-        g = row["gate"]
-        return figs[g] if isinstance(g, int) and g < len(figs) and row["method"].startswith("hympc") else None
-    return None
-
-
-def _write_markdown(name: str, rows: list[dict[str, Any]], path: Path) -> Path:
-    if name == "predictor":
-        horizons = sorted({r["horizon_s"] for r in rows})
-        head = "| predictor | watched (s) | " + " | ".join(f"RMSE at {h:g} s (m)" for h in horizons) + " |"
-        lines = [head, "| --- | --- | " + " | ".join("---" for _ in horizons) + " |"]
-        seen = list(dict.fromkeys((r["predictor"], r["watched_s"]) for r in rows))
-        first_stage = min(r["watched_s"] for r in rows)
-        for predictor, watched in seen:
-            if not learns(predictor) and watched != first_stage:
-                continue  # does not learn: the same figure at every stage
-            cells = {
-                r["horizon_s"]: r["rmse_m"]
-                for r in rows
-                if r["predictor"] == predictor and r["watched_s"] == watched
-            }
-            when = f"{watched:g}" if learns(predictor) else "any"
-            figures = " | ".join(f"{cells[h]:.4f}" for h in horizons)
-            lines.append(f"| {predictor} | {when} | {figures} |")
-        path.write_text("\n".join(lines) + "\n")
-        return path
-    first = {"distance": "distance (m)", "thrust": "thrust factor k", "multigate": "gate"}.get(name)
-    head = (
-        ["method"]
-        + ([first] if first else [])
-        + [
-            "episodes",
-            "success",
-            "error mean (m)",
-            "error std (m)",
-            "time (s)",
-            "MPC failures",
-            "ms per decision",
-        ]
-    )
-    has_paper = name in PAPER
-    if has_paper:
+def write_table(
+    rows: list[dict[str, Any]],
+    path: Path,
+    column: str | None = None,
+    heading: str | None = None,
+    paper: Any = None,
+) -> Path:
+    """The Markdown table of flight rows: method, ``column`` (the swept value or the gate,
+    headed ``heading``), episodes, success, error, time, MPC failures, ms per decision; with
+    ``paper`` (``f(row, key) -> value or None``) the paper's success, error and time."""
+    figures = ["episodes", "success", "error mean (m)", "error std (m)", "time (s)", "MPC failures"]
+    head = ["method"] + ([heading] if column else []) + figures + ["ms per decision"]
+    if paper is not None:
         head += ["paper success", "paper error (m)", "paper time (s)"]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for r in rows:
         cols = [r["method"]]
-        if name in SWEEP_KEY:
-            cols.append(f"{r[SWEEP_KEY[name]]:g}")
-        elif name == "multigate":
-            cols.append(str(r["gate"]))
+        if column:
+            value = r[column]
+            cols.append(f"{value:g}" if isinstance(value, float) else str(value))
         cols += [
             str(r["episodes"]),
             _pct(r["success_rate"]),
@@ -585,11 +427,11 @@ def _write_markdown(name: str, rows: list[dict[str, Any]], path: Path) -> Path:
             str(r["mpc_failures"]),
             _num(r["decision_ms"], 1),
         ]
-        if has_paper:
+        if paper is not None:
             cols += [
-                _pct(_paper_value(name, r, "success_rate")),
-                _num(_paper_value(name, r, "error_mean_m")),
-                _num(_paper_value(name, r, "time_mean_s"), 2),
+                _pct(paper(r, "success_rate")),
+                _num(paper(r, "error_mean_m")),
+                _num(paper(r, "time_mean_s"), 2),
             ]
         lines.append("| " + " | ".join(cols) + " |")
     path.write_text("\n".join(lines) + "\n")

@@ -27,7 +27,7 @@ Protocol (docs/BENCHMARK.md, "Levels"):
   ``experiments.levels_gaussian_levels`` (all levels by default). ``levels.md`` names, per
   level, what did not fly.
 - Every episode is appended to ``levels_episodes.jsonl`` as it lands, and episode 0's trace
-  of every evaluation cell to ``traces/``. ``resume`` (``eval --resume RUN_DIR``) flies only the
+  of every evaluation cell to ``traces/`` (the one pipeline, :mod:`hympc_train.pipeline`). ``resume`` (``eval --resume RUN_DIR``) flies only the
   episodes that log does not hold (and an episode 0 whose trace is missing), so an interrupted
   run continues and a finished one can be given more methods; the same seed gives the same
   episode, so the split into sessions changes no number. ``levels_sessions.json`` lists the
@@ -49,7 +49,6 @@ episode 0 of every method on level n), ``levels_summary.json``.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -59,11 +58,11 @@ from typing import Any
 import numpy as np
 
 from hympc_env.levels import LEVELS, Level, get_level
-from hympc_train import jsonio
 from hympc_train.config import ConfigError, TrainConfig
 from hympc_train.env_setup import prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds
-from hympc_train.parallel import EpisodeJob, run_tasks
+from hympc_train.parallel import EpisodeJob
+from hympc_train.pipeline import EpisodeLog, FlightCell, Pool, fly, record_session, slug
 from hympc_train.plots import plot_level_success, plot_paths
 from hympc_train.progress import progress_bar
 from hympc_train.registry import POLICIES
@@ -97,6 +96,12 @@ class LevelCell:
     label: str
     job: EpisodeJob
     seeds: tuple[tuple[int, int], ...]
+
+    def flight(self, trace: bool) -> FlightCell:
+        """The cell for :func:`~hympc_train.pipeline.fly`: logged as ``{"level": n, "cell":
+        label}``; with ``trace`` its episode 0's trace is saved as ``traces/L<n>_<label>.npz``."""
+        name = f"L{self.level.number}_{slug(self.label)}" if trace else None
+        return FlightCell({"level": self.level.number, "cell": self.label}, self.job, self.seeds, name)
 
 
 def level_config(cfg: TrainConfig, level: Level) -> TrainConfig:
@@ -263,12 +268,10 @@ def run_levels(
     train_seeds = tuple(training_seeds(cfg, ex.levels_train_episodes))
     level_cfgs = {lv.number: level_config(cfg, lv) for lv in chosen}
     predictors = {lv.number: _predictor_for(level_cfgs[lv.number], run_dir) for lv in chosen}
-    log = run_dir / "levels_episodes.jsonl"
-    done = read_log(log) if resume else {}
-    files: list[Path] = [log]
-    with progress_bar(cfg.run.progress) as bar, log.open("a" if resume else "w") as f:
-        if resume and log.stat().st_size and not log.read_bytes().endswith(b"\n"):
-            f.write("\n")  # after a torn last line
+    log = EpisodeLog.of(run_dir, "levels", ("level", "cell"), resume)
+    pool = Pool(workers, backend, address)
+    files: list[Path] = [log.path]
+    with progress_bar(cfg.run.progress) as bar, log.writer(resume) as f:
         # 1. the best constant of each level, chosen on training seeds
         best: dict[int, tuple[float, float]] = {}
         constant_rows: list[dict[str, Any]] = []
@@ -284,9 +287,9 @@ def run_levels(
                 for lv in chosen
                 for c in CONSTANT_GRID
             ]
-            results = _fly(
-                cells, workers, backend, address, bar, f, "levels: constants on training seeds", done
-            )  # no traces: the constants' paths are not plotted
+            # no traces: the constants' paths are not plotted
+            flights = [cell.flight(trace=False) for cell in cells]
+            results = fly(flights, log, f, pool, bar, "levels: constants on training seeds")
             for lv in chosen:
                 scored = []
                 for i, c in enumerate(CONSTANT_GRID):
@@ -314,9 +317,8 @@ def run_levels(
                     job = _job(lcfg, method, predictors[lv.number], artifacts.get(lv.env_id, {}))
                     label = method
                 cells.append(LevelCell(lv, method, label, job, seeds))
-        results = _fly(
-            cells, workers, backend, address, bar, f, "levels: evaluation", done, run_dir / "traces"
-        )
+        flights = [cell.flight(trace=True) for cell in cells]
+        results = fly(flights, log, f, pool, bar, "levels: evaluation", run_dir / "traces")
     rows = []
     for cell, res in zip(cells, results, strict=True):
         row = {
@@ -340,11 +342,7 @@ def run_levels(
             plot_paths(traces, run_dir / f"levels_paths_L{lv.number}.png", f"level {lv.number}: episode 0")
         )
     # the wall time of every completed session of this run (a resumed run adds one)
-    sessions_file = run_dir / "levels_sessions.json"
-    sessions = json.loads(sessions_file.read_text()) if resume and sessions_file.is_file() else []
-    sessions.append({"methods": methods, "wall_s": time.perf_counter() - start})
-    sessions_file.write_text(jsonio.dumps(sessions, indent=2))
-    files.append(sessions_file)
+    files.append(record_session(run_dir, "levels", methods, time.perf_counter() - start, resume))
     return rows, files
 
 
@@ -354,73 +352,6 @@ def run_levels_experiment(request) -> tuple[list[dict[str, Any]], list[Path]]:
     return run_levels(
         r.cfg, r.run_dir, None, r.methods, r.episodes, r.workers, r.backend, r.address, r.resume
     )
-
-
-def _fly(
-    cells, workers, backend, address, bar, log, title, done=None, traces=None
-) -> list[list[EpisodeResult]]:
-    """Fly every cell's episodes; those in ``done`` (a resumed run's log, keyed by level, cell
-    label, episode and seed) are taken from it. With a ``traces`` folder, episode 0's trace (for
-    the path plots) is saved there as ``L<n>_<label>.npz``; a cached episode 0 without a saved
-    trace is flown again (the same seed gives the same episode)."""
-    done = {} if done is None else done
-    results: list[dict[int, EpisodeResult]] = [{} for _ in cells]
-    tasks, owner = [], []
-    for i, cell in enumerate(cells):
-        for k, seed in cell.seeds:
-            old = done.get((cell.level.number, cell.label, k, seed))
-            if old is not None and k == 0 and traces is not None:
-                old = _with_saved_trace(old, traces / _trace_name(cell))
-            if old is not None:
-                results[i][k] = old
-            else:
-                tasks.append((cell.job, k, seed))
-                owner.append(i)
-    task = bar.add_task(f"{title} ({len(cells)} cells)", total=len(tasks))
-    start = time.perf_counter()
-    for n, result in enumerate(run_tasks(tasks, workers, backend, address)):
-        cell = cells[owner[n]]
-        key = (cell.level.number, cell.label, result.episode, result.seed)
-        if key not in done:
-            log.write(
-                jsonio.dumps({"level": cell.level.number, "cell": cell.label, **result.summary()}) + "\n"
-            )
-            log.flush()
-        if traces is not None and result.episode == 0 and result.trace:
-            traces.mkdir(exist_ok=True)
-            np.savez_compressed(traces / _trace_name(cell), **result.trace)
-        results[owner[n]][result.episode] = result
-        bar.update(task, completed=n + 1)
-    bar.update(task, description=f"{title}: {time.perf_counter() - start:.0f} s")
-    return [[r[k] for k, _ in cell.seeds] for cell, r in zip(cells, results, strict=True)]
-
-
-def _trace_name(cell: LevelCell) -> str:
-    slug = "".join(c if c.isalnum() or c in ".-" else "_" for c in cell.label)
-    return f"L{cell.level.number}_{slug}.npz"
-
-
-def _with_saved_trace(result: EpisodeResult, path: Path) -> EpisodeResult | None:
-    """``result`` with its saved trace, or None (fly it again) without one."""
-    if not path.is_file():
-        return None
-    with np.load(path) as data:
-        return dataclasses.replace(result, trace={k: data[k] for k in data.files})
-
-
-def read_log(path: Path) -> dict[tuple[int, str, int, int], EpisodeResult]:
-    """The episodes of an interrupted run's ``levels_episodes.jsonl`` (a torn last line is skipped)."""
-    done = {}
-    if not path.is_file():
-        return done
-    for line in path.read_text().splitlines():
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        result = EpisodeResult.from_summary(row)
-        done[(int(row["level"]), str(row["cell"]), result.episode, result.seed)] = result
-    return done
 
 
 def _metrics(results: list[EpisodeResult], seed: int) -> dict[str, Any]:

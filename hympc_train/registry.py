@@ -69,23 +69,43 @@ class AlgoEntry:
 
 @dataclass(frozen=True)
 class ExperimentEntry:
-    """An experiment of ``hympc-train eval --experiment NAME``."""
+    """An experiment of ``hympc-train eval --experiment NAME`` (:mod:`hympc_train.experiments`).
+
+    A flight experiment is ``target="hympc_train.experiments:flight"`` with ``cells`` and
+    ``report``: the pipeline flies the cells, logs and resumes their episodes, and the report
+    makes the experiment's own rows, tables and plots. Any other runner does its own work."""
 
     name: str
     summary: str
     target: Any
-    """Runner ``f(request: ExperimentRequest) -> (rows, files)`` (``hympc_train.experiments``),
-    or ``"module:function"``."""
+    """Runner ``f(request: ExperimentRequest) -> (rows, files)``, or ``"module:function"``."""
     methods_key: str | None = None
     """The ``experiments`` config field listing its methods (None: it flies no policy)."""
     cells: Any = None
-    """Flight experiments (runner ``experiments:flight``): ``f(experiments_config, methods) ->
-    list[Cell]``, or ``"module:function"``; the rows, tables and plots follow the cells."""
-    resumable: bool = False
-    """``eval --resume RUN_DIR`` continues it."""
+    """Flight experiments: ``f(experiments_config, methods) -> list[Cell]``, or
+    ``"module:function"``."""
+    report: Any = None
+    """Flight experiments: ``f(flights: Flights) -> (rows, files)``: its rows, tables and plots
+    (None: :func:`hympc_train.experiments.standard_report`)."""
+    check: Any = None
+    """``f(cfg, methods) -> None`` raising on inputs it cannot fly, before any run folder
+    (None: every method must be a policy, hympc-nn with a checkpoint)."""
+    checkpoint: bool = True
+    """``--checkpoint`` (or the shipped networks) is what hympc-nn flies with."""
+    flies: bool = True
+    """It flies episodes (``eval.episodes`` per cell); False for the predictor experiment."""
+    log: str = "episodes"
+    """Its log ``<name>_<log>.jsonl``, which ``eval --resume RUN_DIR`` continues from."""
+    resume_keys: tuple[str, ...] = ()
+    """Config keys (prefixes) a ``--resume`` may ``--set`` besides ``eval.workers``, ``run.*``
+    and its methods (they change what is added, not what is flown)."""
 
     def load(self) -> Any:
         return resolve(self.target)
+
+    @property
+    def log_name(self) -> str:
+        return f"{self.name}_{self.log}.jsonl"
 
 
 _P = "hympc_train.policies:"
@@ -131,33 +151,58 @@ ALGOS: Registry[AlgoEntry] = Registry(
 )
 """The SB3 algorithms of ``hympc-train bench --agent NAME``."""
 
-_X = "hympc_train.experiments:"
+_F = "hympc_train.experiments:flight"
+_X = "hympc_train.paper_experiments:"
 EXPERIMENTS: Registry[ExperimentEntry] = Registry(
     "experiment",
     (
         ExperimentEntry(
             "policies",
             "every policy on one gate (the paper's table)",
-            _X + "flight",
+            _F,
             "policies_methods",
             _X + "policies_cells",
-        ),  # fmt: skip
-        ExperimentEntry(
-            "distance", "initial distances 1-6 m", _X + "flight", "distance_methods", _X + "distance_cells"
+            _X + "policies_report",
         ),
         ExperimentEntry(
-            "thrust", "maximum thrust scaled by 0.6-1.0", _X + "flight", "thrust_methods", _X + "thrust_cells"
+            "distance",
+            "initial distances 1-6 m",
+            _F,
+            "distance_methods",
+            _X + "distance_cells",
+            _X + "distance_report",
         ),
         ExperimentEntry(
-            "multigate", "three gates in a row", _X + "flight", "multigate_methods", _X + "multigate_cells"
+            "thrust",
+            "maximum thrust scaled by 0.6-1.0",
+            _F,
+            "thrust_methods",
+            _X + "thrust_cells",
+            _X + "thrust_report",
         ),
-        ExperimentEntry("predictor", "gate-prediction RMSE of the predictors", _X + "predictor"),
+        ExperimentEntry(
+            "multigate",
+            "three gates in a row",
+            _F,
+            "multigate_methods",
+            _X + "multigate_cells",
+            _X + "multigate_report",
+        ),
+        ExperimentEntry(
+            "predictor",
+            "gate-prediction RMSE of the predictors",
+            _X + "predictor",
+            flies=False,
+            log="curves",
+        ),
         ExperimentEntry(
             "levels",
             "every level x method, 95 % intervals (SPEC 10)",
             "hympc_train.levels_experiment:run_levels_experiment",
             "levels_methods",
-            resumable=True,
+            check="hympc_train.levels_experiment:check_inputs",
+            checkpoint=False,
+            resume_keys=("experiments.levels",),
         ),
     ),
 )

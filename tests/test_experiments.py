@@ -146,6 +146,60 @@ def test_predictor_experiment_mlp_learns(tmp_path):
     assert "predictor.csv" in summary["files"]
 
 
+def test_a_paper_experiment_resumes_with_its_checkpoint_and_methods(
+    tmp_path, smoke_checkpoint, gate_predictor
+):
+    args = ["--checkpoint", str(smoke_checkpoint), "--gate-predictor", gate_predictor, "--episodes", "2"]
+    run = _experiment("distance", tmp_path, *args, "--methods", "hympc-nn,high-mpc")
+    before = _rows(run / "distance.csv")
+    log = run / "distance_episodes.jsonl"
+    full = log.read_text().splitlines()
+    assert len(full) == 8  # 2 methods x 2 distances x 2 episodes
+    log.write_text("\n".join(full[:3]) + "\n" + full[3][:25])  # killed: a torn line, 4 lost
+    (run / "traces" / "hympc-nn_distance_m_2.npz").unlink()  # and a trace of episode 0
+    (run / "distance.csv").unlink()
+    # no --checkpoint, --methods or --gate-predictor: the run's own are flown again
+    again = runner.invoke(app, ["eval", "--experiment", "distance", "--resume", str(run)])
+    assert again.exit_code == 0, again.output
+    after = _rows(run / "distance.csv")
+    for a, b in zip(before, after, strict=True):
+        a.pop("decision_ms"), b.pop("decision_ms")
+        assert a == b
+    lines = log.read_text().splitlines()
+    assert lines[:4] == [*full[:3], full[3][:25]] and len(lines) == 4 + 5  # 4 lost + 1 torn
+    assert sorted(p.name for p in (run / "traces").iterdir()) == [
+        "high-mpc_distance_m_2.npz", "high-mpc_distance_m_4.npz",
+        "hympc-nn_distance_m_2.npz", "hympc-nn_distance_m_4.npz",
+    ]  # fmt: skip
+    assert len(json.loads((run / "distance_sessions.json").read_text())) == 2
+    from hympc_env.pretrained import find
+
+    shipped = str(find("SwingingGate-v0", "gate_predictor"))
+    resume = ["eval", "--experiment", "distance", "--resume", str(run)]
+    other = runner.invoke(app, [*resume, "--gate-predictor", shipped])
+    assert other.exit_code == 2 and "the run flew --gate-predictor" in other.output
+    bad = runner.invoke(
+        app, ["eval", "--experiment", "distance", "--resume", str(run), "--set", "env.dt_s=0.01"]
+    )
+    assert bad.exit_code == 2 and "may not change" in bad.output
+
+
+def test_the_predictor_experiment_resumes_per_predictor(tmp_path):
+    run = _experiment("predictor", tmp_path)
+    before = _rows(run / "predictor.csv")
+    log = run / "predictor_curves.jsonl"
+    first = log.read_text().splitlines()[0]
+    log.write_text(first + "\n")  # killed after the first predictor
+    again = runner.invoke(app, ["eval", "--experiment", "predictor", "--resume", str(run)])
+    assert again.exit_code == 0, again.output
+    after = _rows(run / "predictor.csv")
+    assert [{k: v for k, v in r.items() if k != "wall_s"} for r in after] == [
+        {k: v for k, v in r.items() if k != "wall_s"} for r in before
+    ]
+    assert after[0]["wall_s"] == before[0]["wall_s"]  # read back, not measured again
+    assert log.read_text().splitlines()[0] == first and len(log.read_text().splitlines()) == 3
+
+
 def test_prediction_rmse_leaves_the_predictor_unchanged():
     env = gym.make("SwingingGate-v0", predictor="mlp", predictor_hidden=16)
     core = env.unwrapped
