@@ -27,11 +27,11 @@ Protocol (docs/BENCHMARK.md, "Levels"):
   ``experiments.levels_gaussian_levels`` (all levels by default). ``levels.md`` names, per
   level, what did not fly.
 - Every episode is appended to ``levels_episodes.jsonl`` as it lands, and episode 0's trace
-  of every evaluation cell to ``traces/`` (the one pipeline, :mod:`hympc_train.pipeline`). ``resume`` (``eval --resume RUN_DIR``) flies only the
-  episodes that log does not hold (and an episode 0 whose trace is missing), so an interrupted
-  run continues and a finished one can be given more methods; the same seed gives the same
-  episode, so the split into sessions changes no number. ``levels_sessions.json`` lists the
-  wall time of every session.
+  of every evaluation cell to ``traces/`` (the one pipeline, :mod:`hympc_train.pipeline`).
+  ``resume`` (``eval --resume RUN_DIR``) flies only the episodes that log does not hold (and
+  an episode 0 whose trace is missing), so an interrupted run continues and a finished one
+  can be given more methods; the same seed gives the same episode, so the split into
+  sessions changes no number. ``levels_sessions.json`` lists the wall time of every session.
 - ``planner`` and ``decider`` (SPEC section 11) are the planner's candidates scored on the env's
   own gate prediction and on the gate's true future; every row carries its normalised score
   ``(success - random) / (decider - random)`` (:func:`add_normalised_scores`), and ``levels.md``
