@@ -89,19 +89,12 @@ class EnvConfig:
     """Gate model of every gate (SPEC section 10; :mod:`hympc_env.gate_models`): ``planar``
     (the paper's), ``axial``, ``spring``, ``spherical``, ``sliding``. With several names,
     each gate's model is drawn uniformly from them at every reset."""
-    gate_spring_per_s2: float = ranged(73.6, ">= 0")
-    """kappa of the ``spring`` gate: theta'' = -(g/L) sin th - kappa th - b th' (1/s^2); with
-    L = 2 m the small-angle frequency is sqrt(g/L + kappa) / 2 pi = 1.41 Hz (the pendulum's 0.35 Hz)."""
-    gate_spherical_rate_max_radps: float = ranged(1.0, ">= 0")
-    """``spherical`` gate: initial angular-velocity components about x and y ~ U[-max, max] (rad/s)."""
-    gate_spherical_tilt_max_rad: float | None = ranged(None, ">= 0")
-    """``spherical`` gate: initial tilts about x and y ~ U[-max, max] (rad; None: gate_theta_max_rad)."""
-    gate_sliding_amplitude_m: tuple[float, float] = (0.5, 1.0)
-    """``sliding`` gate: lateral amplitude A ~ U[min, max] per episode (m)."""
-    gate_sliding_frequency_hz: tuple[float, float] = (0.5, 1.0)
-    """``sliding`` gate: frequency f ~ U[min, max] per episode (Hz)."""
-    gate_sliding_vertical_m: float = ranged(0.0, ">= 0")
-    """``sliding`` gate: vertical amplitude A_z ~ U[-max, max] per episode (m; 0 = lateral only)."""
+    gate_params: dict[str, Any] = dataclasses.field(default_factory=dict, hash=False)
+    """The gate models' own parameters that differ from their defaults, by keyword
+    ``gate_<model>_<field>`` (each model's ``params`` dataclass, with its ranges:
+    :mod:`hympc_env.gate_models`), e.g. ``{"gate_spring_per_s2": 35.0}``. Give them as
+    keywords (``gym.make(id, gate_spring_per_s2=35.0)``, ``env: {gate_spring_per_s2: 35.0}``);
+    read them with :meth:`gate_params_of` or as attributes (``cfg.gate_spring_per_s2``)."""
 
     # --- scene and episode --------------------------------------------------------------------
     drone_start_m: tuple[float, float, float] = (-5.0, 0.0, 1.5)
@@ -267,6 +260,28 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         _validate(self)
+        object.__setattr__(self, "gate_params", _normalised_gate_params(self.gate_params))
+
+    def gate_params_of(self, model: str) -> Any:
+        """Gate model ``model``'s own parameters (its ``params`` dataclass) in this config."""
+        from hympc_env.gate_models import GATE_MODELS, gate_keywords
+
+        cls = GATE_MODELS[model].params
+        if cls is None:
+            raise ValueError(f"gate model {model!r} has no parameters of its own")
+        keywords = gate_keywords()
+        return cls(**{keywords[k][1].name: v for k, v in self.gate_params.items() if keywords[k][0] == model})
+
+    def __getattr__(self, name: str) -> Any:
+        """A gate model's parameter by its keyword (``cfg.gate_spring_per_s2``)."""
+        if name.startswith("gate_") and name != "gate_params":
+            from hympc_env.gate_models import gate_keywords
+
+            found = gate_keywords().get(name)
+            if found is not None:
+                model, f = found
+                return getattr(self.gate_params_of(model), f.name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def randomizes_layout(self) -> bool:
@@ -304,20 +319,83 @@ _HINTS = typing.get_type_hints(EnvConfig)
 
 
 def make_config(base: EnvConfig | None = None, **kwargs: Any) -> EnvConfig:
-    """Build an :class:`EnvConfig` from ``base`` (or the defaults) and keyword overrides."""
-    unknown = sorted(set(kwargs) - set(_FIELDS))
+    """Build an :class:`EnvConfig` from ``base`` (or the defaults) and keyword overrides: its
+    fields and the gate models' parameters (``gate_<model>_<field>``, into ``gate_params``;
+    a ``gate_params`` given replaces the base's, the keywords go on top)."""
+    from hympc_env.gate_models import gate_keywords
+
+    keywords = gate_keywords()
+    unknown = sorted(set(kwargs) - set(_FIELDS) - set(keywords))
     if unknown:
         raise ConfigError(
             f"unknown environment argument(s) {unknown}; valid names are the fields of "
-            "hympc_env.EnvConfig (e.g. thrust_factor, predictor, gate_arm_length_m)"
+            "hympc_env.EnvConfig (e.g. thrust_factor, predictor, gate_arm_length_m) and the gate "
+            "models' parameters (gate_<model>_<name>, e.g. gate_spring_per_s2)"
         )
     values = dataclasses.asdict(base) if base is not None else {}
-    values.update({k: _coerce(k, v) for k, v in kwargs.items()})
+    values.update({k: coerce_value(_HINTS[k], v) for k, v in kwargs.items() if k in _FIELDS})
+    own = {k: v for k, v in kwargs.items() if k in keywords}
+    if own:
+        values["gate_params"] = {**values.get("gate_params", {}), **own}
     return EnvConfig(**values)
 
 
-def _coerce(name: str, value: Any) -> Any:
-    return coerce_value(_HINTS[name], value)
+def keyword_hints() -> dict[str, Any]:
+    """The type of every env keyword: :class:`EnvConfig`'s fields and the registered gate
+    models' parameters (for the trainer's config loader)."""
+    from hympc_env.gate_models import gate_keywords
+
+    hints = dict(_HINTS)
+    for name, (model, f) in gate_keywords().items():
+        hints[name] = _gate_hints(model)[f.name]
+    return hints
+
+
+def _gate_hints(model: str) -> dict[str, Any]:
+    from hympc_env.gate_models import GATE_MODELS
+
+    return typing.get_type_hints(GATE_MODELS[model].params)
+
+
+def _normalised_gate_params(values: dict[str, Any]) -> dict[str, Any]:
+    """``values`` coerced to their types, without those equal to their defaults, sorted (so
+    that equal worlds compare and hash equal)."""
+    from hympc_env.gate_models import gate_keywords
+
+    keywords = gate_keywords()
+    out = {}
+    for name in sorted(values):
+        model, f = keywords[name]
+        value = coerce_value(_gate_hints(model)[f.name], values[name])
+        if value != f.default:
+            out[name] = value
+    return out
+
+
+def _validate_gate_params(cfg: EnvConfig) -> None:
+    """Every gate model's own parameters: known keywords, types and ranges, the model's checks."""
+    from hympc_env.gate_models import GATE_MODELS, gate_keywords
+
+    if not isinstance(cfg.gate_params, dict):
+        raise field_error("gate_params", f"must be a mapping keyword -> value, got {cfg.gate_params!r}")
+    keywords = gate_keywords()
+    unknown = sorted(set(map(str, cfg.gate_params)) - set(keywords))
+    if unknown:
+        raise field_error(
+            "gate_params", f"has unknown gate-model parameter(s) {unknown}; choose from {sorted(keywords)}"
+        )
+    for name, cls in GATE_MODELS.items():
+        if cls.params is None:
+            continue
+        hints = _gate_hints(name)
+        own = {
+            keywords[k][1].name: coerce_value(hints[keywords[k][1].name], v)
+            for k, v in cfg.gate_params.items()
+            if keywords[k][0] == name
+        }
+        params = cls.params(**own)
+        check_fields(params, "environment argument", prefix=f"gate_{name}_")
+        cls.check_params(params)
 
 
 def _validate(cfg: EnvConfig) -> None:
@@ -355,9 +433,8 @@ def _validate_levels(cfg: EnvConfig) -> None:
         raise field_error(
             "gate_theta_min_rad", f"must be in [0, gate_theta_max_rad], got {cfg.gate_theta_min_rad!r}"
         )
+    _validate_gate_params(cfg)
     ranges = {
-        "gate_sliding_amplitude_m": cfg.gate_sliding_amplitude_m,
-        "gate_sliding_frequency_hz": cfg.gate_sliding_frequency_hz,
         "thrust_factor_range": cfg.thrust_factor_range,
         "course_spacing_m": cfg.course_spacing_m,
         "start_distance_m": cfg.start_distance_m,
@@ -366,7 +443,7 @@ def _validate_levels(cfg: EnvConfig) -> None:
         if pair is None:
             continue
         lo, hi = pair
-        if not 0 < lo <= hi and not (name == "gate_sliding_amplitude_m" and 0 <= lo <= hi):
+        if not 0 < lo <= hi:
             raise field_error(name, f"needs 0 < min <= max, got {pair!r}")
     if cfg.thrust_factor_range is not None and cfg.thrust_factor_range[0] * cfg.thrust_max_mps2 <= (
         cfg.thrust_min_mps2
@@ -391,5 +468,6 @@ __all__ = [
     "check_type",
     "coerce_value",
     "config_fields",
+    "keyword_hints",
     "make_config",
 ]

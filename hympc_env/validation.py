@@ -105,23 +105,25 @@ def field_ranges(cls: type) -> dict[str, str]:
     return {f.name: f.metadata["range"] for f in dataclasses.fields(cls) if "range" in f.metadata}
 
 
-def check_fields(obj: Any, what: str) -> None:
+def check_fields(obj: Any, what: str, prefix: str = "") -> None:
     """The one field check of every config section: each field's type (finite numbers), and
-    the range beside it (:func:`ranged`); raises :func:`field_error` naming ``what`` and the field."""
+    the range beside it (:func:`ranged`); raises :func:`field_error` naming ``what`` and the
+    field (as ``prefix + name``: a gate model's parameter is named by its env keyword)."""
     hints = typing.get_type_hints(type(obj))
     ranges = field_ranges(type(obj))
     for name, hint in hints.items():
         if name.isupper() or typing.get_origin(hint) is typing.ClassVar:
             continue
         value = getattr(obj, name)
+        key = prefix + name
         if not _type_ok(value, hint):
-            raise field_error(name, f"must be {describe_type(hint)}, got {value!r}", what)
+            raise field_error(key, f"must be {describe_type(hint)}, got {value!r}", what)
         numbers_in = value if isinstance(value, tuple) else (value,)
         if any(isinstance(v, float) and not math.isfinite(v) for v in numbers_in):
-            raise field_error(name, f"must be finite, got {value!r}", what)
+            raise field_error(key, f"must be finite, got {value!r}", what)
         if name in ranges and not check_range(value, ranges[name]):
             each = " (each entry)" if isinstance(value, tuple) else ""
-            raise field_error(name, f"must be {ranges[name]}{each}, got {value!r}", what)
+            raise field_error(key, f"must be {ranges[name]}{each}, got {value!r}", what)
 
 
 _UNION_TYPES = (typing.Union, types.UnionType)
@@ -174,6 +176,13 @@ def _type_ok(value: Any, hint: Any) -> bool:
         return any(_type_ok(value, arg) for arg in typing.get_args(hint))
     if hint is type(None):
         return value is None
+    if hint is Any:
+        return True
+    if origin is dict:
+        key, item = typing.get_args(hint) or (Any, Any)
+        return isinstance(value, dict) and all(
+            _type_ok(k, key) and _type_ok(v, item) for k, v in value.items()
+        )
     if origin is tuple:
         args = typing.get_args(hint)
         if not isinstance(value, tuple):

@@ -20,7 +20,7 @@ from typing import Any, ClassVar, Literal
 
 import yaml
 
-from hympc_env.config import EnvConfig, make_config
+from hympc_env.config import EnvConfig, keyword_hints, make_config
 from hympc_env.registry import PREDICTORS
 from hympc_env.validation import (
     ConfigError,
@@ -384,7 +384,8 @@ def _did_you_mean(key: str, valid: list[str]) -> str:
 
 def _build_section(cls: type, values: dict[str, Any], name: str, source: _Sources) -> Any:
     """One section from its values; every error names ``name.key`` and where it was set."""
-    hints = {k: v for k, v in typing.get_type_hints(cls).items() if typing.get_origin(v) is not ClassVar}
+    hints = keyword_hints() if cls is EnvConfig else typing.get_type_hints(cls)
+    hints = {k: v for k, v in hints.items() if typing.get_origin(v) is not ClassVar}
     out = {}
     for key, value in values.items():
         if key not in hints:

@@ -21,6 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
+from hympc_env.gate_models import GATE_MODELS
 from hympc_env.validation import field_ranges
 from hympc_train.cli import app
 from hympc_train.config import _SECTIONS
@@ -75,17 +76,28 @@ def _bad_values(cls: type, name: str, hint, default, k: int) -> list:
     return bad
 
 
+def _fields(section: str, cls: type):
+    """``(key, its dataclass, field)`` of every field of a section; for ``env`` also every gate
+    model's own parameter (key ``gate_<model>_<field>``, checked by the model's dataclass)."""
+    for f in dataclasses.fields(cls):
+        yield f.name, cls, f
+    if section == "env":
+        for gate in GATE_MODELS.values():
+            for f in dataclasses.fields(gate.params) if gate.params is not None else ():
+                yield gate.keyword(f.name), gate.params, f
+
+
 def _cases() -> list[tuple[str, str]]:
     cases = []
     for section, cls in _SECTIONS.items():
-        hints = typing.get_type_hints(cls)
-        for f in dataclasses.fields(cls):
-            if f.name in SKIPPED:
+        for key, owner, f in _fields(section, cls):
+            if key in SKIPPED:
                 continue
+            hint = typing.get_type_hints(owner)[f.name]
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             for k in (0, 3):
-                for value in _bad_values(cls, f.name, hints[f.name], default, k):
-                    cases.append((f"{section}.{f.name}", yaml.safe_dump(value, default_flow_style=True)))
+                for value in _bad_values(owner, f.name, hint, default, k):
+                    cases.append((f"{section}.{key}", yaml.safe_dump(value, default_flow_style=True)))
         cases.append((f"{section}.not_a_key", "1"))
     cases += [("seed", "-1"), ("seed", "1.5"), ("level", "7"), ("levl", "1"), ("env", "3")]
     return [(key, text.strip().removesuffix("...").strip()) for key, text in cases]
@@ -128,12 +140,12 @@ UNBOUNDED = {
 
 def test_every_number_has_a_range_or_a_reason():
     for section, cls in _SECTIONS.items():
-        hints = typing.get_type_hints(cls)
-        for f in dataclasses.fields(cls):
-            args = typing.get_args(hints[f.name])
-            numeric = hints[f.name] in (int, float) or bool(set(args) & {int, float})
-            if numeric and f.name not in _ranges(cls):
-                assert f.name in UNBOUNDED.get(section, ()), f"{section}.{f.name} has no range"
+        for key, owner, f in _fields(section, cls):
+            hint = typing.get_type_hints(owner)[f.name]
+            args = typing.get_args(hint)
+            numeric = hint in (int, float) or bool(set(args) & {int, float})
+            if numeric and f.name not in _ranges(owner):
+                assert key in UNBOUNDED.get(section, ()), f"{section}.{key} has no range"
 
 
 def test_the_cases_cover_every_section():

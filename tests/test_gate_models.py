@@ -158,7 +158,7 @@ def test_spherical_frame_is_the_minimal_rotation_of_the_downward_arm():
 
 @pytest.mark.parametrize("tilt", [None, 0.4])
 def test_spherical_initial_tilts_stay_within_their_bound(tilt):
-    cfg = EnvConfig(gate_models=("spherical",), gate_spherical_tilt_max_rad=tilt)
+    cfg = EnvConfig().replace(gate_models=("spherical",), gate_spherical_tilt_max_rad=tilt)
     model = make_gate_model("spherical", cfg, PIVOT)
     bound = cfg.gate_theta_max_rad if tilt is None else tilt
     r = model.sample_initial(np.random.default_rng(0), 2000)[:, :3]

@@ -10,7 +10,12 @@ height. Everything else (predictors, the oracle, traversal, rendering, the MPC r
 prediction accuracy) reads poses and the methods below, never a model's internals.
 
 Adding a model is one module with a :class:`GateModel` subclass and one entry in
-:data:`hympc_env.gate_models.GATE_MODELS`.
+:data:`hympc_env.gate_models.GATE_MODELS`. A model with parameters of its own declares them
+in a frozen dataclass (:attr:`GateModel.params`: defaults, ranges beside the fields with
+:func:`~hympc_env.validation.ranged`, units in the names) and reads them in
+:meth:`GateModel.from_config` with ``cfg.gate_params_of(name)``; field ``f`` of model
+``name`` is then the env keyword ``gate_<name>_<f>`` of ``gym.make`` and of a config's
+``env`` section, checked against its range with a one-line error naming that keyword.
 """
 
 from __future__ import annotations
@@ -74,6 +79,21 @@ class GateModel(ABC):
     fixed_normal: ClassVar[bool] = False
     """True when the model never tilts its plane: the normal is +x for every pose (the
     controller is told the gate's geometry, not its dynamics)."""
+    params: ClassVar[type | None] = None
+    """The model's own parameters (a frozen dataclass), or None: field ``f`` is the env
+    keyword ``gate_<name>_<f>`` (:meth:`hympc_env.config.EnvConfig.gate_params_of`)."""
+
+    @classmethod
+    def check_params(cls, params) -> None:
+        """Checks across the fields of :attr:`params` beyond each field's range (raise
+        :func:`~hympc_env.validation.field_error` naming the keyword, :meth:`keyword`); none
+        by default."""
+        return None
+
+    @classmethod
+    def keyword(cls, field: str) -> str:
+        """The env keyword of parameter ``field``: ``gate_<name>_<field>``."""
+        return f"gate_{cls.name}_{field}"
 
     @property
     @abstractmethod

@@ -32,6 +32,7 @@ import numba as nb
 import numpy as np
 
 from hympc_env.gate_models.base import HangingGate
+from hympc_env.validation import ranged
 
 
 @dataclass(frozen=True)
@@ -184,16 +185,27 @@ class PlanarGate(HangingGate):
 
 
 @dataclass(frozen=True)
+class SpringParams:
+    """The ``spring`` gate's own parameter (keyword ``gate_spring_per_s2``)."""
+
+    per_s2: float = ranged(73.6, ">= 0")
+    """kappa: theta'' = -(g/L) sin th - kappa th - b th' (1/s^2); with L = 2 m the small-angle
+    frequency is sqrt(g/L + kappa) / 2 pi = 1.41 Hz (the pendulum's 0.35 Hz)."""
+
+
+@dataclass(frozen=True)
 class SpringGate(PlanarGate):
     """The planar pendulum with a torsion spring ``kappa`` (SPEC section 10): the same
     amplitudes, a shorter period, accelerations beyond what the drone can follow."""
 
     name: ClassVar[str] = "spring"
+    params: ClassVar[type] = SpringParams
 
     @classmethod
     def from_config(cls, cfg, pivot_m):
-        """The planar pendulum's parameters and its own spring, ``gate_spring_per_s2``."""
-        return dataclasses.replace(super().from_config(cfg, pivot_m), spring_per_s2=cfg.gate_spring_per_s2)
+        """The planar pendulum's parameters and its own spring (:class:`SpringParams`)."""
+        own = cfg.gate_params_of(cls.name)
+        return dataclasses.replace(super().from_config(cfg, pivot_m), spring_per_s2=own.per_s2)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,19 @@ from typing import ClassVar
 import numpy as np
 
 from hympc_env.gate_models.base import GateModel
+from hympc_env.validation import field_error, ranged
+
+
+@dataclass(frozen=True)
+class SlidingParams:
+    """The ``sliding`` gate's own parameters (keywords ``gate_sliding_<field>``)."""
+
+    amplitude_m: tuple[float, float] = (0.5, 1.0)
+    """Lateral amplitude A ~ U[min, max] per episode (m; 0 <= min <= max)."""
+    frequency_hz: tuple[float, float] = (0.5, 1.0)
+    """Frequency f ~ U[min, max] per episode (Hz; 0 < min <= max)."""
+    vertical_m: float = ranged(0.0, ">= 0")
+    """Vertical amplitude A_z ~ U[-max, max] per episode (m; 0 = lateral only)."""
 
 
 @dataclass(frozen=True)
@@ -36,16 +49,21 @@ class SlidingGate(GateModel):
     name: ClassVar[str] = "sliding"
     state_dim: ClassVar[int] = 4
     fixed_normal: ClassVar[bool] = True
+    params: ClassVar[type] = SlidingParams
+
+    @classmethod
+    def check_params(cls, params: SlidingParams) -> None:
+        for name, low in (("amplitude_m", 0.0), ("frequency_hz", None)):
+            lo, hi = getattr(params, name)
+            if not (lo > 0 if low is None else lo >= low) or not lo <= hi:
+                need = "0 < min <= max" if low is None else "0 <= min <= max"
+                raise field_error(cls.keyword(name), f"needs {need}, got {getattr(params, name)!r}")
 
     @classmethod
     def from_config(cls, cfg, pivot_m):
         px, py, pz = pivot_m
-        return cls(
-            (px, py, pz - cfg.gate_arm_length_m),
-            tuple(cfg.gate_sliding_amplitude_m),
-            tuple(cfg.gate_sliding_frequency_hz),
-            cfg.gate_sliding_vertical_m,
-        )
+        own = cfg.gate_params_of(cls.name)
+        return cls((px, py, pz - cfg.gate_arm_length_m), own.amplitude_m, own.frequency_hz, own.vertical_m)
 
     @property
     def anchor_m(self) -> tuple[float, float, float]:

@@ -32,6 +32,17 @@ import numba as nb
 import numpy as np
 
 from hympc_env.gate_models.base import HangingGate
+from hympc_env.validation import ranged
+
+
+@dataclass(frozen=True)
+class SphericalParams:
+    """The ``spherical`` gate's own parameters (keywords ``gate_spherical_<field>``)."""
+
+    rate_max_radps: float = ranged(1.0, ">= 0")
+    """Initial angular-velocity components about x and y ~ U[-max, max] (rad/s)."""
+    tilt_max_rad: float | None = ranged(None, ">= 0")
+    """Initial tilts about x and y ~ U[-max, max] (rad; None: ``gate_theta_max_rad``)."""
 
 
 @dataclass(frozen=True)
@@ -48,18 +59,19 @@ class SphericalGate(HangingGate):
 
     name: ClassVar[str] = "spherical"
     state_dim: ClassVar[int] = 6
+    params: ClassVar[type] = SphericalParams
 
     @classmethod
     def from_config(cls, cfg, pivot_m):
+        own = cfg.gate_params_of(cls.name)
+        tilt = cfg.gate_theta_max_rad if own.tilt_max_rad is None else own.tilt_max_rad
         return cls(
             tuple(pivot_m),
             cfg.gate_arm_length_m,
             cfg.gate_damping_per_s,
             cfg.gravity_mps2,
-            cfg.gate_theta_max_rad
-            if cfg.gate_spherical_tilt_max_rad is None
-            else cfg.gate_spherical_tilt_max_rad,
-            cfg.gate_spherical_rate_max_radps,
+            tilt,
+            own.rate_max_radps,
         )
 
     def sample_initial(self, rng: np.random.Generator, count: int = 1) -> np.ndarray:

@@ -145,7 +145,13 @@ def recipe_hash(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> str:
 
 
 def _task_fields(env_cfg: Any) -> dict[str, Any]:
-    return {k: v for k, v in dataclasses.asdict(env_cfg).items() if k not in _NOT_HASHED}
+    """The env's fields but ``_NOT_HASHED``, with every registered gate model's parameters by
+    keyword (defaults included: the same text as when they were fields of the env config)."""
+    from hympc_env.gate_models import gate_keywords
+
+    fields = {k: v for k, v in dataclasses.asdict(env_cfg).items() if k not in _NOT_HASHED}
+    fields.pop("gate_params", None)
+    return {**fields, **{name: getattr(env_cfg, name) for name in gate_keywords()}}
 
 
 def is_registered_task(env_id: str, env_cfg: Any, watch_s: float, seed: int) -> bool:
