@@ -155,29 +155,67 @@ LEVEL_METHODS = (
 ``levels_artifacts`` (``ppo``)."""
 
 
-@dataclass(frozen=True)
-class ExperimentConfig(_Checked):
-    """``hympc-train eval --experiment NAME``: the paper's experiments (SPEC section 9).
+def _check_methods(cfg: Any, key: str) -> None:
+    valid = POLICIES.names(nameable=True)
+    bad = [m for m in getattr(cfg, key) if m not in valid]
+    if bad or not getattr(cfg, key):
+        raise field_error(key, f"has unknown or no method(s) {bad}; valid: {', '.join(valid)}", "key")
 
-    Every method of an experiment flies the same ``eval.episodes`` seeded episodes per cell.
-    "hyMPC" in the sweeps is the distilled network (``hympc-nn``); add ``hympc-gaussian``
-    to a ``*_methods`` list to fly Algorithm 1 online as well.
-    """
+
+@dataclass(frozen=True)
+class PoliciesOptions:
+    """The ``policies`` experiment's keys (``experiments.policies_*``)."""
 
     policies_methods: tuple[str, ...] = PAPER_POLICY_NAMES
     """Methods of the ``policies`` table (single gate)."""
+
+    def _check(self) -> None:
+        _check_methods(self, "policies_methods")
+
+
+@dataclass(frozen=True)
+class DistanceOptions:
+    """The ``distance`` experiment's keys."""
+
     distance_methods: tuple[str, ...] = ("hympc-nn", "high-mpc")
     """Methods of the initial-distance sweep."""
     distances_m: tuple[float, ...] = ranged((1.0, 2.0, 3.0, 4.0, 5.0, 6.0), "> 0")
     """Initial axial distances from the gate plane (m); the drone starts at the default y, z."""
+
+    def _check(self) -> None:
+        _check_methods(self, "distance_methods")
+
+
+@dataclass(frozen=True)
+class ThrustOptions:
+    """The ``thrust`` experiment's keys."""
+
     thrust_methods: tuple[str, ...] = ("hympc-nn",)
     """Methods of the thrust-degradation sweep."""
     thrust_factors: tuple[float, ...] = ranged((0.6, 0.7, 0.8, 0.9, 1.0), "> 0")
     """Simulated maximum-thrust factors k (the MPC still plans with the full thrust)."""
+
+    def _check(self) -> None:
+        _check_methods(self, "thrust_methods")
+
+
+@dataclass(frozen=True)
+class MultigateOptions:
+    """The ``multigate`` experiment's keys."""
+
     multigate_methods: tuple[str, ...] = ("hympc-nn",)
     """Methods of the multi-gate flight (the single-gate networks, unchanged)."""
     multigate_gates: int = ranged(3, ">= 2")
     """Gates in the multi-gate flight (pivots ``env.gate_spacing_m`` apart)."""
+
+    def _check(self) -> None:
+        _check_methods(self, "multigate_methods")
+
+
+@dataclass(frozen=True)
+class PredictorOptions:
+    """The ``predictor`` experiment's keys."""
+
     predictor_names: tuple[str, ...] = field(default_factory=PREDICTORS.names)
     """Gate predictors whose accuracy is measured (default: every registered one,
     :data:`hympc_env.registry.PREDICTORS`)."""
@@ -189,8 +227,32 @@ class ExperimentConfig(_Checked):
     """Held-out swings (seeded from ``eval.seed``) the RMSE is measured on."""
     predictor_swing_s: float = ranged(3.0, "> 0")
     """Length of one evaluation swing (s)."""
+
+    def _check(self) -> None:
+        bad = [p for p in self.predictor_names if p not in PREDICTORS]
+        if bad:
+            raise field_error("predictor_names", f"has unknown {bad}; valid: {PREDICTORS.choices()}", "key")
+        if not self.predictor_watch_s or list(self.predictor_watch_s) != sorted(self.predictor_watch_s):
+            raise field_error(
+                "predictor_watch_s", f"must be increasing, got {list(self.predictor_watch_s)}", "key"
+            )
+
+
+@dataclass(frozen=True)
+class VideoOptions:
+    """``--video``'s key (every flight experiment)."""
+
     video_fps: int = ranged(25, ">= 1")
     """Frame rate of the ``--video`` GIF (every ``50 / video_fps``-th simulator frame)."""
+
+    def _check(self) -> None:
+        return None
+
+
+@dataclass(frozen=True)
+class LevelsOptions:
+    """The ``levels`` experiment's keys (``experiments.levels*``)."""
+
     levels: tuple[str | int, ...] = (
         "SwingingGateAgile-v1",
         "SwingingGateUnknown-v1",
@@ -214,20 +276,7 @@ class ExperimentConfig(_Checked):
     """YAML file: level id -> method -> trained artefact (``hympc-nn``: policy.pt, ``ppo``: model.zip);
     None: the artefacts shipped in the package (``hympc_env/pretrained/``)."""
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        valid = POLICIES.names(nameable=True)
-        for key in ("policies_methods", "distance_methods", "thrust_methods", "multigate_methods"):
-            bad = [m for m in getattr(self, key) if m not in valid]
-            if bad or not getattr(self, key):
-                raise field_error(key, f"has unknown or no method(s) {bad}; valid: {', '.join(valid)}", "key")
-        bad = [p for p in self.predictor_names if p not in PREDICTORS]
-        if bad:
-            raise field_error("predictor_names", f"has unknown {bad}; valid: {PREDICTORS.choices()}", "key")
-        if not self.predictor_watch_s or list(self.predictor_watch_s) != sorted(self.predictor_watch_s):
-            raise field_error(
-                "predictor_watch_s", f"must be increasing, got {list(self.predictor_watch_s)}", "key"
-            )
+    def _check(self) -> None:
         from hympc_env.levels import get_level
 
         for key in ("levels", "levels_gaussian_levels"):
@@ -236,6 +285,36 @@ class ExperimentConfig(_Checked):
                     get_level(name)
                 except ValueError as exc:
                     raise field_error(key, str(exc), "key") from None
+
+
+EXPERIMENT_OPTIONS = (
+    PoliciesOptions,
+    DistanceOptions,
+    ThrustOptions,
+    MultigateOptions,
+    PredictorOptions,
+    VideoOptions,
+    LevelsOptions,
+)
+"""The ``experiments`` section's parts, one per experiment, in the order of its keys."""
+
+
+@dataclass(frozen=True)
+class ExperimentConfig(_Checked, *reversed(EXPERIMENT_OPTIONS)):
+    """``hympc-train eval --experiment NAME``: the paper's experiments (SPEC section 9) and the
+    levels (SPEC section 10).
+
+    One part per experiment (:data:`EXPERIMENT_OPTIONS`: its keys, ranges and checks; the
+    keys are ``experiments.<experiment>_*``). Every method of an experiment flies the same
+    ``eval.episodes`` seeded episodes per cell. "hyMPC" in the sweeps is the distilled network
+    (``hympc-nn``); add ``hympc-gaussian`` to a ``*_methods`` list to fly Algorithm 1 online
+    as well.
+    """
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for part in EXPERIMENT_OPTIONS:
+            part._check(self)
 
 
 @dataclass(frozen=True)

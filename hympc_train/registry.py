@@ -96,6 +96,10 @@ class ExperimentEntry:
     """It flies episodes (``eval.episodes`` per cell); False for the predictor experiment."""
     log: str = "episodes"
     """Its log ``<name>_<log>.jsonl``, which ``eval --resume RUN_DIR`` continues from."""
+    options: Any = None
+    """Its part of the ``experiments`` config section (a dataclass of
+    :data:`hympc_train.config.EXPERIMENT_OPTIONS`, or ``"module:Class"``): its keys, ranges and
+    checks; None: it has no options of its own."""
     resume_keys: tuple[str, ...] = ()
     """Config keys (prefixes) a ``--resume`` may ``--set`` besides ``eval.workers``, ``run.*``
     and its methods (they change what is added, not what is flown)."""
@@ -152,6 +156,7 @@ ALGOS: Registry[AlgoEntry] = Registry(
 """The SB3 algorithms of ``hympc-train bench --agent NAME``."""
 
 _F = "hympc_train.experiments:flight"
+_C = "hympc_train.config:"
 _X = "hympc_train.paper_experiments:"
 EXPERIMENTS: Registry[ExperimentEntry] = Registry(
     "experiment",
@@ -163,6 +168,7 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
             "policies_methods",
             _X + "policies_cells",
             _X + "policies_report",
+            options=_C + "PoliciesOptions",
         ),
         ExperimentEntry(
             "distance",
@@ -171,6 +177,7 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
             "distance_methods",
             _X + "distance_cells",
             _X + "distance_report",
+            options=_C + "DistanceOptions",
         ),
         ExperimentEntry(
             "thrust",
@@ -179,6 +186,7 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
             "thrust_methods",
             _X + "thrust_cells",
             _X + "thrust_report",
+            options=_C + "ThrustOptions",
         ),
         ExperimentEntry(
             "multigate",
@@ -187,6 +195,7 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
             "multigate_methods",
             _X + "multigate_cells",
             _X + "multigate_report",
+            options=_C + "MultigateOptions",
         ),
         ExperimentEntry(
             "predictor",
@@ -194,6 +203,7 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
             _X + "predictor",
             flies=False,
             log="curves",
+            options=_C + "PredictorOptions",
         ),
         ExperimentEntry(
             "levels",
@@ -202,6 +212,7 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
             "levels_methods",
             check="hympc_train.levels_experiment:check_inputs",
             checkpoint=False,
+            options=_C + "LevelsOptions",
             resume_keys=("experiments.levels",),
         ),
     ),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import json
 
@@ -10,9 +11,17 @@ from conftest import SMOKE, STUB
 from typer.testing import CliRunner
 
 from hympc_train.cli import app
-from hympc_train.config import PAPER_POLICY_NAMES, load_config
+from hympc_train.config import EXPERIMENT_OPTIONS, PAPER_POLICY_NAMES, ExperimentConfig, load_config
 from hympc_train.policies import Policy, PolicySpec, make_policy, policy_env_overrides
-from hympc_train.registry import ALGOS, EXPERIMENTS, POLICIES, PolicyEntry, Registry, missing_requirement
+from hympc_train.registry import (
+    ALGOS,
+    EXPERIMENTS,
+    POLICIES,
+    PolicyEntry,
+    Registry,
+    missing_requirement,
+    resolve,
+)
 
 runner = CliRunner()
 
@@ -25,6 +34,13 @@ def test_every_entry_resolves_to_its_implementation():
         assert callable(entry.load())
         if entry.methods_key is not None:
             assert hasattr(load_config(None, []).experiments, entry.methods_key)
+        if entry.options is None:
+            continue
+        options = resolve(entry.options)  # its part of the experiments section holds its keys
+        assert options in EXPERIMENT_OPTIONS and issubclass(ExperimentConfig, options)
+        keys = {f.name for f in dataclasses.fields(options)}
+        assert entry.methods_key is None or entry.methods_key in keys
+        assert all(k.startswith(entry.name) for k in keys)
     if importlib.util.find_spec("stable_baselines3") is not None:
         for entry in ALGOS:
             assert entry.load().__name__.lower() == entry.name
