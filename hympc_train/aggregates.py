@@ -1,0 +1,105 @@
+"""Aggregates over training runs and levels (SPEC section 11; Agarwal et al. 2021, "Deep RL at
+the edge of the statistical precipice", the estimators of ``rliable``).
+
+Scores are normalised scores (random actions 0, the privileged decider 1), one array per
+method of shape ``(runs, levels)``: entry ``[i, m]`` is run ``i``'s score on level ``m``.
+Methods may have different numbers of runs, never different levels.
+
+- :func:`iqm`: the interquartile mean of all run x level scores (the mean of the middle 50 %,
+  ``int(0.25 n)`` cut from each end, as ``scipy.stats.trim_mean(x, 0.25)``);
+- :func:`probability_of_improvement`: ``P(X > Y)``, per level the probability that a random run
+  of X scores above a random run of Y (ties count a half), averaged over levels;
+- :func:`score_profile`: the fraction of run x level scores above each threshold ``tau``
+  (a performance profile);
+- :func:`stratified_interval`: a 95 % percentile interval of any of them from the stratified
+  bootstrap: the runs are resampled with replacement within each level, independently per
+  method, with a fixed generator (the same table every time).
+
+``rliable`` itself is not a dependency: it pulls pandas, statsmodels, arch and seaborn into a
+project that needs these few estimators; ``tests/test_aggregates.py`` checks them against
+hand-computed cases.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+Scores = np.ndarray
+"""``(runs, levels)`` normalised scores of one method."""
+
+
+def _scores(x) -> Scores:
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim != 2 or a.shape[0] < 1 or a.shape[1] < 1:
+        raise ValueError(f"scores must be (runs, levels) with at least one of each, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("scores must be finite")
+    return a
+
+
+def iqm(scores) -> float:
+    """Interquartile mean of all run x level scores."""
+    x = np.sort(_scores(scores).ravel())
+    cut = int(0.25 * x.size)
+    return float(x[cut : x.size - cut].mean())
+
+
+def mean_score(scores) -> float:
+    """Mean of all run x level scores."""
+    return float(_scores(scores).mean())
+
+
+def probability_of_improvement(x, y) -> float:
+    """``P(X > Y)`` averaged over levels: per level ``(1 / (N K)) sum_ij S(x_i, y_j)`` with
+    ``S = 1`` if ``x_i > y_j``, ``1/2`` if equal, else 0."""
+    a, b = _scores(x), _scores(y)
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"X and Y must have the same levels, got {a.shape[1]} and {b.shape[1]}")
+    greater = (a[:, None, :] > b[None, :, :]).mean(axis=(0, 1))
+    equal = (a[:, None, :] == b[None, :, :]).mean(axis=(0, 1))
+    return float(np.mean(greater + 0.5 * equal))
+
+
+def score_profile(scores, taus: Sequence[float]) -> np.ndarray:
+    """Fraction of run x level scores above each ``tau`` (a performance profile), per level
+    first and then averaged (levels weigh the same whatever their number of runs)."""
+    x = _scores(scores)
+    t = np.asarray(taus, dtype=np.float64)
+    return (x[None, :, :] > t[:, None, None]).mean(axis=1).mean(axis=1)
+
+
+def _resample(x: Scores, rng: np.random.Generator) -> Scores:
+    runs, levels = x.shape
+    picks = rng.integers(0, runs, size=(runs, levels))
+    return np.take_along_axis(x, picks, axis=0)
+
+
+def stratified_interval(
+    statistic: Callable[..., float | np.ndarray],
+    *methods,
+    level: float = 0.95,
+    resamples: int = 2000,
+    seed: int = 0,
+) -> tuple[np.ndarray | float, np.ndarray | float]:
+    """The percentile interval of ``statistic(*methods)`` from the stratified bootstrap (each
+    method's runs resampled within each level). With one run per level the interval is the
+    point value: there is nothing to resample."""
+    arrays = [_scores(m) for m in methods]
+    rng = np.random.default_rng(seed)
+    draws = np.array([statistic(*(_resample(a, rng) for a in arrays)) for _ in range(resamples)])
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(draws, [alpha, 1.0 - alpha], axis=0)
+    if np.ndim(lo) == 0:
+        return float(lo), float(hi)
+    return lo, hi
+
+
+__all__ = [
+    "iqm",
+    "mean_score",
+    "probability_of_improvement",
+    "score_profile",
+    "stratified_interval",
+]
