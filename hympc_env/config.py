@@ -259,8 +259,8 @@ class EnvConfig:
     """Subtracted at every step."""
 
     def __post_init__(self) -> None:
-        _validate(self)
         object.__setattr__(self, "gate_params", _normalised_gate_params(self.gate_params))
+        _validate(self)
 
     def gate_params_of(self, model: str) -> Any:
         """Gate model ``model``'s own parameters (its ``params`` dataclass) in this config."""
@@ -357,12 +357,19 @@ def _gate_hints(model: str) -> dict[str, Any]:
     return typing.get_type_hints(GATE_MODELS[model].params)
 
 
-def _normalised_gate_params(values: dict[str, Any]) -> dict[str, Any]:
-    """``values`` coerced to their types, without those equal to their defaults, sorted (so
-    that equal worlds compare and hash equal)."""
+def _normalised_gate_params(values: Any) -> dict[str, Any]:
+    """``values`` (known keywords only) coerced to their types, without those equal to their
+    defaults, sorted (so that equal worlds compare and hash equal); ranges are checked after."""
     from hympc_env.gate_models import gate_keywords
 
+    if not isinstance(values, dict):
+        raise field_error("gate_params", f"must be a mapping keyword -> value, got {values!r}")
     keywords = gate_keywords()
+    unknown = sorted(set(map(str, values)) - set(keywords))
+    if unknown:
+        raise field_error(
+            "gate_params", f"has unknown gate-model parameter(s) {unknown}; choose from {sorted(keywords)}"
+        )
     out = {}
     for name in sorted(values):
         model, f = keywords[name]
@@ -373,29 +380,14 @@ def _normalised_gate_params(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def _validate_gate_params(cfg: EnvConfig) -> None:
-    """Every gate model's own parameters: known keywords, types and ranges, the model's checks."""
-    from hympc_env.gate_models import GATE_MODELS, gate_keywords
+    """Every gate model's own parameters (normalised already): types and ranges, the model's checks."""
+    from hympc_env.gate_models import GATE_MODELS
 
-    if not isinstance(cfg.gate_params, dict):
-        raise field_error("gate_params", f"must be a mapping keyword -> value, got {cfg.gate_params!r}")
-    keywords = gate_keywords()
-    unknown = sorted(set(map(str, cfg.gate_params)) - set(keywords))
-    if unknown:
-        raise field_error(
-            "gate_params", f"has unknown gate-model parameter(s) {unknown}; choose from {sorted(keywords)}"
-        )
     for name, cls in GATE_MODELS.items():
-        if cls.params is None:
-            continue
-        hints = _gate_hints(name)
-        own = {
-            keywords[k][1].name: coerce_value(hints[keywords[k][1].name], v)
-            for k, v in cfg.gate_params.items()
-            if keywords[k][0] == name
-        }
-        params = cls.params(**own)
-        check_fields(params, "environment argument", prefix=f"gate_{name}_")
-        cls.check_params(params)
+        if cls.params is not None:
+            params = cfg.gate_params_of(name)
+            check_fields(params, "environment argument", prefix=f"gate_{name}_")
+            cls.check_params(params)
 
 
 def _validate(cfg: EnvConfig) -> None:
