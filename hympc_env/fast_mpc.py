@@ -1034,6 +1034,7 @@ def solve_problems(
     tol: float = 1e-7,
     pool: np.ndarray | None = None,
     options: np.ndarray | None = None,
+    kernel: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve N independent problems, each from its own state: a vector env's step MPCs.
 
@@ -1045,7 +1046,13 @@ def solve_problems(
     ``threads`` threads; the result does not depend on ``threads``, and problem ``b``'s result
     is the one :func:`solve_batch` gives for it alone. Returns ``(states (N, H+1, 10), inputs
     (N, H, 4), cost (N,), iterations (N,), converged (N,))``.
+
+    ``kernel``: ``"scalar"`` solves one problem at a time (:func:`_solve_problem`), ``"lanes"``
+    4 problems per vector instruction (:mod:`hympc_env.ilqr_lanes`, the same floats bit for
+    bit, about 2x faster per problem), ``"auto"`` the lanes from :data:`LANES_FROM` problems on.
     """
+    if kernel not in ("auto", "scalar", "lanes"):
+        raise ValueError(f"kernel must be 'auto', 'scalar' or 'lanes', got {kernel!r}")
     x0 = np.ascontiguousarray(x0, dtype=np.float64)
     reference = np.ascontiguousarray(reference, dtype=np.float64)
     weight = np.ascontiguousarray(weight, dtype=np.float64)
@@ -1086,7 +1093,18 @@ def solve_problems(
         pool,
         options,
     )
-    if threads == 1:  # no parallel region: idle worker threads would spin on the other core
+    if kernel == "lanes" or (kernel == "auto" and batch >= LANES_FROM):
+        from hympc_env import ilqr_lanes
+
+        blocks = max(1, min(threads, -(-batch // ilqr_lanes.LW)))
+        if blocks == 1:
+            with _first_call(ilqr_lanes._solve_blocks_serial):
+                ilqr_lanes._solve_blocks_serial(args)
+        else:
+            nb.set_num_threads(blocks)
+            with _first_call(ilqr_lanes._solve_blocks_parallel):
+                ilqr_lanes._solve_blocks_parallel(args, blocks)
+    elif threads == 1:  # no parallel region: idle worker threads would spin on the other core
         with _first_call(_solve_problems_serial):
             _solve_problems_serial(args)
     else:
@@ -1094,6 +1112,11 @@ def solve_problems(
         with _first_call(_solve_problems_parallel):
             _solve_problems_parallel(args)
     return states, inputs, costs, iters, conv
+
+
+LANES_FROM = 3
+"""From this many problems :func:`solve_problems` solves them 4 at a time (one block of lanes
+costs about two scalar solves)."""
 
 
 _CALLED: set[str] = set()
