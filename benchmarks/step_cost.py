@@ -6,8 +6,9 @@ actions) for a few steps, captures the N step problems that the batched iLQR is 
 times, in this run:
 
 * the batched solve of those N problems with the iteration limit capped at 1, 2, 4, 8 and at
-  the env's own (``mpc_max_iter``), one thread: ms per problem and mean iterations, hence the
-  cost of one iLQR iteration (H = 50 stages) and of a whole step solve;
+  the env's own (``mpc_max_iter``), one thread, with the kernel laid out over problems (the
+  env's, ``hympc_env/ilqr_lanes.py``) and the scalar one: ms per problem and mean iterations,
+  hence the cost of one iLQR iteration (H = 50 stages) and of a whole step solve;
 * the exact RK4 Jacobians of one horizon (a third of an iteration);
 * the mlp predictor's batched roll-out for N gates (``SharedMLP``: 50 steps of the
   20-256-256-10 network; ``predictor_rollout`` exact and float32), ms per env and the
@@ -59,14 +60,18 @@ def capture_problems(seed: int = 0, warmup: int = 10):
     return captured["args"], captured["kwargs"]
 
 
-def time_solves(args, kwargs, max_iter: int, repeats: int = 5) -> tuple[float, float]:
-    """(s per problem, mean iterations) of the captured batch with ``max_iter``, one thread."""
-    kwargs = {**kwargs, "max_iter": max_iter, "threads": 1}
+def time_solves(args, kwargs, max_iter: int, kernel: str, repeats: int = 5) -> tuple[float, float]:
+    """(s per problem, mean iterations) of the captured batch with ``max_iter``, one thread,
+    with the scalar kernel or the one laid out over problems (``fast_mpc.solve_problems``'s
+    ``kernel``: the same results bit for bit)."""
+    kwargs = {**kwargs, "max_iter": max_iter, "threads": 1, "kernel": kernel}
     fast_mpc.solve_problems(*args, **kwargs)
-    start = time.perf_counter()
+    best = np.inf
     for _ in range(repeats):
+        start = time.perf_counter()
         out = fast_mpc.solve_problems(*args, **kwargs)
-    return (time.perf_counter() - start) / repeats / N, float(out[3].mean())
+        best = min(best, time.perf_counter() - start)
+    return best / N, float(out[3].mean())
 
 
 @nb.njit(cache=True)
@@ -121,16 +126,26 @@ def main() -> None:
     cores = os.cpu_count() or 1
     print(f"cpu_count={cores}; step problems of the native vector env (N={N}, oracle, random actions)")
     args, kwargs = capture_problems()
-    rows = [(m, *time_solves(args, kwargs, m)) for m in (1, 2, 4, 8, kwargs["max_iter"])]
-    print(f"{'max_iter':>8} {'ms/problem':>11} {'iterations':>11}")
-    for max_iter, seconds, iterations in rows:
-        print(f"{max_iter:>8} {seconds * 1e3:11.3f} {iterations:11.2f}")
-    per_iteration = (rows[3][1] - rows[0][1]) / (rows[3][2] - rows[0][2])
-    full_s, full_it = rows[-1][1], rows[-1][2]
+    caps = (1, 2, 4, 8, kwargs["max_iter"])
+    rows = {
+        kernel: [(m, *time_solves(args, kwargs, m, kernel)) for m in caps] for kernel in ("scalar", "lanes")
+    }
+    header = ("max_iter", "scalar ms/problem", "lanes ms/problem", "x scalar", "iterations")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(header, (8, 18, 17, 9, 11), strict=True)))
+    for (max_iter, s_scalar, iterations), (_, s_lanes, _) in zip(rows["scalar"], rows["lanes"], strict=True):
+        ratio = s_scalar / s_lanes
+        print(f"{max_iter:>8} {s_scalar * 1e3:18.3f} {s_lanes * 1e3:17.3f} {ratio:9.2f} {iterations:11.2f}")
+    per_iteration = {k: (r[3][1] - r[0][1]) / (r[3][2] - r[0][2]) for k, r in rows.items()}
     jac = time_jacobians()
-    print(f"one iLQR iteration (H = 50): {per_iteration * 1e6:.0f} us; the RK4 Jacobians: {jac * 1e6:.0f} us")
-    print(f"the step solve: {full_s * 1e3:.2f} ms per env ({full_it:.1f} iterations)")
-    print(f"  -> the MPC alone allows at most {cores / full_s:.0f} steps/s on {cores} cores")
+    lanes_us, scalar_us = per_iteration["lanes"] * 1e6, per_iteration["scalar"] * 1e6
+    print(
+        f"one iLQR iteration (H = 50), per problem: {lanes_us:.0f} us laid out over problems (N={N}), "
+        f"{scalar_us:.0f} us scalar ({scalar_us / lanes_us:.2f}x); scalar RK4 Jacobians {jac * 1e6:.0f} us"
+    )
+    for kernel in ("lanes", "scalar"):
+        full_s, full_it = rows[kernel][-1][1], rows[kernel][-1][2]
+        print(f"the step solve ({kernel}): {full_s * 1e3:.2f} ms per env ({full_it:.1f} iterations)")
+        print(f"  -> the MPC alone allows at most {cores / full_s:.0f} steps/s on {cores} cores")
     for rollout in ("exact", "float32"):
         pred_s, macs, learn_s = time_predictor(rollout)
         print(
