@@ -257,19 +257,15 @@ class WarmStarts:
             pools.append(np.concatenate([inputs[:, 1:], inputs[:, -1:]], axis=1))
         if not pools:
             return None
+        pool = pools[0] if len(pools) == 1 else np.concatenate(pools)
+        if k >= pool.shape[0]:  # every remembered solution is an option
+            return pool, np.tile(np.arange(pool.shape[0], dtype=np.int64), (lam.size, 1))
         pool_lam = np.concatenate(keys_lam)
         pool_tp = np.concatenate(keys_tp)
-        pool = np.concatenate(pools)
         distance = np.abs(lam[:, None] - pool_lam[None, :]) + np.abs(t_p[:, None] - pool_tp[None, :]) / max(
             horizon_s, 1e-9
         )
-        k = min(k, pool.shape[0])
-        options = (
-            np.argpartition(distance, k - 1, axis=1)[:, :k]
-            if k < pool.shape[0]
-            else np.tile(np.arange(pool.shape[0]), (lam.size, 1))
-        )
-        return pool, options.astype(np.int64)
+        return pool, np.argpartition(distance, k - 1, axis=1)[:, :k].astype(np.int64)
 
 
 class StepSolver:

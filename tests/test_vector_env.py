@@ -281,3 +281,51 @@ def test_step_envs_steps_only_the_given_envs_and_needs_their_reset():
     with pytest.raises(RuntimeError, match="reset_env"):
         envs.step_envs([2], np.zeros((1, 2)))
     envs.close()
+
+
+def _assert_same_infos(mine, theirs, path=""):
+    assert list(mine) == list(theirs), path
+    for key, value in theirs.items():
+        if isinstance(value, dict):
+            _assert_same_infos(mine[key], value, f"{path}{key}.")
+            continue
+        assert type(mine[key]) is type(value), f"{path}{key}"
+        assert mine[key].dtype == value.dtype and mine[key].shape == value.shape, f"{path}{key}"
+        if value.dtype == object:
+            for a, b in zip(mine[key], value, strict=True):
+                assert type(a) is type(b) and (
+                    np.array_equal(a, b) if isinstance(b, np.ndarray) else (a == b or (a != a and b != b))
+                ), f"{path}{key}"
+        else:
+            np.testing.assert_array_equal(mine[key], value, err_msg=f"{path}{key}")
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_infos_are_gymnasiums_add_info_arrays(mode, monkeypatch):
+    """merge_infos builds what Gymnasium's _add_info builds, env by env and key by key, on steps
+    with crossings, ends and autoresets (final_obs / final_info in the same-step mode)."""
+    from hympc_env.envs import infos as infos_module
+
+    merged: list = []
+
+    def both(num_envs, items):
+        mine = infos_module.merge_infos(num_envs, items)
+        theirs: dict = {}
+        for index, info in items:
+            theirs = envs.unwrapped._add_info(theirs, info, index)
+        merged.append(bool(items))
+        _assert_same_infos(mine, theirs)
+        return mine
+
+    monkeypatch.setattr("hympc_env.envs.vector.merge_infos", both)
+    envs = gym.make_vec("SwingingGate-v0", num_envs=3, predictor="oracle", autoreset_mode=mode)
+    envs.reset(seed=5)
+    rng = np.random.default_rng(5)
+    ended = 0
+    for _ in range(200):
+        _, _, terminated, truncated, info = envs.step(_actions(rng, 3))
+        ended += int((terminated | truncated).sum())
+        if ended >= 2 and "traversal_error_m" in info:
+            break
+    assert ended >= 2 and len(merged) > 50
+    envs.close()

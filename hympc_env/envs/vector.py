@@ -16,6 +16,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
+from hympc_env.envs.infos import merge_infos
 from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, actions_to_decisions, make_solver
 from hympc_env.predictors import MLPPredictor, SharedMLP
@@ -159,15 +160,15 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
             for shared, initial in zip(self.shared, self._shared_initial, strict=True):
                 shared.flush()
                 shared.predictor.load_state_dict(copy.deepcopy(initial))
-        observations, infos = [], {}
+        observations, items = [], []
         for i, env in enumerate(self.envs):
             obs, info = env.reset(seed=seeds[i], options=options)
             observations.append(obs)
-            infos = self._add_info(infos, info, i)
+            items.append((i, info))
         self._autoreset[:] = False
         self._elapsed[:] = 0
         self._was_reset = True
-        return np.stack(observations), infos
+        return np.stack(observations), merge_infos(self.num_envs, items)
 
     @in_step_threads
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -180,22 +181,22 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        infos: dict[str, Any] = {}
+        items: list[tuple[int, dict[str, Any]]] = []  # (env, info) in _add_info's order
         resetting = self._autoreset if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
         for i in np.flatnonzero(resetting):
             obs[i], info = self.envs[i].reset()
             self._elapsed[i] = 0
-            infos = self._add_info(infos, info, i)
+            items.append((int(i), info))
         active = np.flatnonzero(~resetting)
         for i, (o, r, te, tr, info) in zip(active, self._step_active(active, lam, t_p, clipped), strict=True):
             if self.autoreset_mode == AutoresetMode.SAME_STEP and (te or tr):
-                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, i)
+                items.append((int(i), {"final_obs": o, "final_info": info}))
                 o, info = self.envs[i].reset()
                 self._elapsed[i] = 0
             obs[i], rewards[i], terminated[i], truncated[i] = o, r, te, tr
-            infos = self._add_info(infos, info, i)
+            items.append((int(i), info))
         self._autoreset = terminated | truncated
-        return obs, rewards, terminated, truncated, infos
+        return obs, rewards, terminated, truncated, merge_infos(n, items)
 
     def _decisions(self, actions: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(lambda, t_p, clipped)`` (n,) of n actions, validated as the single env does."""
