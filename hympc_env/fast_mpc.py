@@ -894,6 +894,7 @@ def solve_batch(
     pool: np.ndarray | None = None,
     options: np.ndarray | None = None,
     extra_acceleration: np.ndarray | None = None,
+    kernel: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve B problems from one initial state ``x0``.
 
@@ -907,7 +908,13 @@ def solve_batch(
     (m/s^2, world frame) added to the model's, e.g. a privileged MPC's wind.
     Returns ``(states (B, H+1, 10), inputs (B, H, 4), cost (B,), iterations (B,),
     converged (B,))``; the cost is the unscaled MPC objective.
+
+    ``kernel``: as in :func:`solve_problems`; laid out over problems, the chains are the lanes
+    (4 chains per vector instruction), so ``"auto"`` uses it from :data:`LANES_FROM` chains on.
+    Either kernel gives the same floats for the same chains.
     """
+    if kernel not in ("auto", "scalar", "lanes"):
+        raise ValueError(f"kernel must be 'auto', 'scalar' or 'lanes', got {kernel!r}")
     reference = np.ascontiguousarray(reference, dtype=np.float64)
     weight = np.ascontiguousarray(weight, dtype=np.float64)
     batch, horizon = reference.shape[:2]
@@ -943,6 +950,24 @@ def solve_batch(
         order,
     )
     tail = (int(max_iter), float(tol), costs, iters, conv, pool, options)
+    if kernel == "lanes" or (kernel == "auto" and n_chains >= LANES_FROM):
+        from hympc_env import ilqr_lanes
+
+        x0s, target_s, u_high_s, a_ext_s = (
+            np.ascontiguousarray(np.broadcast_to(common[i], (batch, common[i].shape[0])))
+            for i in (0, 3, 8, 9)
+        )
+        args = (x0s, reference, weight, target_s, wts, *common[5:8], u_high_s, a_ext_s, *common[10:13], *tail)
+        chains = ilqr_lanes.chain_blocks(order, n_chains)
+        threads = max(1, min(threads, chains.shape[0]))
+        if threads == 1:
+            with _first_call(ilqr_lanes._solve_chains_serial):
+                ilqr_lanes._solve_chains_serial(args, chains)
+        else:
+            nb.set_num_threads(threads)
+            with _first_call(ilqr_lanes._solve_chains_parallel):
+                ilqr_lanes._solve_chains_parallel(args, chains)
+        return states, inputs, costs, iters, conv
     if threads == 1:  # no parallel region: idle worker threads would spin on the other core
         per_chain = (batch + n_chains - 1) // n_chains
         with _first_call(_solve_chain):

@@ -566,6 +566,12 @@ def _store(b, p, U, X, U_out, X_out):
 
 
 @nb.njit(cache=True)
+def _next(queues, heads, r):
+    """The next problem of row ``r`` of ``queues``, -1 when it has none left."""
+    return queues[r, heads[r]] if heads[r] < queues.shape[1] else -1
+
+
+@nb.njit(cache=True)
 def _any(flags):
     for p in range(flags.shape[0]):
         if flags[p]:
@@ -574,10 +580,15 @@ def _any(flags):
 
 
 @nb.njit(cache=True)
-def _solve_queue(queue, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, U_io, X_out, max_iter, tol,
+def _solve_queue(queues, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, U_io, X_out, max_iter, tol,
                  costs, iters, conv, pool, options):  # fmt: skip
-    """Solve the problems ``queue`` (indices into the batch) on one block of LW lanes; the
-    arguments after ``queue`` are :func:`hympc_env.fast_mpc._solve_problem`'s."""
+    """Solve the problems of ``queues`` (indices into the batch, ``-1``-padded rows) on one
+    block of LW lanes; the other arguments are :func:`hympc_env.fast_mpc._solve_problem`'s.
+
+    One row: the lanes take its problems in turn as they free up (the step's problems). LW
+    rows: lane ``p`` solves row ``p`` in order as a chain, each problem also trying its
+    predecessor's solution when that one converged (:func:`hympc_env.fast_mpc._solve_chain`,
+    the planning API's candidates)."""
     horizon = refs.shape[1]
     x0 = np.zeros((NX, LW))
     ref = np.zeros((horizon, NX, LW))
@@ -635,19 +646,24 @@ def _solve_queue(queue, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, 
     searching = np.zeros(LW, np.bool_)
     has_option = np.zeros(LW, np.bool_)
     pick = np.full(LW, -1, np.int64)
+    prev_of = np.full(LW, -1, np.int64)  # a chained lane's predecessor, -1: none
+    from_prev = np.zeros(LW, np.bool_)
     n_opt = options.shape[1]
-    head = 0
-    n_queue = queue.shape[0]
+    chained = queues.shape[0] > 1
+    heads = np.zeros(queues.shape[0], np.int64)
     while True:
         # 1. refill empty lanes: ``_solve_problem``'s choice of a start, ``_solve_one``'s first roll-out
         for p in range(LW):
             fresh[p] = False
-            if not busy[p] and head < n_queue:
-                b = queue[head]
-                head += 1
+            r = p if chained else 0
+            if not busy[p] and _next(queues, heads, r) >= 0:
+                b = queues[r, heads[r]]
+                prev_of[p] = queues[r, heads[r] - 1] if chained and heads[r] > 0 else -1
+                heads[r] += 1
                 _load(b, p, x0s, refs, Ws, xts, wts, uhis, a_exts, U_io, x0, ref, W, xt, wt, uhi, a_ext, U)
                 lane_of[p] = b
                 fresh[p] = True
+                from_prev[p] = False
         if _any(fresh):  # (busy lanes keep X: the roll-outs of the fresh lanes go to Xn)
             _rollout4(x0, U, a_ext, dt, Xn, rk)
             _cost4(Xn, U, ref, W, xt, wt, qu, uh, best)
@@ -672,9 +688,27 @@ def _solve_queue(queue, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, 
                     if has_option[p] and cost[p] < best[p]:
                         best[p] = cost[p]
                         pick[p] = options[lane_of[p], o]
+            if chained:  # ``_solve_chain``: the predecessor's solution, when it converged
+                for p in range(LW):
+                    has_option[p] = fresh[p] and prev_of[p] >= 0 and conv[prev_of[p]]
+                if _any(has_option):
+                    for p in range(LW):
+                        for k in range(horizon):
+                            for i in range(NU):
+                                Ug[k, i, p] = U_io[prev_of[p], k, i] if has_option[p] else uh[i]
+                    _rollout4(x0, Ug, a_ext, dt, Xn, rk)
+                    _cost4(Xn, Ug, ref, W, xt, wt, qu, uh, cost)
+                    for p in range(LW):
+                        if has_option[p] and cost[p] < best[p]:
+                            best[p] = cost[p]
+                            from_prev[p] = True
             for p in range(LW):
                 if fresh[p]:
-                    if pick[p] >= 0:
+                    if from_prev[p]:
+                        for k in range(horizon):
+                            for i in range(NU):
+                                U[k, i, p] = U_io[prev_of[p], k, i]
+                    elif pick[p] >= 0:
                         for k in range(horizon):
                             for i in range(NU):
                                 U[k, i, p] = pool[pick[p], k, i]
@@ -704,12 +738,11 @@ def _solve_queue(queue, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, 
                     costs[b], iters[b], conv[b] = J[p], 0, False
                     _store(b, p, U, X, U_io, X_out)
                     lane_of[p] = -1
-            if head < n_queue:
-                refill = False
-                for p in range(LW):
-                    refill = refill or not busy[p]
-                if refill:
-                    continue  # fill the lanes that ended at once
+            refill = False
+            for p in range(LW):
+                refill = refill or (not busy[p] and _next(queues, heads, p if chained else 0) >= 0)
+            if refill:
+                continue  # fill the lanes that ended at once
         if not _any(busy):
             break
         for p in range(LW):
@@ -845,10 +878,38 @@ def _solve_blocks_parallel(args, blocks):
     """:func:`_solve_queue` on ``blocks`` blocks in threads; problem ``b`` in block ``b % blocks``."""
     n = args[0].shape[0]
     for blk in nb.prange(blocks):
-        _solve_queue(np.arange(blk, n, blocks), *args)
+        _solve_queue(np.arange(blk, n, blocks).reshape(1, -1), *args)
 
 
 @nb.njit(cache=True)
 def _solve_blocks_serial(args):
     """:func:`_solve_queue` over every problem in one block."""
-    _solve_queue(np.arange(args[0].shape[0]), *args)
+    _solve_queue(np.arange(args[0].shape[0]).reshape(1, -1), *args)
+
+
+@nb.njit(cache=True, parallel=True)
+def _solve_chains_parallel(args, chains):
+    """Chains in lanes: ``chains`` (blocks, LW, Q) of problem indices, ``-1``-padded; block
+    ``i`` on a thread, lane ``p`` solving chain ``chains[i, p]`` in order."""
+    for blk in nb.prange(chains.shape[0]):
+        _solve_queue(chains[blk], *args)
+
+
+@nb.njit(cache=True)
+def _solve_chains_serial(args, chains):
+    """:func:`_solve_chains_parallel` on one thread."""
+    for blk in range(chains.shape[0]):
+        _solve_queue(chains[blk], *args)
+
+
+def chain_blocks(order: np.ndarray, n_chains: int) -> np.ndarray:
+    """``order`` split into ``n_chains`` consecutive chains as :func:`hympc_env.fast_mpc.solve_batch`
+    splits it, laid out as (blocks, LW, Q) for :func:`_solve_chains_parallel` (``-1``-padded)."""
+    n = order.shape[0]
+    per_chain = -(-n // n_chains)
+    blocks = -(-n_chains // LW)
+    out = np.full((blocks, LW, per_chain), -1, dtype=np.int64)
+    for c in range(n_chains):
+        part = order[c * per_chain : min(n, (c + 1) * per_chain)]
+        out[c // LW, c % LW, : part.size] = part
+    return out

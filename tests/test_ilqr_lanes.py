@@ -137,3 +137,48 @@ def test_vector_operations_are_the_scalar_operations_bit_for_bit(values):
 
 def test_lane_layout_constants():
     assert ilqr_lanes.LW == 4 and ilqr_lanes.NX == 10 and ilqr_lanes.NU == 4
+
+
+def captured_planning_call() -> tuple[tuple, dict]:
+    """The arguments of the planning API's batched solve of Algorithm 1's 255 candidates."""
+    env = gym.make("SwingingGate-v0", predictor="oracle")
+    env.reset(seed=0)
+    for _ in range(4):
+        env.step(np.zeros(2, np.float32))
+    captured = {}
+    inner = fast_mpc.solve_batch
+
+    def spy(*args, **kwargs):
+        captured["call"] = (args, kwargs)
+        return inner(*args, **kwargs)
+
+    fast_mpc.solve_batch = spy
+    try:
+        env.unwrapped.plan(np.repeat(np.linspace(0, 1, 5), 51), np.tile(np.linspace(0, 1, 51), 5))
+    finally:
+        fast_mpc.solve_batch = inner
+        env.close()
+    return captured["call"]
+
+
+@pytest.mark.parametrize("n_chains", [2, 5, 8])
+def test_chains_in_lanes_equal_the_scalar_chains(n_chains):
+    """Each lane solves one chain in order, each candidate also trying its predecessor's
+    solution: the same floats as the scalar chains, on one thread or two."""
+    args, kwargs = captured_planning_call()
+    assert kwargs.get("pool") is not None  # the planning API's warm starts are in play
+    call = {**kwargs, "n_chains": n_chains, "max_iter": 8}
+    reference = dict(
+        zip(OUTPUTS, fast_mpc.solve_batch(*args, **{**call, "kernel": "scalar", "threads": 1}), strict=True)
+    )
+    for threads in (1, 2):
+        out = fast_mpc.solve_batch(*args, **{**call, "kernel": "lanes", "threads": threads})
+        assert_bitwise_equal(dict(zip(OUTPUTS, out, strict=True)), reference)
+
+
+def test_chain_blocks_split_the_order_as_the_scalar_chains():
+    order = np.arange(10)[::-1].copy()
+    blocks = ilqr_lanes.chain_blocks(order, 5)
+    assert blocks.shape == (2, 4, 2)
+    assert blocks[0, 0].tolist() == [9, 8] and blocks[1, 0].tolist() == [1, 0]
+    assert (blocks[1, 1:] == -1).all()
