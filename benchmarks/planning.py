@@ -3,7 +3,9 @@
 1. Algorithm 1 in the loop (oracle predictor): a seeded flight where every control step runs
    Algorithm 1 with the env's fast planner (``mpc_solver="ilqr"``, warm starts from the
    previous step); the wall time of every 255-candidate iteration (N = 5 lambdas x 51 t_p,
-   one planning call) and of every full decision.
+   one planning call) and of every full decision; for each ``--chains`` (``mpc_plan_chains``:
+   the default 2 chains on the scalar kernel, 8 in lanes of 4 on the kernel laid out over
+   problems, which changes the warm starts and so the decisions slightly).
 2. On the states where the flight's decisions started (``--states`` of them), the same
    first iteration (same lambdas) with the CasADi reference (fatrop) and with plain IPOPT,
    candidates one after another (each env solves its batch with its own warm starts), and
@@ -54,8 +56,8 @@ def timed_plans(core):
     return calls
 
 
-def in_loop(seed: int, steps: int, cfg: SearchConfig):
-    env = gym.make("SwingingGate-v0", predictor="oracle")
+def in_loop(seed: int, steps: int, cfg: SearchConfig, chains: int):
+    env = gym.make("SwingingGate-v0", predictor="oracle", mpc_plan_chains=chains)
     core = env.unwrapped
     calls = timed_plans(core)
     env.reset(seed=seed)
@@ -63,7 +65,7 @@ def in_loop(seed: int, steps: int, cfg: SearchConfig):
     iterations, decisions, starts = [], [], []
     first_lambdas = []
     for _ in range(steps):
-        snapshot = gym.make("SwingingGate-v0", predictor="oracle").unwrapped
+        snapshot = gym.make("SwingingGate-v0", predictor="oracle", mpc_plan_chains=chains).unwrapped
         snapshot.copy_flight_state(core)
         state_rng = np.random.Generator(np.random.PCG64())
         state_rng.bit_generator.state = rng.bit_generator.state
@@ -141,7 +143,11 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=120, help="samples per collection run")
     parser.add_argument("--skip-collection", action="store_true")
     parser.add_argument("--collection-only", action="store_true", help="only section [4]")
+    parser.add_argument(
+        "--chains", default="2,8", help="mpc_plan_chains settings of [1] and [2] (first: IPOPT's states)"
+    )
     args = parser.parse_args()
+    chain_settings = [int(c) for c in args.chains.split(",")]
     cfg = SearchConfig()
     grid = np.arange(0.0, 1.0 + 1e-9, cfg.tp_grid_step_s)
     print(f"machine: {platform.processor() or platform.machine()}, cpu_count={os.cpu_count()}")
@@ -155,34 +161,41 @@ def main() -> None:
     warm.reset(seed=0)
     warm.unwrapped.plan(np.full(4, 0.5), np.linspace(0, 1, 4))
 
-    iters, decisions, starts, first_lambdas = in_loop(args.seed, args.steps, cfg)
-    print(f"\n[1] fast planner (iLQR) in the loop, {len(decisions)} decisions:")
-    print(
-        f"    255-candidate iteration: median {statistics.median(iters):.3f} s, "
-        f"mean {np.mean(iters):.3f} s, max {max(iters):.3f} s ({len(iters)} iterations)"
-    )
-    print(f"    full decision: median {statistics.median(decisions):.3f} s, mean {np.mean(decisions):.3f} s")
+    loops = {c: in_loop(args.seed, args.steps, cfg, c) for c in chain_settings}
+    for chains, (iters, decisions, _, _) in loops.items():
+        print(f"\n[1] fast planner (iLQR) in the loop, {chains} chains, {len(decisions)} decisions:")
+        print(
+            f"    255-candidate iteration: median {statistics.median(iters):.3f} s, "
+            f"mean {np.mean(iters):.3f} s, max {max(iters):.3f} s ({len(iters)} iterations)"
+        )
+        print(
+            f"    full decision: median {statistics.median(decisions):.3f} s, mean {np.mean(decisions):.3f} s"
+        )
+    iters, decisions, starts, first_lambdas = loops[chain_settings[0]]
 
     picks = np.linspace(0, len(starts) - 1, max(1, args.states)).round().astype(int)
     print(f"\n[2] the first iteration at decision(s) {list(picks)}: fast vs CasADi fatrop vs IPOPT")
-    fast_first = []
-    for i in picks:
-        core = gym.make("SwingingGate-v0", predictor="oracle").unwrapped
-        core.copy_flight_state(starts[i])  # cold: no warm-start memory (the in-loop figure has it)
-        t0 = time.perf_counter()
-        core.plan(first_lambdas[i][:, None], grid[None, :])
-        fast_first.append(time.perf_counter() - t0)
+    fast_first = {}
+    for chains in chain_settings:
+        fast_first[chains] = []
+        for i in picks:
+            core = gym.make("SwingingGate-v0", predictor="oracle", mpc_plan_chains=chains).unwrapped
+            core.copy_flight_state(starts[i])  # cold: no warm-start memory (the in-loop figure has it)
+            t0 = time.perf_counter()
+            core.plan(first_lambdas[i][:, None], grid[None, :])
+            fast_first[chains].append(time.perf_counter() - t0)
     fatrop = [reference_iteration("fatrop", starts[i], first_lambdas[i], grid) for i in picks]
     ipopt = [reference_iteration("ipopt", starts[i], first_lambdas[i], grid) for i in picks]
-    fast_med = statistics.median(iters)
-    print(f"    fast, cold start (no memory): {np.mean(fast_first):.3f} s per iteration")
-    print(f"    fast, in the loop (median):   {fast_med:.3f} s per iteration")
     ref, slow = np.mean(fatrop), np.mean(ipopt)
-    print(f"    CasADi fatrop:                {ref:.3f} s ({ref / fast_med:.0f}x the in-loop fast)")
-    print(
-        f"    IPOPT serial:                 {slow:.3f} s ({slow / fast_med:.0f}x in-loop, "
-        f"{slow / np.mean(fast_first):.0f}x cold)"
-    )
+    print(f"    CasADi fatrop:                {ref:.3f} s")
+    print(f"    IPOPT serial:                 {slow:.3f} s")
+    for chains in chain_settings:
+        fast_med, cold = statistics.median(loops[chains][0]), np.mean(fast_first[chains])
+        print(
+            f"    fast, {chains} chains: cold (no memory) {cold:.3f} s, in the loop (median) {fast_med:.3f} s "
+            f"per iteration: {ref / fast_med:.0f}x fatrop, {slow / fast_med:.0f}x IPOPT in the loop "
+            f"({slow / cold:.0f}x cold)"
+        )
     if args.reference_decision:
         ipopt_decision = reference_decision("ipopt", starts[picks[0]], cfg, args.seed)
         print(
