@@ -192,8 +192,8 @@ def main() -> None:
     for chains in chain_settings:
         fast_med, cold = statistics.median(loops[chains][0]), np.mean(fast_first[chains])
         print(
-            f"    fast, {chains} chains: cold (no memory) {cold:.3f} s, in the loop (median) {fast_med:.3f} s "
-            f"per iteration: {ref / fast_med:.0f}x fatrop, {slow / fast_med:.0f}x IPOPT in the loop "
+            f"    fast, {chains} chains: cold (no memory) {cold:.3f} s, in the loop median {fast_med:.3f} s"
+            f" per iteration: {ref / fast_med:.0f}x fatrop, {slow / fast_med:.0f}x IPOPT in the loop "
             f"({slow / cold:.0f}x cold)"
         )
     if args.reference_decision:
