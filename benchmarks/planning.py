@@ -157,9 +157,10 @@ def main() -> None:
     if args.collection_only:
         return collection_section(args.budget)
     # warm-up: numba compilation and CasADi builds are not timed
-    warm = gym.make("SwingingGate-v0", predictor="oracle")
-    warm.reset(seed=0)
-    warm.unwrapped.plan(np.full(4, 0.5), np.linspace(0, 1, 4))
+    for chains in chain_settings:  # every kernel the settings use (serial and threaded)
+        warm = gym.make("SwingingGate-v0", predictor="oracle", mpc_plan_chains=chains)
+        warm.reset(seed=0)
+        warm.unwrapped.plan(np.full(64, 0.5), np.linspace(0, 1, 64))
 
     loops = {c: in_loop(args.seed, args.steps, cfg, c) for c in chain_settings}
     for chains, (iters, decisions, _, _) in loops.items():
