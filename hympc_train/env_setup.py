@@ -87,6 +87,8 @@ def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | N
     None for a cold predictor (it starts every episode untrained)."""
     if cfg.env.cold_predictor:
         return None
+    if gate_predictor == "pretrained":  # the id's shipped predictor (a run on the registered task)
+        return gate_predictor
     if gate_predictor is not None:
         if not Path(gate_predictor).exists():
             raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")

@@ -148,3 +148,16 @@ def test_every_current_id_has_its_own_shipped_hyperparameters(algo):
 
     table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
     assert set(CURRENT_IDS) <= set(table)
+
+
+def test_a_run_on_the_registered_task_evaluates_with_the_shipped_predictor(tmp_path):
+    """bench trains the registered task with its shipped predictor ("pretrained") and hands
+    that name to the evaluation: it is the id's predictor, not a file to look for (the
+    evaluation of a 1M-step PPO run failed on it with "checkpoint not found: pretrained")."""
+    from hympc_train.config import load_config
+    from hympc_train.env_setup import gate_predictor_path
+
+    cfg = load_config(HERE.parent / "configs" / "paper.yaml")
+    assert gate_predictor_path(cfg, tmp_path, "pretrained") == "pretrained"
+    with pytest.raises(FileNotFoundError, match="not found"):
+        gate_predictor_path(cfg, tmp_path, str(tmp_path / "missing.pt"))

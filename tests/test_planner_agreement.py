@@ -5,7 +5,9 @@ candidates (3 lambdas x 11 passing times); per state we compare the chosen ``(la
 (argmax of R(Gamma)), the first control of the reference's choice, and its R(Gamma).
 Issue 5's criteria: the choice within one grid step in >= 95 % of states, the first control
 within 2 % of each input's range (with 12 states, 95 % means every state). The project's
-one iLQR-vs-CasADi agreement test (``benchmarks/mpc_solve.py`` measures more states).
+one iLQR-vs-CasADi agreement test (``benchmarks/mpc_solve.py`` measures more states). The
+fast planner is checked with the default 2 warm-start chains and with ``mpc_plan_chains=8``
+(the chains laid out over problems, 4 per vector instruction), against the same reference.
 """
 
 from __future__ import annotations
@@ -41,42 +43,53 @@ def closed_loop_states(n: int):
     env.close()
 
 
+CHAINS = (2, 8)
+
+
 @pytest.fixture(scope="module")
 def comparison():
     reference = gym.make("SwingingGate-v0", predictor="oracle", mpc_solver="fatrop").unwrapped
     reference.reset(seed=0)
+    more_chains = gym.make("SwingingGate-v0", predictor="oracle", mpc_plan_chains=CHAINS[1]).unwrapped
+    more_chains.reset(seed=0)
     lam, t_p = np.meshgrid(LAMBDAS, np.arange(0.0, 1.0 + 1e-9, GRID_S), indexing="ij")
     lam, t_p = lam.ravel(), t_p.ravel()
-    rows = []
+    rows: dict[int, list] = {c: [] for c in CHAINS}
     for core in closed_loop_states(N_STATES):
-        fast = core.plan(lam, t_p)
+        assert core.cfg.mpc_plan_chains == CHAINS[0]
+        more_chains.copy_flight_state(core)
+        fast_plans = {CHAINS[0]: core.plan(lam, t_p), CHAINS[1]: more_chains.plan(lam, t_p)}
         reference.copy_flight_state(core)
         ref = reference.plan(lam, t_p)
-        i_fast, i_ref = fast.best(), ref.best()
-        rows.append(
-            {
-                "same_choice": bool(
-                    lam[i_fast] == lam[i_ref] and abs(t_p[i_fast] - t_p[i_ref]) <= GRID_S + 1e-9
-                ),
-                "u_fast": fast.inputs[i_ref, 0],
-                "u_ref": ref.inputs[i_ref, 0],
-                "r_fast": float(fast.reward[i_ref]),
-                "r_ref": float(ref.reward[i_ref]),
-                "ok": bool(fast.ok[i_ref] and ref.ok[i_ref]),
-            }
-        )
+        i_ref = ref.best()
+        for chains, fast in fast_plans.items():
+            i_fast = fast.best()
+            rows[chains].append(
+                {
+                    "same_choice": bool(
+                        lam[i_fast] == lam[i_ref] and abs(t_p[i_fast] - t_p[i_ref]) <= GRID_S + 1e-9
+                    ),
+                    "u_fast": fast.inputs[i_ref, 0],
+                    "u_ref": ref.inputs[i_ref, 0],
+                    "r_fast": float(fast.reward[i_ref]),
+                    "r_ref": float(ref.reward[i_ref]),
+                    "ok": bool(fast.ok[i_ref] and ref.ok[i_ref]),
+                }
+            )
     return rows, reference.cfg
 
 
-def test_chosen_decision_agrees_in_95_percent_of_states(comparison):
-    rows, _ = comparison
+@pytest.mark.parametrize("chains", CHAINS)
+def test_chosen_decision_agrees_in_95_percent_of_states(comparison, chains):
+    rows, _ = comparison[0][chains], comparison[1]
     assert len(rows) == N_STATES
     agree = np.mean([r["same_choice"] for r in rows])
     assert agree >= 0.95, f"choice agrees in {100 * agree:.0f} % of states"
 
 
-def test_first_control_within_two_percent_of_its_range(comparison):
-    rows, cfg = comparison
+@pytest.mark.parametrize("chains", CHAINS)
+def test_first_control_within_two_percent_of_its_range(comparison, chains):
+    rows, cfg = comparison[0][chains], comparison[1]
     span = np.array([cfg.thrust_max_mps2 - cfg.thrust_min_mps2] + [2 * cfg.body_rate_max_radps] * 3)
     assert all(r["ok"] for r in rows)
     worst = np.array([np.abs(r["u_fast"] - r["u_ref"]) / span for r in rows])
@@ -86,7 +99,8 @@ def test_first_control_within_two_percent_of_its_range(comparison):
     )
 
 
-def test_reward_of_the_choice_agrees(comparison):
-    rows, _ = comparison
+@pytest.mark.parametrize("chains", CHAINS)
+def test_reward_of_the_choice_agrees(comparison, chains):
+    rows, _ = comparison[0][chains], comparison[1]
     close = [abs(r["r_fast"] - r["r_ref"]) <= 0.05 * abs(r["r_ref"]) + 0.05 for r in rows]
     assert np.mean(close) >= 0.95
