@@ -120,13 +120,23 @@ def make_model(algo: str, venv, cfg: TrainConfig, tensorboard_log: str | None = 
     return entry.load()("MlpPolicy", venv, **settings, **common)
 
 
-def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
+def _progress_callback(
+    bar, task, every: int, run_dir: Path, algo: str, state: dict[str, Any] | None = None, wall=None
+):
+    """The progress bar, the checkpoints (``checkpoints/<algo>_<steps>_steps.zip`` every
+    ``every`` steps) and the resume points (:mod:`hympc_train.sb3_resume`: at the first
+    rollout start after each checkpoint, after the update); ``state``: a resumed run's."""
     from stable_baselines3.common.callbacks import BaseCallback
+
+    from hympc_train.sb3_resume import save_resume_point
 
     class _Callback(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
             self.next_save = every if every > 0 else None
+            self.resume_due = False
+            if state is not None:
+                self.next_save, self.resume_due = state["next_save"], state["resume_due"]
 
         def _on_step(self) -> bool:
             bar.update(task, completed=self.num_timesteps)
@@ -135,7 +145,14 @@ def _progress_callback(bar, task, every: int, run_dir: Path, algo: str):
                 path.parent.mkdir(exist_ok=True)
                 self.model.save(str(path))
                 self.next_save += every
+                self.resume_due = True
             return True
+
+        def _on_rollout_start(self) -> None:
+            if self.resume_due:
+                self.resume_due = False
+                saved = {"next_save": self.next_save, "resume_due": False, "wall_s": wall() if wall else 0.0}
+                save_resume_point(run_dir, self.model, saved)
 
     return _Callback()
 
@@ -215,8 +232,18 @@ def train_agent(
     timesteps: int | None = None,
     n_envs: int | None = None,
     gate_predictor: str | None = None,
+    resume: bool = False,
 ) -> tuple[Path, dict[str, Any]]:
-    """Train ``algo`` on the env; returns the model path and the training summary."""
+    """Train ``algo`` on the env; returns the model path and the training summary.
+
+    ``resume``: continue the run in ``run_dir`` from its last resume point
+    (:mod:`hympc_train.sb3_resume`; from the start if it has none, not at all if its training
+    finished), to the model the uninterrupted run gives."""
+    from hympc_train.sb3_resume import has_resume_point, load_resume_point, monitor_logs
+
+    if resume and (run_dir / "agent.json").is_file() and (run_dir / "model.zip").is_file():
+        return run_dir / "model.zip", json.loads((run_dir / "agent.json").read_text())
+    resuming = resume and has_resume_point(run_dir)
     _require_sb3()
     import torch
     from stable_baselines3.common.env_util import make_vec_env
@@ -234,6 +261,7 @@ def train_agent(
     env_kwargs = training_env_kwargs(cfg, run_dir, gate_predictor)
     predictor_path = env_kwargs["predictor_path"]
     monitor_dir = run_dir / "monitor"
+    logs = monitor_logs(monitor_dir) if resuming else {}
     start = time.perf_counter()
     if b.vec_env == "native":
         from hympc_env.sb3 import make_sb3_vec_env
@@ -275,18 +303,38 @@ def train_agent(
                 "TensorBoard: not installed (pip install 'hympc[log]'); "
                 "monitor/ and evaluations.csv hold the curves"
             )
-        model = make_model(algo, venv, cfg, tensorboard_log)
+        saved: dict[str, Any] | None = None
+        if resuming:
+            if b.eval_freq > 0:
+                raise ValueError("--resume continues runs trained with bench.eval_freq=0 only")
+            model, point = load_resume_point(
+                run_dir, ALGOS.get(algo).load(), venv, logs, device="cpu", tensorboard_log=tensorboard_log
+            )
+            saved = point["callbacks"]
+            print(f"resumed at step {model.num_timesteps} of {timesteps}")
+        else:
+            model = make_model(algo, venv, cfg, tensorboard_log)
         with progress_bar(cfg.run.progress) as bar:
-            task = bar.add_task(f"train {algo}", total=timesteps)
-            callbacks = [_progress_callback(bar, task, b.checkpoint_every, run_dir, algo)]
+            task = bar.add_task(f"train {algo}", total=timesteps, completed=model.num_timesteps)
+            before = saved["wall_s"] if saved else 0.0
+
+            def wall() -> float:
+                return before + time.perf_counter() - start
+
+            callbacks = [_progress_callback(bar, task, b.checkpoint_every, run_dir, algo, saved, wall)]
             if b.eval_freq > 0:
                 callbacks.append(_protocol_eval_callback(cfg, run_dir, algo, predictor_path))
-            model.learn(total_timesteps=timesteps, callback=CallbackList(callbacks), tb_log_name=algo)
+            model.learn(
+                total_timesteps=timesteps - model.num_timesteps,
+                callback=CallbackList(callbacks),
+                tb_log_name=algo,
+                reset_num_timesteps=not resuming,
+            )
         model_path = run_dir / "model.zip"
         model.save(str(model_path))
     finally:
         venv.close()
-    wall = time.perf_counter() - start
+    wall = (saved["wall_s"] if saved else 0.0) + time.perf_counter() - start
     summary = {
         "algo": algo,
         "label": algo,
@@ -369,9 +417,11 @@ def bench(
     gate_predictor: str | None = None,
     episodes: int | None = None,
     workers: int | None = None,
+    resume: bool = False,
 ) -> dict[str, Any]:
-    """Train, then evaluate on the eval protocol; returns the evaluation summary (with training)."""
-    model_path, training = train_agent(cfg, run_dir, algo, timesteps, n_envs, gate_predictor)
+    """Train, then evaluate on the eval protocol; returns the evaluation summary (with training).
+    ``resume``: continue the interrupted run in ``run_dir`` (:func:`train_agent`)."""
+    model_path, training = train_agent(cfg, run_dir, algo, timesteps, n_envs, gate_predictor, resume)
     summary, _ = evaluate(
         cfg,
         run_dir,

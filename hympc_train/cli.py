@@ -388,8 +388,8 @@ def _check_agent(agent: str) -> None:
 
 @app.command("bench")
 def bench_(
-    agent: str = typer.Option(
-        ..., help=f"{ALGOS.choices()} (trained here), or a model.zip / module:callable to evaluate."
+    agent: str | None = typer.Option(
+        None, help=f"{ALGOS.choices()} (trained here), or a model.zip / module:callable to evaluate."
     ),
     timesteps: int | None = typer.Option(None, help="Training steps (default: bench.timesteps)."),
     n_envs: int | None = typer.Option(
@@ -411,12 +411,20 @@ def bench_(
         None, help="Where the evaluation episodes fly: local or ray (default: run.backend)."
     ),
     address: str | None = AddressOpt,
+    resume: Path | None = typer.Option(
+        None, help="Continue the interrupted training run in this folder (its own config and agent)."
+    ),
 ) -> None:
     """Train a Stable-Baselines3 agent on the config's id and evaluate it on the eval protocol."""
     import dataclasses
 
     from hympc_train.evaluate import MARKDOWN_HEADER, evaluate, markdown_row
     from hympc_train.runs import new_run_dir
+
+    if resume is not None:
+        return _bench_resume(resume, backend, address)
+    if agent is None:
+        _fail(f"give --agent ({ALGOS.choices()}, a model.zip or module:callable), or --resume RUN_DIR")
 
     if gate_predictor is not None:
         _check_gate_predictor(gate_predictor)
@@ -451,6 +459,10 @@ def bench_(
     if trains:
         from hympc_train.bench import bench
 
+        request = {"agent": algo, "timesteps": timesteps, "n_envs": n_envs, "gate_predictor": gp}
+        request.update(episodes=episodes, workers=workers)
+        (run_dir / "bench_request.json").write_text(json.dumps(request, indent=2))
+
         try:
             summary = bench(cfg, run_dir, algo, timesteps, n_envs, gp, episodes, workers)
         except ValueError as exc:
@@ -467,6 +479,37 @@ def bench_(
         )
     typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
     typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {run_dir}")
+
+
+def _bench_resume(resume: Path, backend: str | None, address: str | None) -> None:
+    """``bench --resume RUN_DIR``: the run's config and request, training continued from its
+    last resume point (:mod:`hympc_train.sb3_resume`), then the evaluation."""
+    from hympc_train.bench import bench
+    from hympc_train.evaluate import MARKDOWN_HEADER, markdown_row
+    from hympc_train.runs import write_meta
+
+    request_file = resume / "bench_request.json"
+    if not (resume / "config.yaml").is_file() or not request_file.is_file():
+        _fail(f"{resume} is not a bench training run folder (no config.yaml and bench_request.json)")
+    request = json.loads(request_file.read_text())
+    cfg = _with_backend(_load(resume / "config.yaml", None), backend, address)
+    write_meta(resume, "bench --resume")
+    typer.echo(f"run folder: {resume}")
+    try:
+        summary = bench(
+            cfg, resume, request["agent"], request["timesteps"], request["n_envs"], request["gate_predictor"],
+            request["episodes"], request["workers"], resume=True,
+        )  # fmt: skip
+    except ValueError as exc:
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(2) from None
+    training = summary["training"]
+    typer.echo(
+        f"trained {request['agent']} for {training['timesteps']} steps on {training['n_envs']} envs in "
+        f"{training['train_wall_s']:.1f} s -> {resume / 'model.zip'}"
+    )
+    typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
+    typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {resume}")
 
 
 _RESUMABLE_KEYS = ("eval.workers", "run.")
