@@ -121,7 +121,7 @@ def make_model(algo: str, venv, cfg: TrainConfig, tensorboard_log: str | None = 
 
 
 def _progress_callback(
-    bar, task, every: int, run_dir: Path, algo: str, state: dict[str, Any] | None = None, wall=None
+    bar, task, every: int, run_dir: Path, algo: str, state: dict[str, Any] | None = None, wall=None, others=()
 ):
     """The progress bar, the checkpoints (``checkpoints/<algo>_<steps>_steps.zip`` every
     ``every`` steps) and the resume points (:mod:`hympc_train.sb3_resume`: at the first
@@ -152,16 +152,25 @@ def _progress_callback(
             if self.resume_due:
                 self.resume_due = False
                 saved = {"next_save": self.next_save, "resume_due": False, "wall_s": wall() if wall else 0.0}
+                saved["others"] = [other.state() for other in others]
                 save_resume_point(run_dir, self.model, saved)
 
     return _Callback()
 
 
-def _protocol_eval_callback(cfg: TrainConfig, run_dir: Path, algo: str, gate_predictor: str | None):
+def _protocol_eval_callback(
+    cfg: TrainConfig,
+    run_dir: Path,
+    algo: str,
+    gate_predictor: str | None,
+    state: dict[str, Any] | None = None,
+):
     """Every ``bench.eval_freq`` steps: ``bench.eval_episodes`` episodes of the eval protocol on
     validation seeds (``bench.eval_seed``, disjoint from the final evaluation's), flown by the
     current model, logged as ``eval/*`` to TensorBoard and ``evaluations.csv``; the best model
-    so far (success, then the lower mean error) is ``best_model.zip``."""
+    so far (success, then the lower mean error) is ``best_model.zip``. ``state``: a resumed
+    run's (:meth:`state` at its resume point: the table is cut back to it and the best model
+    of then is put back)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from hympc_train.evaluate import evaluation_seeds
@@ -182,6 +191,22 @@ def _protocol_eval_callback(cfg: TrainConfig, run_dir: Path, algo: str, gate_pre
             super().__init__()
             self.next_eval = b.eval_freq
             self.best: tuple[float, float] | None = None
+            if state is not None:
+                self.next_eval, self.best = state["next_eval"], state["best"]
+                if table.exists():
+                    table.write_bytes(table.read_bytes()[: state["table_bytes"]])
+                if state["best_model"] is not None:
+                    (run_dir / "best_model.zip").write_bytes(state["best_model"])
+
+        def state(self) -> dict[str, Any]:
+            """What a resume point keeps of this callback."""
+            best = run_dir / "best_model.zip"
+            return {
+                "next_eval": self.next_eval,
+                "best": self.best,
+                "table_bytes": table.stat().st_size if table.exists() else 0,
+                "best_model": best.read_bytes() if self.best is not None and best.exists() else None,
+            }
 
         def _on_step(self) -> bool:
             if self.num_timesteps < self.next_eval:
@@ -305,8 +330,6 @@ def train_agent(
             )
         saved: dict[str, Any] | None = None
         if resuming:
-            if b.eval_freq > 0:
-                raise ValueError("--resume continues runs trained with bench.eval_freq=0 only")
             model, point = load_resume_point(
                 run_dir, ALGOS.get(algo).load(), venv, logs, device="cpu", tensorboard_log=tensorboard_log
             )
@@ -321,9 +344,19 @@ def train_agent(
             def wall() -> float:
                 return before + time.perf_counter() - start
 
-            callbacks = [_progress_callback(bar, task, b.checkpoint_every, run_dir, algo, saved, wall)]
+            others = []
             if b.eval_freq > 0:
-                callbacks.append(_protocol_eval_callback(cfg, run_dir, algo, predictor_path))
+                others.append(
+                    _protocol_eval_callback(
+                        cfg,
+                        run_dir,
+                        algo,
+                        predictor_path,
+                        saved["others"][0] if saved and saved.get("others") else None,
+                    )
+                )
+            progress = _progress_callback(bar, task, b.checkpoint_every, run_dir, algo, saved, wall, others)
+            callbacks = [progress, *others]
             model.learn(
                 total_timesteps=timesteps - model.num_timesteps,
                 callback=CallbackList(callbacks),

@@ -14,7 +14,8 @@ everything the rest of the run depends on:
   its ``Monitor`` (one env in process), pickled, with the monitors' episode counters and the
   length of their CSV logs (a resumed run truncates them there and appends, so an episode the
   killed run logged after the resume point is not logged twice);
-* the callbacks' state (the next checkpoint).
+* the callbacks' state: the next checkpoint, and with ``--eval-freq`` the next validation
+  evaluation, the best score, the length of ``evaluations.csv`` and the best model of then.
 
 Resuming rebuilds the envs as the run built them, puts this state back, loads the model on
 them and lets SB3 learn the remaining steps (``reset_num_timesteps=False``). Subprocess envs

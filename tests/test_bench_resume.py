@@ -22,8 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 STEPS, EVERY = 768, 128
 
 
-def _args(algo: str, root: Path, native: bool = False) -> list[str]:
-    """One stub env in this process; or (``native``) the real env, 4 in the native vector env."""
+def _args(algo: str, root: Path, native: bool = False, evals: bool = False) -> list[str]:
+    """One stub env in this process; or (``native``) the real env, 4 in the native vector env;
+    ``evals``: validation evaluations every 256 steps (``--eval-freq``)."""
     envs = (
         ["--n-envs", "4", "--set", "env.predictor=oracle", "--set", "bench.vec_env=native"]
         if native
@@ -32,7 +33,8 @@ def _args(algo: str, root: Path, native: bool = False) -> list[str]:
     return [
         "bench", "--agent", algo, "--timesteps", str(2 * STEPS if native else STEPS), "--config", str(SMOKE),
         *envs, "--set", f"run.root={root}", "--set", f"bench.checkpoint_every={EVERY}",
-        "--set", "bench.eval_freq=0", "--set", "eval.episodes=1", "--set", "run.progress=false",
+        "--set", f"bench.eval_freq={256 if evals else 0}", "--set", "bench.eval_episodes=1",
+        "--set", "eval.episodes=1", "--set", "run.progress=false",
     ]  # fmt: skip
 
 
@@ -51,16 +53,17 @@ def _episodes(run: Path) -> list[tuple[str, str]]:
 
 
 @pytest.mark.parametrize(
-    ("algo", "native"),
-    [("ppo", False), ("sac", False), ("ppo", True)],
-    ids=["ppo-stub", "sac-stub", "ppo-native"],
+    ("algo", "native", "evals"),
+    [("ppo", False, True), ("sac", False, False), ("ppo", True, False)],
+    ids=["ppo-stub-evals", "sac-stub", "ppo-native"],
 )
-def test_a_killed_training_run_resumes_to_the_uninterrupted_model(algo, native, tmp_path):
+def test_a_killed_training_run_resumes_to_the_uninterrupted_model(algo, native, evals, tmp_path):
     """The native case pickles the vector env mid-episode: drones, gates, predictors and the
-    MPC's warm starts, restored into the rebuilt env."""
+    MPC's warm starts, restored into the rebuilt env. With validation evaluations, their table
+    and best model end as the uninterrupted run's too."""
     import torch
 
-    whole = CliRunner().invoke(app, _args(algo, tmp_path / "whole", native))
+    whole = CliRunner().invoke(app, _args(algo, tmp_path / "whole", native, evals))
     assert whole.exit_code == 0, whole.output
     reference = run_dir_of(whole.output)
 
@@ -71,7 +74,7 @@ def test_a_killed_training_run_resumes_to_the_uninterrupted_model(algo, native, 
     }
     code = "import stub_env; from hympc_train.cli import main; main()"
     proc = subprocess.Popen(
-        [sys.executable, "-c", code, *_args(algo, tmp_path / "killed", native)],
+        [sys.executable, "-c", code, *_args(algo, tmp_path / "killed", native, evals)],
         cwd=ROOT,
         env=env,
         stdout=subprocess.DEVNULL,
@@ -98,6 +101,13 @@ def test_a_killed_training_run_resumes_to_the_uninterrupted_model(algo, native, 
     for key in theirs:
         assert torch.equal(mine[key], theirs[key]), key
     assert _episodes(run) == _episodes(reference)  # each episode logged once, as uninterrupted
+    if evals:
+        assert (run / "evaluations.csv").read_text() == (reference / "evaluations.csv").read_text()
+        best, best_ref = (
+            _parameters(run / "best_model.zip", algo),
+            _parameters(reference / "best_model.zip", algo),
+        )
+        assert all(torch.equal(best[k], best_ref[k]) for k in best_ref)
 
     done = CliRunner().invoke(app, ["bench", "--resume", str(run)])  # a finished run: evaluation only
     assert done.exit_code == 0, done.output
