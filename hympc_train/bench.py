@@ -128,7 +128,7 @@ def _progress_callback(
     rollout start after each checkpoint, after the update); ``state``: a resumed run's."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from hympc_train.sb3_resume import save_resume_point
+    from hympc_train.sb3_resume import save_resume_point, supports
 
     class _Callback(BaseCallback):
         def __init__(self) -> None:
@@ -148,8 +148,13 @@ def _progress_callback(
                 self.resume_due = True
             return True
 
+        def _on_training_start(self) -> None:
+            self.resumable = supports(self.model.get_env())
+            if not self.resumable:
+                print("resume points: none (the envs run in subprocesses); bench --resume would train again")
+
         def _on_rollout_start(self) -> None:
-            if self.resume_due:
+            if self.resume_due and self.resumable:
                 self.resume_due = False
                 saved = {"next_save": self.next_save, "resume_due": False, "wall_s": wall() if wall else 0.0}
                 saved["others"] = [other.state() for other in others]

@@ -19,8 +19,9 @@ everything the rest of the run depends on:
 
 Resuming rebuilds the envs as the run built them, puts this state back, loads the model on
 them and lets SB3 learn the remaining steps (``reset_num_timesteps=False``). Subprocess envs
-(``bench.vec_env=subproc`` with several envs) live in other processes and are not resumable:
-``--resume`` says so. TensorBoard logs of a resumed run continue in a new ``tb/<algo>_<k>``.
+(``bench.vec_env=subproc`` with several envs) live in other processes: such a run takes no
+resume points (it says so when it starts), and ``--resume`` trains it again from the start.
+TensorBoard logs of a resumed run continue in a new ``tb/<algo>_<k>``.
 """
 
 from __future__ import annotations
@@ -51,6 +52,15 @@ def _monitors(venv) -> tuple[Any, list]:
         f"a resumable run needs its envs in this process (the native vector env or one env), "
         f"not {type(venv).__name__}; train with bench.vec_env=native or --n-envs 1"
     )
+
+
+def supports(venv) -> bool:
+    """Whether a run on ``venv`` can take resume points (its envs live in this process)."""
+    try:
+        _monitors(venv)
+    except ValueError:
+        return False
+    return True
 
 
 def _csv_length(writer) -> int | None:
@@ -196,4 +206,4 @@ def load_resume_point(run_dir: Path, algo_class, venv, logs: dict[str, bytes], *
     return model, state
 
 
-__all__ = ["has_resume_point", "load_resume_point", "monitor_logs", "save_resume_point"]
+__all__ = ["has_resume_point", "load_resume_point", "monitor_logs", "save_resume_point", "supports"]

@@ -161,3 +161,10 @@ def test_a_run_on_the_registered_task_evaluates_with_the_shipped_predictor(tmp_p
     assert gate_predictor_path(cfg, tmp_path, "pretrained") == "pretrained"
     with pytest.raises(FileNotFoundError, match="not found"):
         gate_predictor_path(cfg, tmp_path, str(tmp_path / "missing.pt"))
+
+
+def test_a_subprocess_run_trains_without_resume_points(ppo_run):
+    """Subprocess envs live in other processes: the run trains and checkpoints, and takes no
+    resume points (hympc_train/sb3_resume.py; tests/test_bench_resume.py resumes in-process runs)."""
+    assert list((ppo_run / "checkpoints").glob("ppo_*_steps.zip"))
+    assert not (ppo_run / "resume").exists()
