@@ -40,6 +40,9 @@ Protocol (docs/BENCHMARK.md, "Levels"):
   bootstrap for the mean traversal error (over crossed gates) and the mean time to pass the
   last gate (over successful episodes) (:mod:`hympc_train.stats`).
 
+Several training runs of a method are listed as ``<method>@<run>`` and aggregated over runs
+and levels in ``levels_aggregate.md`` / ``.csv`` (:mod:`hympc_train.levels_aggregate`).
+
 Files: ``levels.csv``, ``levels.md`` (one table per level and the calibration targets),
 ``levels_constants.csv``, ``levels_episodes.jsonl``, ``levels_success.png`` (success with its
 interval per method, one panel per level), ``levels_paths_L<n>.png`` (top and side views of
@@ -58,6 +61,7 @@ from typing import Any
 import numpy as np
 
 from hympc_env.levels import LEVELS, Level, get_level
+from hympc_train import levels_aggregate
 from hympc_train.config import ConfigError, TrainConfig
 from hympc_train.env_setup import prepare_gate_predictor
 from hympc_train.evaluate import episode_job, evaluation_seeds
@@ -335,6 +339,7 @@ def run_levels(
         lv.number: [m for m in methods if not flown_on(m, lv, artifacts, gaussian_levels)] for lv in chosen
     }
     files.append(_write_markdown(rows, chosen, run_dir / "levels.md", missing))
+    files.extend(levels_aggregate.write(rows, run_dir))
     files.append(plot_level_success(rows, run_dir / "levels_success.png"))
     for lv in chosen:
         traces = {c.label: r[0].trace for c, r in zip(cells, results, strict=True) if c.level is lv}

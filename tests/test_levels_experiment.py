@@ -238,6 +238,9 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
     assert "normalised score" in text and "decider >= 80 %" in text
     for name in ("levels_success.png", "levels_paths_L4.png", "levels_summary.json"):
         assert (run / name).stat().st_size > 0
+    aggregate = (run / "levels_aggregate.md").read_text()  # one run per method
+    assert "## Level 4" in aggregate and "| decider | 1 |" in aggregate
+    assert "Across levels [4]" in aggregate or "No aggregate" in aggregate  # 1 episode: decider = random?
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,47 @@
+"""Aggregate one or more levels runs (``eval --experiment levels``) into one board over runs and
+levels: ``levels_aggregate.md`` / ``.csv`` (:mod:`hympc_train.levels_aggregate`).
+
+Rows of the same level and method from several runs are several training runs when their
+method keys differ (``ppo@0``, ``ppo@1``); a level flown by two runs keeps the later file's rows
+(give the files in order). ::
+
+    python scripts/aggregate_levels.py OUT_DIR RUN_DIR [RUN_DIR ...]
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+from hympc_train import levels_aggregate
+
+
+def _value(text: str):
+    try:
+        return float(text) if text != "" else float("nan")
+    except ValueError:
+        return text
+
+
+def read_rows(run_dirs: list[Path]) -> list[dict]:
+    by_key: dict[tuple[int, str], dict] = {}
+    for run in run_dirs:
+        for row in csv.DictReader((run / "levels.csv").open()):
+            parsed = {k: _value(v) for k, v in row.items()}
+            parsed["level"], parsed["method"] = int(row["level"]), row["method"]
+            by_key[(parsed["level"], parsed["method"])] = parsed
+    return list(by_key.values())
+
+
+def main(argv: list[str]) -> None:
+    if len(argv) < 2:
+        raise SystemExit(__doc__)
+    out = Path(argv[0])
+    out.mkdir(parents=True, exist_ok=True)
+    for path in levels_aggregate.write(read_rows([Path(a) for a in argv[1:]]), out):
+        print(path)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,74 @@
+"""The levels board over training runs: runs grouped by method, scores aggregated over runs x
+levels with the stratified bootstrap (hympc_train/levels_aggregate.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hympc_train import levels_aggregate as agg
+from hympc_train.levels_experiment import add_normalised_scores
+
+
+def _rows(table: dict[str, tuple[float, float]]) -> list[dict]:
+    """Rows of a board: method -> (success on level 1, success on level 2)."""
+    rows = [
+        {"level": level, "method": method, "success_rate": success[i], "success_lo": 0.0, "success_hi": 1.0}
+        for method, success in table.items()
+        for i, level in enumerate((1, 2))
+    ]
+    add_normalised_scores(rows)
+    return rows
+
+
+BOARD = {
+    "random": (0.1, 0.2),
+    "decider": (0.9, 0.6),
+    "standard-mpc": (0.3, 0.3),
+    "ppo@0": (0.5, 0.4),
+    "ppo@1": (0.7, 0.2),
+    "ppo@2": (0.1, 0.6),
+}
+
+
+def test_runs_are_grouped_by_method_and_averaged_per_level():
+    levels = {(r["method"], r["level"]): r for r in agg.per_level(_rows(BOARD))}
+    ppo = levels[("ppo", 1)]
+    assert ppo["runs"] == 3 and ppo["success_mean"] == pytest.approx((0.5 + 0.7 + 0.1) / 3)
+    assert (ppo["success_min"], ppo["success_max"]) == (0.1, 0.7)
+    assert ppo["success_lo"] < ppo["success_mean"] < ppo["success_hi"]
+    # normalised: (s - random) / (decider - random), level 1: (0.5 - 0.1) / 0.8 ...
+    assert ppo["score_mean"] == pytest.approx(np.mean([0.4 / 0.8, 0.6 / 0.8, 0.0]))
+    fixed = levels[("standard-mpc", 2)]
+    assert fixed["runs"] == 1 and fixed["success_lo"] == fixed["success_hi"] == 0.3
+    assert agg.base_method("ppo@12") == "ppo" and agg.base_method("decider") == "decider"
+
+
+def test_the_aggregate_is_the_iqm_and_mean_over_runs_and_levels_with_p_of_improvement():
+    rows, levels, left_out = agg.aggregate(_rows(BOARD))
+    assert levels == [1, 2] and left_out == []
+    by = {r["method"]: r for r in rows}
+    ppo_scores = [0.5, 0.75, 0.0, 0.5, 0.0, 1.0]  # level 1 then level 2 ((s - 0.2) / 0.4)
+    assert by["ppo"]["mean"] == pytest.approx(np.mean(ppo_scores))
+    assert by["ppo"]["iqm"] == pytest.approx(np.mean(sorted(ppo_scores)[1:5]))  # int(0.25 * 6) = 1 cut
+    assert by["ppo"]["iqm_lo"] <= by["ppo"]["iqm"] <= by["ppo"]["iqm_hi"]
+    # standard MPC scores 0.25 on both levels; 2 of ppo's 3 runs beat it on each
+    assert by["ppo"]["p_over_baseline"] == pytest.approx(2 / 3)
+    assert by["decider"]["mean"] == 1.0 and by["random"]["mean"] == 0.0
+    assert by["decider"]["iqm_lo"] == by["decider"]["iqm_hi"] == 1.0  # one run: nothing to resample
+    assert "p_over_baseline" not in by["standard-mpc"]
+
+
+def test_a_method_missing_a_level_or_a_run_is_left_out_and_named(tmp_path):
+    rows = [r for r in _rows(BOARD) if not (r["method"] == "ppo@2" and r["level"] == 2)]
+    _, levels, _ = agg.aggregate(rows)
+    assert levels == [1]  # ppo's three runs are on level 1 only
+    files = agg.write(rows, tmp_path)
+    text = (tmp_path / "levels_aggregate.md").read_text()
+    assert [f.name for f in files] == ["levels_aggregate.csv", "levels_aggregate.md"]
+    assert "Across levels [1]" in text and "| ppo | 3 |" in text and "## Level 2" in text
+    csv_text = (tmp_path / "levels_aggregate.csv").read_text().splitlines()
+    assert csv_text[0].startswith("level,method") and any(line.startswith("all,ppo") for line in csv_text)
+    assert not any(math.isnan(r["iqm"]) for r in agg.aggregate(rows)[0])
