@@ -12,7 +12,9 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
 * across levels, on the normalised score of every run and level (random 0, the privileged
   decider 1): the interquartile mean and the mean, and the probability of improvement over
   standard MPC, each with the 95 % stratified-bootstrap interval over runs
-  (:mod:`hympc_train.aggregates`; a method of one run has a point value: nothing to resample).
+  (:mod:`hympc_train.aggregates`; a method of one run has a point value: nothing to resample);
+* ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
+  their bands, and the matrix of P(row > column) between every pair of methods.
 
 The aggregate is over the levels where every aggregated method flew every run with a defined
 score (random and the decider on the board, the decider above random); a method complete on
@@ -30,7 +32,13 @@ from typing import Any
 
 import numpy as np
 
-from hympc_train.aggregates import iqm, mean_score, probability_of_improvement, stratified_interval
+from hympc_train.aggregates import (
+    iqm,
+    mean_score,
+    probability_of_improvement,
+    score_profile,
+    stratified_interval,
+)
 from hympc_train.stats import bootstrap_mean_interval
 
 RUN = "@"
@@ -119,6 +127,57 @@ def aggregate(rows: list[dict[str, Any]], seed: int = 0) -> tuple[list[dict[str,
     return out, levels, left_out
 
 
+TAUS = np.linspace(0.0, 1.2, 61)
+"""Thresholds of the performance profiles (normalised score)."""
+
+
+def plot(rows: list[dict[str, Any]], path: Path, seed: int = 0) -> Path | None:
+    """``levels_aggregate.png``: IQM and mean normalised score with their intervals per
+    method; performance profiles (the fraction of runs x levels above tau, with the
+    stratified-bootstrap band); the matrix of P(row > column). None without an aggregate."""
+    from hympc_train.plots import pyplot_agg, save_figure
+
+    table, levels, _ = aggregate(rows, seed)
+    if not levels:
+        return None
+    matrices, _, _ = score_matrices(rows)
+    methods = [r["method"] for r in table]
+    plt = pyplot_agg()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    y = np.arange(len(methods))[::-1]
+    for offset, name, colour in ((0.18, "iqm", "tab:blue"), (-0.18, "mean", "tab:orange")):
+        value = np.array([r[name] for r in table])
+        err = np.array([[r[name] - r[f"{name}_lo"], r[f"{name}_hi"] - r[name]] for r in table]).T
+        axes[0].barh(
+            y + offset, value, height=0.34, xerr=err, color=colour, alpha=0.8, capsize=2, label=name.upper()
+        )
+    axes[0].set_yticks(y, methods, fontsize=8)
+    axes[0].axvline(0, color="grey", lw=0.8)
+    axes[0].axvline(1, color="grey", lw=0.8, ls=":")
+    axes[0].set_xlabel("normalised score (random 0, decider 1), 95 % CI")
+    axes[0].legend(fontsize=8)
+    for method in methods:
+        scores = matrices[method]
+        profile = score_profile(scores, TAUS)
+        lo, hi = stratified_interval(lambda s: score_profile(s, TAUS), scores, seed=seed)
+        (line,) = axes[1].plot(TAUS, profile, label=method, lw=1.2)
+        axes[1].fill_between(TAUS, lo, hi, color=line.get_color(), alpha=0.15)
+    axes[1].set_xlabel("normalised score tau")
+    axes[1].set_ylabel("fraction of runs x levels > tau")
+    axes[1].legend(fontsize=7)
+    axes[1].grid(alpha=0.3)
+    p = np.array([[probability_of_improvement(matrices[a], matrices[b]) for b in methods] for a in methods])
+    image = axes[2].imshow(p, vmin=0, vmax=1, cmap="RdBu_r")
+    axes[2].set_xticks(range(len(methods)), methods, rotation=60, ha="right", fontsize=7)
+    axes[2].set_yticks(range(len(methods)), methods, fontsize=7)
+    for i in range(len(methods)):
+        for j in range(len(methods)):
+            axes[2].text(j, i, f"{p[i, j]:.2f}", ha="center", va="center", fontsize=6)
+    axes[2].set_title("P(row > column)", fontsize=9)
+    fig.colorbar(image, ax=axes[2], fraction=0.046)
+    return save_figure(fig, path, f"levels {levels}: over runs x levels")
+
+
 def _fmt(value: float, lo: float | None = None, hi: float | None = None, pct: bool = False) -> str:
     if value is None or not math.isfinite(value):
         return "-"
@@ -182,7 +241,8 @@ def write(rows: list[dict[str, Any]], run_dir: Path, seed: int = 0) -> list[Path
             lines.append(f"| {r['method']} | {r['runs']} | {mean} | {spread} | {_fmt(r['score_mean'])} |")
     md_path = run_dir / "levels_aggregate.md"
     md_path.write_text("\n".join(lines) + "\n")
-    return [csv_path, md_path]
+    figure = plot(rows, run_dir / "levels_aggregate.png", seed)
+    return [csv_path, md_path] + ([figure] if figure is not None else [])
 
 
 __all__ = ["aggregate", "base_method", "per_level", "score_matrices", "write"]
