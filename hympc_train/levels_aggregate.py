@@ -98,7 +98,7 @@ def score_matrices(rows: list[dict[str, Any]]) -> tuple[dict[str, np.ndarray], l
     coverage = {m: sum(complete(m, lv) for lv in all_levels) for m in runs}
     left_out = [m for m in runs if 2 * coverage[m] < len(all_levels)]
     kept = [m for m in runs if m not in left_out]
-    levels = [lv for lv in all_levels if all(complete(m, lv) for m in kept)]
+    levels = [lv for lv in all_levels if all(complete(m, lv) for m in kept)] if kept else []
     matrices = {
         m: np.array([[runs[m][lv][k]["score"] for lv in levels] for k in keys[m]], dtype=np.float64)
         for m in kept
@@ -138,7 +138,7 @@ def plot(rows: list[dict[str, Any]], path: Path, seed: int = 0) -> Path | None:
     from hympc_train.plots import pyplot_agg, save_figure
 
     table, levels, _ = aggregate(rows, seed)
-    if not levels:
+    if not levels or not table:
         return None
     matrices, _, _ = score_matrices(rows)
     methods = [r["method"] for r in table]
