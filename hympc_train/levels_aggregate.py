@@ -14,7 +14,10 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   standard MPC, each with the 95 % stratified-bootstrap interval over runs
   (:mod:`hympc_train.aggregates`; a method of one run has a point value: nothing to resample);
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
-  their bands, and the matrix of P(row > column) between every pair of methods.
+  their bands, and the matrix of P(row > column) between every pair of methods;
+* ``levels_learning_curves.png``: per level, each trained method's validation success (the
+  ``evaluations.csv`` that ``bench --eval-freq`` writes next to a run's ``model.zip``)
+  against training steps, the median over runs and the interquartile band.
 
 The aggregate is over the levels where every aggregated method flew every run with a defined
 score (random and the decider on the board, the decider above random); a method complete on
@@ -178,6 +181,63 @@ def plot(rows: list[dict[str, Any]], path: Path, seed: int = 0) -> Path | None:
     return save_figure(fig, path, f"levels {levels}: over runs x levels")
 
 
+def evaluation_tables(level_artifacts: dict[int, dict[str, str]]) -> dict[tuple[int, str], list[Path]]:
+    """``(level, method) -> [evaluations.csv, ...]``: the validation evaluations that ``bench
+    --eval-freq`` wrote next to each run's artefact (``runs/bench/<run>/model.zip``), one
+    table per run that has one."""
+    out: dict[tuple[int, str], list[Path]] = {}
+    for level, entries in level_artifacts.items():
+        for key, artefact in sorted(entries.items()):
+            table = Path(str(artefact)).parent / "evaluations.csv"
+            if ":" not in Path(str(artefact)).name and table.is_file():
+                out.setdefault((level, base_method(key)), []).append(table)
+    return out
+
+
+def learning_curve(tables: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(timesteps, median, 25th, 75th percentile)`` of the validation success over runs, at
+    the timesteps every run evaluated."""
+    runs = []
+    for table in tables:
+        with table.open() as f:
+            runs.append({int(float(r["timesteps"])): float(r["success_rate"]) for r in csv.DictReader(f)})
+    steps = sorted(set.intersection(*(set(r) for r in runs))) if runs else []
+    values = np.array([[r[t] for t in steps] for r in runs], dtype=np.float64).reshape(len(runs), len(steps))
+    if not steps:
+        empty = np.empty(0)
+        return np.array(steps, dtype=np.int64), empty, empty, empty
+    q25, median, q75 = np.percentile(values, [25, 50, 75], axis=0)
+    return np.array(steps, dtype=np.int64), median, q25, q75
+
+
+def plot_learning_curves(curves: dict[tuple[int, str], list[Path]], path: Path) -> Path | None:
+    """``levels_learning_curves.png``: per level, each trained method's validation success
+    against training steps, the median over runs and the interquartile band."""
+    from hympc_train.plots import pyplot_agg, save_figure
+
+    levels = sorted({level for level, _ in curves})
+    if not levels:
+        return None
+    plt = pyplot_agg()
+    fig, axes = plt.subplots(1, len(levels), figsize=(4.2 * len(levels), 3.6), squeeze=False)
+    for ax, level in zip(axes[0], levels, strict=True):
+        for (lv, method), tables in sorted(curves.items()):
+            if lv != level:
+                continue
+            steps, median, q25, q75 = learning_curve(tables)
+            if not steps.size:
+                continue
+            (line,) = ax.plot(steps, 100 * median, marker="o", ms=3, label=f"{method} ({len(tables)} runs)")
+            ax.fill_between(steps, 100 * q25, 100 * q75, color=line.get_color(), alpha=0.2)
+        ax.set_title(f"level {level}", fontsize=10)
+        ax.set_xlabel("training steps")
+        ax.set_ylabel("validation success (%)")
+        ax.set_ylim(-2, 102)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return save_figure(fig, path, "learning curves: median and interquartile band over runs")
+
+
 def _fmt(value: float, lo: float | None = None, hi: float | None = None, pct: bool = False) -> str:
     if value is None or not math.isfinite(value):
         return "-"
@@ -188,9 +248,15 @@ def _fmt(value: float, lo: float | None = None, hi: float | None = None, pct: bo
     return text + (" %" if pct else "")
 
 
-def write(rows: list[dict[str, Any]], run_dir: Path, seed: int = 0) -> list[Path]:
-    """``levels_aggregate.csv`` (per level and method, then the aggregates) and
-    ``levels_aggregate.md``."""
+def write(
+    rows: list[dict[str, Any]],
+    run_dir: Path,
+    seed: int = 0,
+    level_artifacts: dict[int, dict[str, str]] | None = None,
+) -> list[Path]:
+    """``levels_aggregate.csv`` (per level and method, then the aggregates),
+    ``levels_aggregate.md``, ``levels_aggregate.png`` and, when trained runs have validation
+    evaluations (``level_artifacts``: level -> method key -> artefact), the learning curves."""
     levels_rows = per_level(rows)
     agg, levels, left_out = aggregate(rows, seed)
     csv_path = run_dir / "levels_aggregate.csv"
@@ -241,8 +307,12 @@ def write(rows: list[dict[str, Any]], run_dir: Path, seed: int = 0) -> list[Path
             lines.append(f"| {r['method']} | {r['runs']} | {mean} | {spread} | {_fmt(r['score_mean'])} |")
     md_path = run_dir / "levels_aggregate.md"
     md_path.write_text("\n".join(lines) + "\n")
-    figure = plot(rows, run_dir / "levels_aggregate.png", seed)
-    return [csv_path, md_path] + ([figure] if figure is not None else [])
+    figures = [plot(rows, run_dir / "levels_aggregate.png", seed)]
+    if level_artifacts:
+        figures.append(
+            plot_learning_curves(evaluation_tables(level_artifacts), run_dir / "levels_learning_curves.png")
+        )
+    return [csv_path, md_path] + [f for f in figures if f is not None]
 
 
-__all__ = ["aggregate", "base_method", "per_level", "score_matrices", "write"]
+__all__ = ["aggregate", "base_method", "learning_curve", "per_level", "score_matrices", "write"]

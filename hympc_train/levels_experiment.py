@@ -339,7 +339,11 @@ def run_levels(
         lv.number: [m for m in methods if not flown_on(m, lv, artifacts, gaussian_levels)] for lv in chosen
     }
     files.append(_write_markdown(rows, chosen, run_dir / "levels.md", missing))
-    files.extend(levels_aggregate.write(rows, run_dir))
+    files.extend(
+        levels_aggregate.write(
+            rows, run_dir, level_artifacts={lv.number: artifacts.get(lv.env_id, {}) for lv in chosen}
+        )
+    )
     files.append(plot_level_success(rows, run_dir / "levels_success.png"))
     for lv in chosen:
         traces = {c.label: r[0].trace for c, r in zip(cells, results, strict=True) if c.level is lv}

@@ -72,3 +72,28 @@ def test_a_method_missing_a_level_or_a_run_is_left_out_and_named(tmp_path):
     csv_text = (tmp_path / "levels_aggregate.csv").read_text().splitlines()
     assert csv_text[0].startswith("level,method") and any(line.startswith("all,ppo") for line in csv_text)
     assert not any(math.isnan(r["iqm"]) for r in agg.aggregate(rows)[0])
+
+
+def test_learning_curves_are_the_median_and_quartiles_over_runs_at_shared_steps(tmp_path):
+    runs = {0: [0.0, 0.2, 0.6], 1: [0.2, 0.4, 0.8], 2: [0.1, 0.9, 1.0]}
+    artefacts = {}
+    for k, success in runs.items():
+        folder = tmp_path / f"run{k}"
+        folder.mkdir()
+        (folder / "model.zip").write_bytes(b"")
+        lines = ["timesteps,episodes,success_rate,error_mean_m,time_mean_s"]
+        steps = (1024, 2048, 3072) if k else (1024, 2048, 3072, 4096)  # run 0 evaluated once more
+        lines += [f"{t},5,{s},0.1,1.2" for t, s in zip(steps, [*success, 1.0], strict=False)]
+        (folder / "evaluations.csv").write_text("\n".join(lines) + "\n")
+        artefacts[f"ppo@{k}"] = str(folder / "model.zip")
+    artefacts["hympc-nn"] = "examples/constant_agent.py:make_agent"  # no table: no curve
+    tables = agg.evaluation_tables({1: artefacts})
+    assert list(tables) == [(1, "ppo")] and len(tables[(1, "ppo")]) == 3
+    steps, median, q25, q75 = agg.learning_curve(tables[(1, "ppo")])
+    assert steps.tolist() == [1024, 2048, 3072]
+    np.testing.assert_allclose(median, [0.1, 0.4, 0.8])
+    np.testing.assert_allclose(q25, [0.05, 0.3, 0.7])
+    np.testing.assert_allclose(q75, [0.15, 0.65, 0.9])
+    files = agg.write(_rows(BOARD), tmp_path, level_artifacts={1: artefacts})
+    assert (tmp_path / "levels_learning_curves.png").stat().st_size > 0
+    assert tmp_path / "levels_learning_curves.png" in files
