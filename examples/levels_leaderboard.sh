@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# The levels leaderboard of docs/BENCHMARK.md, end to end: for every level, Algorithm 1's
-# search and the distilled hyMPC networks, a PPO agent, then
-# `hympc-train eval --experiment levels` over every level and method on the evaluation seeds.
+# The levels leaderboard of docs/BENCHMARK.md, end to end (SPEC section 11): for every level,
+# RUNS_HYMPC runs of Algorithm 1's search and the distilled hyMPC networks and RUNS_PPO PPO
+# agents, each run with its own training seed (seed = 0, 1, ...; the evaluation seeds come from
+# eval.seed = 100000), then `hympc-train eval --experiment levels` over every level and method
+# on the evaluation seeds, each run as `<method>@<run>`, aggregated over runs and levels in
+# levels_aggregate.md.
 #
 #   bash examples/levels_leaderboard.sh            # full size (hours on 2 cores)
 #   BUDGET=40 PPO_STEPS=1024 PPO_ENVS=2 EPISODES=2 TRAIN_EPISODES=1 GAUSSIAN_EPISODES=1 LEVELS=1 \
-#       STATE=runs/try.state ARTIFACTS=runs/try_artifacts.yaml \
+#       RUNS_PPO=2 RUNS_HYMPC=2 STATE=runs/try.state ARTIFACTS=runs/try_artifacts.yaml \
 #       bash examples/levels_leaderboard.sh      # a quick try (minutes)
 #
 # Restartable: run the same command again after a kill (or a reboot) and it continues. Each
@@ -24,6 +27,8 @@ PPO_ENVS=${PPO_ENVS:-64}        # PPO's envs, one native vector env
 EPISODES=${EPISODES:-100}       # evaluation episodes per cell
 TRAIN_EPISODES=${TRAIN_EPISODES:-20}  # training-seed episodes per constant (best constant)
 GAUSSIAN_EPISODES=${GAUSSIAN_EPISODES:-20}  # evaluation episodes of hympc-gaussian
+RUNS_PPO=${RUNS_PPO:-5}         # PPO training runs per level
+RUNS_HYMPC=${RUNS_HYMPC:-3}     # search + distillation runs per level
 WORKERS=${WORKERS:-2}
 LEVELS=${LEVELS:-"1 2 3 4"}
 ARTIFACTS=${ARTIFACTS:-runs/levels_artifacts.yaml}
@@ -70,27 +75,34 @@ step() {
 }
 
 : > "$ARTIFACTS.tmp"
+trained=()
 for n in $LEVELS; do
   cfg=configs/levels/level$n.yaml
   id=$(sed -n 's/^level: //p' "$cfg")
-  search=$(step "search$n" search_summary.json hympc-train search --resume -- \
-    hympc-train search --config "$cfg" --workers "$WORKERS" --budget "$BUDGET")
-  distill=$(step "distill$n" policy.pt -- hympc-train distill --data "$search" --config "$cfg")
-  bench=$(step "ppo$n" bench_summary.json hympc-train bench --resume -- \
-    hympc-train bench --agent ppo --timesteps "$PPO_STEPS" --n-envs "$PPO_ENVS" --config "$cfg" \
-    --workers "$WORKERS" --episodes 20)
-  {
-    echo "$id:"
-    echo "  hympc-nn: $distill/policy.pt"
-    echo "  ppo: $bench/model.zip"
-  } >> "$ARTIFACTS.tmp"
+  echo "$id:" >> "$ARTIFACTS.tmp"
+  for ((r = 0; r < RUNS_HYMPC; r++)); do
+    search=$(step "search${n}_$r" search_summary.json hympc-train search --resume -- \
+      hympc-train search --config "$cfg" --workers "$WORKERS" --budget "$BUDGET" --set "seed=$r")
+    distill=$(step "distill${n}_$r" policy.pt -- \
+      hympc-train distill --data "$search" --config "$cfg" --set "seed=$r")
+    echo "  hympc-nn@$r: $distill/policy.pt" >> "$ARTIFACTS.tmp"
+  done
+  for ((r = 0; r < RUNS_PPO; r++)); do
+    bench=$(step "ppo${n}_$r" bench_summary.json hympc-train bench --resume -- \
+      hympc-train bench --agent ppo --timesteps "$PPO_STEPS" --n-envs "$PPO_ENVS" --config "$cfg" \
+      --workers "$WORKERS" --episodes 20 --set "seed=$r")
+    echo "  ppo@$r: $bench/model.zip" >> "$ARTIFACTS.tmp"
+  done
 done
+for ((r = 0; r < RUNS_HYMPC; r++)); do trained+=("hympc-nn@$r"); done
+for ((r = 0; r < RUNS_PPO; r++)); do trained+=("ppo@$r"); done
+methods="random,best-constant,standard-mpc,planner,decider,privileged,hympc-gaussian$(printf ',%s' "${trained[@]}")"
 mv "$ARTIFACTS.tmp" "$ARTIFACTS"
 
 step levels levels.md hympc-train eval --experiment levels --resume -- \
   hympc-train eval --experiment levels --config configs/paper.yaml --episodes "$EPISODES" \
-  --workers "$WORKERS" --set "experiments.levels=[${LEVELS// /, }]" \
+  --workers "$WORKERS" --methods "$methods" --set "experiments.levels=[${LEVELS// /, }]" \
   --set "experiments.levels_artifacts=$ARTIFACTS" \
   --set "experiments.levels_train_episodes=$TRAIN_EPISODES" \
   --set "experiments.levels_gaussian_episodes=$GAUSSIAN_EPISODES" > /dev/null
-echo "leaderboard: $(recorded levels)/levels.md"
+echo "leaderboard: $(recorded levels)/levels.md, over runs: $(recorded levels)/levels_aggregate.md"

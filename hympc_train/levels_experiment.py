@@ -216,8 +216,9 @@ def check_inputs(cfg: TrainConfig, methods: list[str] | None = None) -> None:
 
 def _job(cfg, method, predictor_path, artifacts, constant=None) -> EpisodeJob:
     artefact = artifacts.get(method)
-    if method in POLICIES.names(needs="checkpoint"):
-        return episode_job(cfg, method, predictor_path, checkpoint=artefact, record_trace=True)
+    base = levels_aggregate.base_method(method)  # run k of a trained policy: hympc-nn@k
+    if base in POLICIES.names(needs="checkpoint"):
+        return episode_job(cfg, base, predictor_path, checkpoint=artefact, record_trace=True)
     if method in POLICIES.names(nameable=True):
         return episode_job(cfg, method, predictor_path, record_trace=True, constant=constant)
     return episode_job(cfg, "agent", predictor_path, record_trace=True, agent=artefact)
