@@ -2,8 +2,10 @@
 levels: ``levels_aggregate.md`` / ``.csv`` (:mod:`hympc_train.levels_aggregate`).
 
 Rows of the same level and method from several runs are several training runs when their
-method keys differ (``ppo@0``, ``ppo@1``); a level flown by two runs keeps the later file's rows
-(give the files in order). ::
+method keys differ (``ppo@0``, ``ppo@1``); a level and method flown by two runs keeps the later
+file's row (give the files in order). The normalised scores are computed again on the merged
+rows, so a run that flew only your agent is scored against the random actions and the decider
+of the board it is merged with. ::
 
     python scripts/aggregate_levels.py OUT_DIR RUN_DIR [RUN_DIR ...]
 """
@@ -15,6 +17,7 @@ import sys
 from pathlib import Path
 
 from hympc_train import levels_aggregate
+from hympc_train.levels_experiment import add_normalised_scores
 
 
 def _value(text: str):
@@ -39,7 +42,9 @@ def main(argv: list[str]) -> None:
         raise SystemExit(__doc__)
     out = Path(argv[0])
     out.mkdir(parents=True, exist_ok=True)
-    for path in levels_aggregate.write(read_rows([Path(a) for a in argv[1:]]), out):
+    rows = read_rows([Path(a) for a in argv[1:]])
+    add_normalised_scores(rows)
+    for path in levels_aggregate.write(rows, out):
         print(path)
 
 
