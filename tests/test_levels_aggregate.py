@@ -97,3 +97,31 @@ def test_learning_curves_are_the_median_and_quartiles_over_runs_at_shared_steps(
     files = agg.write(_rows(BOARD), tmp_path, level_artifacts={1: artefacts})
     assert (tmp_path / "levels_learning_curves.png").stat().st_size > 0
     assert tmp_path / "levels_learning_curves.png" in files
+
+
+def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_path):
+    import csv
+    import importlib.util
+
+    from hympc_train.levels_experiment import _write_csv
+
+    board, mine = tmp_path / "board", tmp_path / "mine"
+    board.mkdir(), mine.mkdir()
+    rows = _rows({k: v for k, v in BOARD.items() if "@" not in k})
+    _write_csv(rows, board / "levels.csv")
+    added = [
+        {"level": lv, "method": f"mine@{k}", "success_rate": s, "success_lo": 0.0, "success_hi": 1.0}
+        for k, pair in enumerate([(0.5, 0.4), (0.7, 0.2)])
+        for lv, s in zip((1, 2), pair, strict=True)
+    ]
+    _write_csv(added, mine / "levels.csv")  # flown alone: no references, no score in its file
+    assert "score" not in next(csv.DictReader((mine / "levels.csv").open()))
+    spec = importlib.util.spec_from_file_location(
+        "aggregate_levels",
+        agg.__file__.replace("hympc_train/levels_aggregate.py", "scripts/aggregate_levels.py"),
+    )
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    script.main([str(tmp_path / "out"), str(board), str(mine)])
+    text = (tmp_path / "out" / "levels_aggregate.md").read_text()
+    assert "| mine | 2 |" in text and "Across levels [1, 2]" in text
