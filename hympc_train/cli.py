@@ -457,22 +457,11 @@ def bench_(
     typer.echo(f"run folder: {run_dir}")
     gp = str(gate_predictor) if gate_predictor is not None else None
     if trains:
-        from hympc_train.bench import bench
-
         request = {"agent": algo, "timesteps": timesteps, "n_envs": n_envs, "gate_predictor": gp}
         request.update(episodes=episodes, workers=workers)
         (run_dir / "bench_request.json").write_text(json.dumps(request, indent=2))
 
-        try:
-            summary = bench(cfg, run_dir, algo, timesteps, n_envs, gp, episodes, workers)
-        except ValueError as exc:
-            console.print(f"[red]error:[/red] {escape(str(exc))}")
-            raise typer.Exit(2) from None
-        training = summary["training"]
-        typer.echo(
-            f"trained {algo} for {training['timesteps']} steps on {training['n_envs']} envs in "
-            f"{training['train_wall_s']:.1f} s -> {run_dir / 'model.zip'}"
-        )
+        summary = _train_and_report(cfg, run_dir, request)
     else:
         summary, _ = evaluate(
             cfg, run_dir, "agent", agent=agent, gate_predictor=gp, episodes=episodes, workers=workers
@@ -484,7 +473,6 @@ def bench_(
 def _bench_resume(resume: Path, backend: str | None, address: str | None) -> None:
     """``bench --resume RUN_DIR``: the run's config and request, training continued from its
     last resume point (:mod:`hympc_train.sb3_resume`), then the evaluation."""
-    from hympc_train.bench import bench
     from hympc_train.evaluate import MARKDOWN_HEADER, markdown_row
     from hympc_train.runs import write_meta
 
@@ -495,21 +483,31 @@ def _bench_resume(resume: Path, backend: str | None, address: str | None) -> Non
     cfg = _with_backend(_load(resume / "config.yaml", None), backend, address)
     write_meta(resume, "bench --resume")
     typer.echo(f"run folder: {resume}")
+    summary = _train_and_report(cfg, resume, request, resume=True)
+    typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
+    typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {resume}")
+
+
+def _train_and_report(cfg, run_dir: Path, request: dict, resume: bool = False) -> dict:
+    """``bench`` with a run's request (``bench_request.json``): train (or resume), evaluate,
+    print the training line; a ValueError is a one-line error, exit 2."""
+    from hympc_train.bench import bench
+
+    r = request
     try:
         summary = bench(
-            cfg, resume, request["agent"], request["timesteps"], request["n_envs"], request["gate_predictor"],
-            request["episodes"], request["workers"], resume=True,
+            cfg, run_dir, r["agent"], r["timesteps"], r["n_envs"], r["gate_predictor"], r["episodes"],
+            r["workers"], resume=resume,
         )  # fmt: skip
     except ValueError as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
     training = summary["training"]
     typer.echo(
-        f"trained {request['agent']} for {training['timesteps']} steps on {training['n_envs']} envs in "
-        f"{training['train_wall_s']:.1f} s -> {resume / 'model.zip'}"
+        f"trained {r['agent']} for {training['timesteps']} steps on {training['n_envs']} envs in "
+        f"{training['train_wall_s']:.1f} s -> {run_dir / 'model.zip'}"
     )
-    typer.echo(MARKDOWN_HEADER + "\n" + markdown_row(summary))
-    typer.echo(f"evaluation wall time {summary['wall_s']:.1f} s; results in {resume}")
+    return summary
 
 
 _RESUMABLE_KEYS = ("eval.workers", "run.")
