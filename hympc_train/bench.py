@@ -108,6 +108,8 @@ def model_settings(algo: str, cfg: TrainConfig, env_id: str) -> dict[str, Any]:
     else:
         settings["learning_starts"] = int(pick("off_policy_learning_starts", "learning_starts"))
         settings["buffer_size"] = int(pick("off_policy_buffer_size", "buffer_size"))
+        steps = b.off_policy_gradient_steps
+        settings["gradient_steps"] = int(steps if steps is not None else shipped.get("gradient_steps", 1))
     return settings
 
 

@@ -350,6 +350,9 @@ class BenchConfig(_Checked):
     """SAC/TD3: random steps before learning starts (None: the shipped ``learning_starts``)."""
     off_policy_buffer_size: int | None = ranged(None, ">= 1")
     """SAC/TD3: replay buffer size (None: the shipped ``buffer_size``)."""
+    off_policy_gradient_steps: int | None = ranged(None, ">= 1")
+    """SAC/TD3: gradient steps after each step of the vector env, that is per ``n_envs``
+    transitions (None: the shipped ``gradient_steps``, SB3's 1 where the file has none)."""
     checkpoint_every: int = ranged(10_000, ">= 0")
     """Save the model every this many steps into ``checkpoints/`` (0: never)."""
     torch_threads: int = ranged(1, ">= 1")

@@ -168,3 +168,17 @@ def test_a_subprocess_run_trains_without_resume_points(ppo_run):
     resume points (hympc_train/sb3_resume.py; tests/test_bench_resume.py resumes in-process runs)."""
     assert list((ppo_run / "checkpoints").glob("ppo_*_steps.zip"))
     assert not (ppo_run / "resume").exists()
+
+
+def test_off_policy_gradient_steps_come_from_the_shipped_file_or_the_config():
+    """The levels' SAC entries ship 16 gradient steps per vector step (sac.yml), ids without
+    the key get SB3's 1, and ``bench.off_policy_gradient_steps`` overrides both."""
+    from hympc_train.bench import model_settings
+    from hympc_train.config import load_config
+
+    cfg = load_config(HERE.parent / "configs" / "paper.yaml")
+    assert model_settings("sac", cfg, "SwingingGateAgile-v1")["gradient_steps"] == 16
+    assert model_settings("sac", cfg, "SwingingGate-v1")["gradient_steps"] == 1
+    assert model_settings("ppo", cfg, "SwingingGateAgile-v1")["n_steps"] == 128
+    cfg = load_config(HERE.parent / "configs" / "paper.yaml", ["bench.off_policy_gradient_steps=4"])
+    assert model_settings("td3", cfg, "SwingingGateAgile-v1")["gradient_steps"] == 4

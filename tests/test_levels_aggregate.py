@@ -125,3 +125,14 @@ def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_
     script.main([str(tmp_path / "out"), str(board), str(mine)])
     text = (tmp_path / "out" / "levels_aggregate.md").read_text()
     assert "| mine | 2 |" in text and "Across levels [1, 2]" in text
+    # an older board's single-run row of a method is dropped by name, the runs "mine@k" stay
+    single = [
+        {"level": lv, "method": "mine", "success_rate": 1.0, "success_lo": 0.0, "success_hi": 1.0}
+        for lv in (1, 2)
+    ]
+    (tmp_path / "old").mkdir()
+    _write_csv(single, tmp_path / "old" / "levels.csv")
+    script.main([str(tmp_path / "out2"), str(board), str(tmp_path / "old"), str(mine), "--drop", "mine"])
+    assert "| mine | 2 |" in (tmp_path / "out2" / "levels_aggregate.md").read_text()
+    script.main([str(tmp_path / "out3"), str(board), str(tmp_path / "old"), str(mine)])
+    assert "| mine | 3 |" in (tmp_path / "out3" / "levels_aggregate.md").read_text()

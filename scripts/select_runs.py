@@ -1,0 +1,39 @@
+"""Choose the training run of each level and method to ship, on validation seeds.
+
+    python scripts/select_runs.py VALIDATION_RUN ARTIFACTS_FILE OUT.json
+
+``VALIDATION_RUN``: a levels run (``eval --experiment levels``) that flew the runs
+``<method>@<k>`` of ``ARTIFACTS_FILE`` on validation seeds (``--set eval.seed=300000``);
+``OUT.json``: per level and method, the chosen run (the highest validation success, ties to
+the lower index: :mod:`hympc_train.run_selection`), its artefact and every run's validation
+success. Prints one line per choice.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from hympc_train.levels_experiment import load_artifacts
+from hympc_train.run_selection import read_levels_csv, select
+
+
+def main(argv: list[str]) -> None:
+    if len(argv) != 3:
+        raise SystemExit(__doc__)
+    run_dir, artifacts_file, out = Path(argv[0]), argv[1], Path(argv[2])
+    artifacts = load_artifacts(artifacts_file)
+    chosen = select(read_levels_csv(run_dir))
+    for c in chosen:
+        c["artefact"] = artifacts.get(c["env_id"], {}).get(c["key"], "")
+        c["validation_run"] = str(run_dir)
+        print(
+            f"level {c['level']} {c['method']}: {c['key']} ({c['success']:.0%} of {c['episodes']} "
+            f"validation episodes) -> {c['artefact']}"
+        )
+    out.write_text(json.dumps(chosen, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
