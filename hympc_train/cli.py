@@ -20,6 +20,7 @@ resolved ``config.yaml`` and ``meta.json`` (versions, git commit) next to its re
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import typer
@@ -593,6 +594,92 @@ def _run_experiment(
     typer.echo((run_dir / f"{experiment}.md").read_text().rstrip())
     typer.echo(f"wall time {out.wall_s:.1f} s; files: {', '.join(p.name for p in out.files)}")
     typer.echo(f"results in {run_dir}")
+
+
+@app.command("leaderboard")
+def leaderboard_cmd(
+    levels: str | None = typer.Option(None, help="Levels to train and fly, e.g. 1,3 (default: 1,2,3,4)."),
+    runs_hympc: int | None = typer.Option(None, help="hyMPC runs (search + distillation) per level (3)."),
+    runs_ppo: int | None = typer.Option(None, help="PPO runs per level (5)."),
+    runs_sac: int | None = typer.Option(None, help="SAC runs per level (3)."),
+    budget: int | None = typer.Option(None, help="Algorithm-1 samples per search (3000)."),
+    ppo_steps: int | None = typer.Option(None, help="PPO steps per run (1000000)."),
+    sac_steps: int | None = typer.Option(None, help="SAC steps per run (500000)."),
+    envs: int | None = typer.Option(None, help="Native vector envs of an SB3 run (64)."),
+    eval_freq: int | None = typer.Option(
+        None, help="SB3 runs: validation evaluation every N steps (100000)."
+    ),
+    eval_episodes: int | None = typer.Option(None, help="... of this many episodes (10)."),
+    val_episodes: int | None = typer.Option(
+        None, help="Validation episodes per run, to choose the shipped run (20)."
+    ),
+    episodes: int | None = typer.Option(None, help="Evaluation episodes per level and method (100)."),
+    train_episodes: int | None = typer.Option(None, help="Training-seed episodes per constant (20)."),
+    gaussian_episodes: int | None = typer.Option(None, help="hyMPC-Gaussian episodes per level (20)."),
+    fixed_board: list[Path] | None = typer.Option(
+        None,
+        help="A levels run that flew the fixed methods on the same seeds (repeatable): fly only the trained.",
+    ),
+    state: Path = typer.Option(
+        Path("runs/levels_leaderboard.state"), help="The state file (restart: the same)."
+    ),
+    workers: int = typer.Option(2, help="Training jobs side by side (one run per worker)."),
+    threads: int | None = typer.Option(None, help="Cores per job (default: the machine's cores / workers)."),
+    eval_workers: int | None = typer.Option(
+        None, help="Worker processes of the evaluations (default: the cores)."
+    ),
+    backend: str = typer.Option("local", help="local (processes) or ray (one job per Ray task)."),
+    address: str | None = typer.Option(None, help="Ray cluster address (none: a local Ray instance)."),
+    fresh: bool = typer.Option(False, help="Forget the state and start again."),
+) -> None:
+    """The levels leaderboard end to end (SPEC section 11): every level's training runs, the
+    validation flights that choose the runs to ship, the board over runs and levels. Run the
+    same command again after a kill: it continues (hympc_train/leaderboard.py)."""
+
+    from hympc_train.leaderboard import Leaderboard, load_plan
+
+    given = {
+        "runs_hympc": runs_hympc,
+        "runs_ppo": runs_ppo,
+        "runs_sac": runs_sac,
+        "budget": budget,
+        "ppo_steps": ppo_steps,
+        "sac_steps": sac_steps,
+        "envs": envs,
+        "eval_freq": eval_freq,
+        "eval_episodes": eval_episodes,
+        "val_episodes": val_episodes,
+        "episodes": episodes,
+        "train_episodes": train_episodes,
+        "gaussian_episodes": gaussian_episodes,
+    }
+    given = {k: v for k, v in given.items() if v is not None}
+    if backend not in ("local", "ray"):
+        _fail(f"--backend {backend!r}: choose local or ray")
+    try:
+        if levels is not None:
+            given["levels"] = tuple(int(n) for n in levels.split(","))
+        if fixed_board:
+            given["fixed_boards"] = tuple(str(b) for b in fixed_board)
+        plan = load_plan(state, given, fresh)
+    except (ValueError, FileNotFoundError) as exc:
+        _fail(str(exc))
+    cores = os.cpu_count() or 1
+    board = Leaderboard(
+        plan,
+        state,
+        workers=max(1, workers),
+        threads=threads or max(1, cores // max(1, workers)),
+        eval_workers=eval_workers or cores,
+        backend=backend,
+        address=address,
+        echo=typer.echo,
+    )
+    typer.echo(f"leaderboard state: {state} (plan: {state.name}.plan.json)")
+    try:
+        board.run()
+    except RuntimeError as exc:
+        _fail(str(exc), code=1)
 
 
 @app.command()

@@ -1,0 +1,603 @@
+"""The levels leaderboard end to end (SPEC section 11), restartable: ``hympc-train leaderboard``.
+
+What it runs, per level of :attr:`Plan.levels`:
+
+* ``runs_hympc`` hyMPC runs: Algorithm 1's search of ``budget`` samples, then its distillation;
+* ``runs_ppo`` PPO runs of ``ppo_steps`` and ``runs_sac`` SAC runs of ``sac_steps`` steps on one
+  native vector env of ``envs``, with a validation evaluation every ``eval_freq`` steps (the
+  learning curves; ``bench.eval_seed``'s validation seeds).
+
+Run ``k`` of a method is trained with ``seed = k``. Each run is one job, and the jobs go to
+``workers`` workers of the local process pool or of Ray (``backend="ray"``, one job per actor:
+a cluster trains them side by side). A job runs ``hympc-train`` commands as child processes,
+each on ``threads`` cores (``NUMBA_NUM_THREADS``; one BLAS, OpenMP and torch thread): on the 2
+cores here, 2 jobs of 1 thread keep both cores busy where one job of 2 threads leaves one idle
+through SB3's updates and the gate predictor's roll-outs. A job's output goes to
+``<state>.logs/<key>.log``.
+
+Then, in this process: every run flown on validation seeds (``eval.seed = 300000``) by the levels
+experiment, the run of each level and method to ship chosen on them (:mod:`run_selection`,
+``selected``), and the board: the levels experiment on the evaluation seeds with every run as
+``<method>@<run>``, aggregated over runs and levels. With ``fixed_boards`` (levels runs that
+already flew the fixed methods on the same evaluation seeds with the same code) the board flies
+only hyMPC-Gaussian and the trained runs and is merged with them into ``board``.
+
+Restartable: every step's run folder is appended to the state file (``<key> <folder>`` lines)
+as soon as its command prints it. On a restart a complete step (its output file exists) is
+skipped, an interrupted search, SB3 run or levels evaluation continues with its own
+``--resume`` (the result is that of an uninterrupted run), an interrupted distillation (seconds)
+starts again. The plan is saved next to the state file on the first start; a restart takes it
+from there, and a different plan is an error (``fresh`` starts again from nothing). How the jobs
+run (``workers``, ``threads``, ``backend``) may change between restarts: the results do not
+depend on it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+RUN_FOLDER = "run folder: "
+QUIET = ("--set", "run.progress=false")
+PROGRAM_ENV = "HYMPC_LEADERBOARD_PROGRAM"
+"""An environment variable naming another program to run the steps' commands with (the tests'
+fake ``hympc-train``; space-separated words). Unset: ``python -m hympc_train``."""
+"""A job's commands write to a log file: no progress bars."""
+VALIDATION_SEED = 300_000
+"""``eval.seed`` of the validation flights (bench's ``eval_seed``; the calibration seeds)."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What the leaderboard trains and flies (saved as ``<state>.plan.json``)."""
+
+    levels: tuple[int, ...] = (1, 2, 3, 4)
+    budget: int = 3000
+    """Algorithm-1 samples per search (the paper's)."""
+    runs_hympc: int = 3
+    runs_ppo: int = 5
+    runs_sac: int = 3
+    ppo_steps: int = 1_000_000
+    sac_steps: int = 500_000
+    """SAC's budget: about a PPO run's wall time (``hympc_train/hyperparams/sac.yml``)."""
+    envs: int = 64
+    """Envs of the native vector env of every SB3 run."""
+    eval_freq: int = 100_000
+    eval_episodes: int = 10
+    """Episodes of each validation evaluation during SB3 training."""
+    val_episodes: int = 20
+    """Validation episodes per run that choose the run to ship."""
+    episodes: int = 100
+    """Evaluation episodes per level and method on the board."""
+    train_episodes: int = 20
+    """Training-seed episodes per constant (the best constant)."""
+    gaussian_episodes: int = 20
+    """Evaluation episodes of hyMPC-Gaussian per level (0: not flown)."""
+    fixed_boards: tuple[str, ...] = ()
+    """Levels runs with the fixed methods on the same evaluation seeds (see the module)."""
+
+    def __post_init__(self) -> None:
+        for name in ("budget", "ppo_steps", "sac_steps", "envs", "eval_episodes", "val_episodes", "episodes"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"leaderboard: {name} must be at least 1, got {getattr(self, name)}")
+        for name in ("runs_hympc", "runs_ppo", "runs_sac", "eval_freq"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"leaderboard: {name} must be at least 0, got {getattr(self, name)}")
+        if not self.levels or any(n not in (1, 2, 3, 4) for n in self.levels):
+            raise ValueError(f"leaderboard: levels must be among 1-4, got {list(self.levels)}")
+        for board in self.fixed_boards:
+            if not (Path(board) / "levels.csv").is_file():
+                raise FileNotFoundError(f"leaderboard: fixed board {board}: no levels.csv (not a levels run)")
+
+    def to_json(self) -> dict[str, Any]:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> Plan:
+        unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(f"leaderboard plan: unknown keys {sorted(unknown)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+
+
+# --- the state file ----------------------------------------------------------------------------------
+
+
+class State:
+    """``<key> <run folder>`` lines, appended as steps print their folders (the last line of a
+    key wins); safe to append from several processes (one short ``O_APPEND`` write each)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+
+    def get(self, key: str) -> str | None:
+        if not self.path.is_file():
+            return None
+        found = None
+        for line in self.path.read_text().splitlines():
+            name, _, value = line.partition(" ")
+            if name == key and value:
+                found = value
+        return found
+
+    def put(self, key: str, value: str) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a") as f:
+            f.write(f"{key} {value}\n")
+
+
+# --- steps and jobs ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Step:
+    """One ``hympc-train`` command; ``done``: the file in its run folder that says it is
+    complete; ``resume``: the command that continues it (the folder appended), empty: start
+    again. ``{key}`` in ``argv`` is the run folder of the earlier step ``key``."""
+
+    key: str
+    done: str
+    argv: tuple[str, ...]
+    resume: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Job:
+    """Steps run one after the other in one worker (a search and its distillation)."""
+
+    key: str
+    steps: tuple[Step, ...]
+
+
+def _level_config(n: int) -> str:
+    return f"levels/level{n}"
+
+
+def jobs(plan: Plan, threads: int) -> list[Job]:
+    """The training jobs, level by level: the hyMPC runs, then PPO's, then SAC's."""
+    out = []
+    w = str(max(1, threads))
+    for n in plan.levels:
+        cfg = _level_config(n)
+        for r in range(plan.runs_hympc):
+            search = Step(
+                f"search{n}_{r}",
+                "search_summary.json",
+                (
+                    "search",
+                    "--config",
+                    cfg,
+                    "--workers",
+                    w,
+                    "--budget",
+                    str(plan.budget),
+                    "--set",
+                    f"seed={r}",
+                    *QUIET,
+                ),
+                ("search", "--workers", w, "--resume"),
+            )
+            distill = Step(
+                f"distill{n}_{r}",
+                "policy.pt",
+                (
+                    "distill",
+                    "--data",
+                    f"{{search{n}_{r}}}",
+                    "--config",
+                    cfg,
+                    "--set",
+                    f"seed={r}",
+                    *QUIET,
+                ),
+            )
+            out.append(Job(f"hympc{n}_{r}", (search, distill)))
+        for algo, runs, steps in (
+            ("ppo", plan.runs_ppo, plan.ppo_steps),
+            ("sac", plan.runs_sac, plan.sac_steps),
+        ):
+            for r in range(runs):
+                argv = ("bench", "--agent", algo, "--timesteps", str(steps), "--n-envs", str(plan.envs))
+                argv += (
+                    "--config",
+                    cfg,
+                    "--workers",
+                    w,
+                    "--episodes",
+                    "20",
+                    "--eval-freq",
+                    str(plan.eval_freq),
+                )
+                argv += ("--set", f"bench.eval_episodes={plan.eval_episodes}", "--set", f"seed={r}", *QUIET)
+                out.append(
+                    Job(
+                        f"{algo}{n}_{r}",
+                        (Step(f"{algo}{n}_{r}", "bench_summary.json", argv, ("bench", "--resume")),),
+                    )
+                )
+    return out
+
+
+def child_env(threads: int) -> dict[str, str]:
+    """The environment of a job's commands: ``threads`` numba threads, one thread for BLAS
+    and OpenMP (torch's is ``bench.torch_threads``, 1)."""
+    env = dict(os.environ)
+    env.update(
+        NUMBA_NUM_THREADS=str(max(1, threads)),
+        OMP_NUM_THREADS="1",
+        OPENBLAS_NUM_THREADS="1",
+        MKL_NUM_THREADS="1",
+    )
+    return env
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def run_command(
+    argv: list[str], key: str, state: State, log: Path | None, env: dict[str, str] | None, cwd: str
+) -> str:
+    """Run ``hympc-train argv``, its output to ``log`` (None: to stderr), its run folder
+    recorded under ``key`` as soon as it is printed; returns the folder. A failing command is
+    a ``RuntimeError`` naming the step and its log."""
+    program = os.environ.get(PROGRAM_ENV, "").split() or [sys.executable, "-m", "hympc_train"]
+    cmd = [*program, *argv]
+    out = log.open("a") if log is not None else sys.stderr
+    folder = None
+    try:
+        out.write(f"$ hympc-train {' '.join(argv)}\n")
+        out.flush()
+        proc = subprocess.Popen(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+            cwd=cwd,
+            preexec_fn=_die_with_parent if sys.platform == "linux" else None,
+        )
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            out.write(line)
+            out.flush()
+            if line.startswith(RUN_FOLDER):
+                folder = line[len(RUN_FOLDER) :].strip()
+                state.put(key, folder)
+        code = proc.wait()
+    finally:
+        if log is not None:
+            out.close()
+    if code != 0:
+        where = f"; its output: {log}" if log is not None else ""
+        raise RuntimeError(
+            f"leaderboard step {key} failed (exit {code}): hympc-train {' '.join(argv)}{where}"
+        )
+    if folder is None:
+        raise RuntimeError(f"leaderboard step {key}: hympc-train {' '.join(argv)} printed no run folder")
+    return folder
+
+
+def run_step(
+    step: Step, state: State, log: Path | None, env: dict[str, str] | None, cwd: str
+) -> tuple[str, str]:
+    """The step's run folder and what was done (``done``, ``continued``, ``ran``)."""
+    folder = state.get(step.key)
+    if folder and (Path(cwd) / folder / step.done).is_file():
+        return folder, "done"
+    if folder and (Path(cwd) / folder).is_dir() and step.resume:
+        return run_command([*step.resume, folder], step.key, state, log, env, cwd), "continued"
+    argv = [a.format(**_folders(a, state)) if "{" in a else a for a in step.argv]
+    return run_command(argv, step.key, state, log, env, cwd), "ran"
+
+
+def _folders(arg: str, state: State) -> dict[str, str]:
+    import string
+
+    keys = [name for _, name, _, _ in string.Formatter().parse(arg) if name]
+    found = {k: state.get(k) for k in keys}
+    missing = [k for k, v in found.items() if v is None]
+    if missing:
+        raise RuntimeError(f"leaderboard: step needs {missing} first")
+    return found  # type: ignore[return-value]
+
+
+def run_job(job: Job, state_path: str, log_dir: str, threads: int, cwd: str) -> tuple[str, float, list[str]]:
+    """One job in a worker: its steps in order. Returns (key, wall s, what each step did)."""
+    start = time.perf_counter()
+    state, env = State(Path(state_path)), child_env(threads)
+    Path(log_dir).mkdir(parents=True, exist_ok=True)
+    did = []
+    for step in job.steps:
+        folder, what = run_step(step, state, Path(log_dir) / f"{job.key}.log", env, cwd)
+        did.append(f"{step.key} {what} {folder}")
+    return job.key, time.perf_counter() - start, did
+
+
+def _run_job_args(args: tuple) -> tuple[str, float, list[str]]:
+    return run_job(*args)
+
+
+def run_jobs(
+    todo: list[Job],
+    state_path: Path,
+    log_dir: Path,
+    workers: int,
+    threads: int,
+    backend: str,
+    address: str | None,
+) -> Iterator[tuple[str, float, list[str]]]:
+    """Run the jobs on ``workers`` workers (local processes or Ray tasks), yield each as it
+    ends. A failed job stops the others (their commands resume on the next start)."""
+    from hympc_train.parallel import check_backend
+
+    check_backend(backend)
+    cwd = os.getcwd()
+    tasks = [(job, str(state_path), str(log_dir), threads, cwd) for job in todo]
+    if backend == "ray":
+        yield from _run_ray(tasks, workers, address)
+    elif workers <= 1:
+        for task in tasks:
+            yield _run_job_args(task)
+    else:
+        yield from _run_pool(tasks, workers)
+
+
+def _run_pool(tasks: list[tuple], workers: int) -> Iterator[tuple[str, float, list[str]]]:
+    import multiprocessing as mp
+
+    pool = mp.get_context("spawn").Pool(workers, maxtasksperchild=1)
+    finished = False
+    try:
+        pending = [pool.apply_async(_run_job_args, (t,)) for t in tasks]
+        while pending:
+            ready = [p for p in pending if p.ready()]
+            if not ready:
+                pending[0].wait(1.0)
+                continue
+            for p in ready:
+                pending.remove(p)
+                yield p.get()
+        finished = True
+    finally:
+        if finished:
+            pool.close()
+        else:
+            pool.terminate()  # the workers' commands die with them (PR_SET_PDEATHSIG)
+        pool.join()
+
+
+def _run_ray(tasks: list[tuple], workers: int, address: str | None) -> Iterator[tuple[str, float, list[str]]]:
+    from hympc_train.parallel import _actor_runtime_env, _import_ray
+
+    ray = _import_ray()
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"address": address, "ignore_reinit_error": True}
+        if address is None:
+            kwargs.update(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        ray.init(**kwargs)
+    options: dict[str, Any] = {"num_cpus": 1, "max_retries": 0}
+    runtime_env = _actor_runtime_env(address)
+    if runtime_env is not None:
+        options["runtime_env"] = runtime_env
+    remote = ray.remote(_run_job_args).options(**options)
+    pending = [remote.remote(t) for t in tasks]
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+
+
+# --- the whole leaderboard ------------------------------------------------------------------------------
+
+
+@dataclass
+class Leaderboard:
+    """The leaderboard of ``plan`` recorded in ``state`` (see the module docstring)."""
+
+    plan: Plan
+    state_path: Path = Path("runs/levels_leaderboard.state")
+    workers: int = 2
+    threads: int = 1
+    eval_workers: int = 2
+    backend: str = "local"
+    address: str | None = None
+    echo: Callable[[str], None] = field(default=lambda line: print(line, flush=True))
+
+    @property
+    def log_dir(self) -> Path:
+        return self.state_path.with_name(self.state_path.name + ".logs")
+
+    def _beside(self, suffix: str) -> str:
+        return str(self.state_path.with_name(self.state_path.stem + suffix))
+
+    @property
+    def artifacts_file(self) -> str:
+        """Level id -> ``<method>@<run>`` -> artefact (``experiments.levels_artifacts``)."""
+        return self._beside("_artifacts.yaml")
+
+    @property
+    def selected_file(self) -> str:
+        """The run of each level and method to ship (:mod:`hympc_train.run_selection`)."""
+        return self._beside("_selected.json")
+
+    @property
+    def board_dir(self) -> str:
+        """With ``fixed_boards``: the merged board."""
+        return self._beside("_board")
+
+    def train(self) -> None:
+        todo = jobs(self.plan, self.threads)
+        self.echo(
+            f"{len(todo)} training jobs on {self.workers} workers ({self.backend}), logs in {self.log_dir}/"
+        )
+        for i, (key, wall, did) in enumerate(
+            run_jobs(
+                todo, self.state_path, self.log_dir, self.workers, self.threads, self.backend, self.address
+            ),
+            1,
+        ):
+            self.echo(f"[{i}/{len(todo)}] {key}: {'; '.join(did)} ({wall / 60:.1f} min)")
+
+    def artifacts(self) -> dict[str, dict[str, str]]:
+        """Level id -> ``<method>@<run>`` -> artefact, from the state."""
+        from hympc_env.levels import get_level
+
+        state, out = State(self.state_path), {}
+        for n in self.plan.levels:
+            entries = {}
+            for method, key, runs, name in (
+                ("hympc-nn", "distill", self.plan.runs_hympc, "policy.pt"),
+                ("ppo", "ppo", self.plan.runs_ppo, "model.zip"),
+                ("sac", "sac", self.plan.runs_sac, "model.zip"),
+            ):
+                for r in range(runs):
+                    folder = state.get(f"{key}{n}_{r}")
+                    if folder is None:
+                        raise RuntimeError(f"leaderboard: {key}{n}_{r} has no run folder; train first")
+                    entries[f"{method}@{r}"] = f"{folder}/{name}"
+            out[get_level(n).env_id] = entries
+        return out
+
+    def trained_methods(self) -> list[str]:
+        p = self.plan
+        return [
+            *(f"hympc-nn@{r}" for r in range(p.runs_hympc)),
+            *(f"ppo@{r}" for r in range(p.runs_ppo)),
+            *(f"sac@{r}" for r in range(p.runs_sac)),
+        ]
+
+    def evaluate(self) -> str:
+        """Validation flights, the selection, the board; returns the board's folder."""
+        import yaml
+
+        p, state, cwd = self.plan, State(self.state_path), os.getcwd()
+        Path(self.artifacts_file).parent.mkdir(parents=True, exist_ok=True)
+        Path(self.artifacts_file).write_text(yaml.safe_dump(self.artifacts(), sort_keys=False))
+        levels = "[" + ", ".join(str(n) for n in p.levels) + "]"
+        common = (
+            "--config",
+            "paper",
+            "--workers",
+            str(self.eval_workers),
+            "--set",
+            f"experiments.levels={levels}",
+        )
+        common += ("--set", f"experiments.levels_artifacts={self.artifacts_file}")
+        trained = ",".join(self.trained_methods())
+        validation = Step(
+            "validation",
+            "levels.md",
+            (
+                "eval",
+                "--experiment",
+                "levels",
+                "--episodes",
+                str(p.val_episodes),
+                "--methods",
+                trained,
+                *common,
+                "--set",
+                f"eval.seed={VALIDATION_SEED}",
+            ),
+            ("eval", "--experiment", "levels", "--resume"),
+        )
+        folder, _ = run_step(validation, state, None, None, cwd)
+        self._script("select_runs.py", folder, self.artifacts_file, self.selected_file)
+        fixed = "" if p.fixed_boards else "random,best-constant,standard-mpc,planner,decider,privileged,"
+        if p.gaussian_episodes > 0:
+            fixed += "hympc-gaussian,"
+        board_step = Step(
+            "levels",
+            "levels.md",
+            (
+                "eval",
+                "--experiment",
+                "levels",
+                "--episodes",
+                str(p.episodes),
+                "--methods",
+                f"{fixed}{trained}",
+                *common,
+                "--set",
+                f"experiments.levels_train_episodes={p.train_episodes}",
+                "--set",
+                f"experiments.levels_gaussian_episodes={max(1, p.gaussian_episodes)}",
+            ),
+            ("eval", "--experiment", "levels", "--resume"),
+        )
+        board, _ = run_step(board_step, state, None, None, cwd)
+        if p.fixed_boards:  # the older boards' single-run rows of the trained methods are dropped
+            self._script(
+                "aggregate_levels.py",
+                self.board_dir,
+                *p.fixed_boards,
+                board,
+                "--artifacts",
+                self.artifacts_file,
+                "--drop",
+                "hympc-nn,ppo,sac",
+            )
+            self.echo(
+                f"leaderboard: {board}/levels.md (trained rows); "
+                f"with the fixed methods: {self.board_dir}/levels_aggregate.md"
+            )
+        else:
+            self.echo(f"leaderboard: {board}/levels.md, over runs: {board}/levels_aggregate.md")
+        return board
+
+    def _script(self, name: str, *args: str) -> None:
+        script = Path(__file__).resolve().parent.parent / "scripts" / name
+        if not script.is_file():
+            raise FileNotFoundError(
+                f"{script}: the leaderboard needs the repository's scripts/ (run from a checkout)"
+            )
+        subprocess.run([sys.executable, str(script), *args], check=True, stdout=sys.stderr)
+
+    def run(self) -> str:
+        self.train()
+        return self.evaluate()
+
+
+def load_plan(state_path: Path, given: dict[str, Any] | None = None, fresh: bool = False) -> Plan:
+    """The plan of the leaderboard recorded in ``state_path``: the saved one on a restart
+    (a field of ``given`` that differs from it is an error), the defaults with ``given`` on the
+    first start or with ``fresh``, which also empties the state."""
+    given = dict(given or {})
+    plan_path = state_path.with_name(state_path.name + ".plan.json")
+    if fresh:
+        state_path.parent.mkdir(parents=True, exist_ok=True)
+        state_path.write_text("")
+        plan_path.unlink(missing_ok=True)
+    if plan_path.is_file():
+        saved = Plan.from_json(json.loads(plan_path.read_text()))
+        asked = dataclasses.replace(saved, **given)
+        diff = [name for name in given if getattr(asked, name) != getattr(saved, name)]
+        if diff:
+            raise ValueError(
+                f"{plan_path}: this leaderboard was started with "
+                + ", ".join(f"{name} = {getattr(saved, name)!r}" for name in diff)
+                + "; restart it without these options, or start again with --fresh"
+            )
+        return saved
+    plan = dataclasses.replace(Plan(), **given)
+    plan_path.parent.mkdir(parents=True, exist_ok=True)
+    plan_path.write_text(json.dumps(plan.to_json(), indent=2) + "\n")
+    return plan
