@@ -226,10 +226,21 @@ def jobs(plan: Plan, threads: int) -> list[Job]:
     return out
 
 
-def child_env(threads: int) -> dict[str, str]:
-    """The environment of a job's commands: ``threads`` numba threads, one thread for BLAS
-    and OpenMP (torch's is ``bench.torch_threads``, 1)."""
+def python_env() -> dict[str, str]:
+    """This environment with the hympc of this process first on ``PYTHONPATH``."""
     env = dict(os.environ)
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [root, *[p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]]
+    )
+    return env
+
+
+def child_env(threads: int) -> dict[str, str]:
+    """The environment of a job's commands: the hympc of this process first on
+    ``PYTHONPATH``, ``threads`` numba threads, one thread for BLAS and OpenMP (torch's is
+    ``bench.torch_threads``, 1)."""
+    env = python_env()
     env.update(
         NUMBA_NUM_THREADS=str(max(1, threads)),
         OMP_NUM_THREADS="1",
@@ -255,7 +266,8 @@ def run_command(
     """Run ``hympc-train argv``, its output to ``log`` (None: to stderr), its run folder
     recorded under ``key`` as soon as it is printed; returns the folder. A failing command is
     a ``RuntimeError`` naming the step and its log."""
-    program = os.environ.get(PROGRAM_ENV, "").split() or [sys.executable, "-m", "hympc_train"]
+    # -P: the child imports the driver's hympc (PYTHONPATH, child_env), not one in its folder
+    program = os.environ.get(PROGRAM_ENV, "").split() or [sys.executable, "-P", "-m", "hympc_train"]
     cmd = [*program, *argv]
     out = log.open("a") if log is not None else sys.stderr
     folder = None
@@ -519,7 +531,7 @@ class Leaderboard:
             ),
             ("eval", "--experiment", "levels", "--resume"),
         )
-        folder, _ = run_step(validation, state, None, None, cwd)
+        folder, _ = run_step(validation, state, None, python_env(), cwd)
         self._script("select_runs.py", folder, self.artifacts_file, self.selected_file)
         fixed = "" if p.fixed_boards else "random,best-constant,standard-mpc,planner,decider,privileged,"
         if p.gaussian_episodes > 0:
@@ -543,7 +555,7 @@ class Leaderboard:
             ),
             ("eval", "--experiment", "levels", "--resume"),
         )
-        board, _ = run_step(board_step, state, None, None, cwd)
+        board, _ = run_step(board_step, state, None, python_env(), cwd)
         if p.fixed_boards:  # the older boards' single-run rows of the trained methods are dropped
             self._script(
                 "aggregate_levels.py",
