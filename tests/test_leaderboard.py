@@ -1,0 +1,128 @@
+"""``hympc-train leaderboard`` (hympc_train/leaderboard.py): the plan, the state, the jobs on
+the worker pool, a restart after a kill, and the whole board, with a fake ``hympc-train``
+(tests/fake_hympc_train.py) in place of the real commands."""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from hympc_train import leaderboard as lb
+
+FAKE = str(Path(__file__).with_name("fake_hympc_train.py"))
+
+
+@pytest.fixture
+def fake(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(lb.PROGRAM_ENV, f"{sys.executable} {FAKE}")
+    return tmp_path
+
+
+def _calls(folder: Path) -> list[str]:
+    return (folder / "calls.txt").read_text().splitlines()
+
+
+def test_the_state_keeps_the_last_folder_of_a_key(tmp_path):
+    state = lb.State(tmp_path / "s.state")
+    assert state.get("a") is None
+    state.put("a", "runs/x")
+    state.put("b", "runs/y")
+    state.put("a", "runs/z")
+    assert (state.get("a"), state.get("b"), state.get("c")) == ("runs/z", "runs/y", None)
+
+
+def test_the_plan_is_saved_and_a_restart_with_other_settings_is_an_error(tmp_path):
+    state = tmp_path / "s.state"
+    plan = lb.load_plan(state, {"runs_ppo": 2, "levels": (1, 3)})
+    assert (plan.runs_ppo, plan.levels, plan.runs_sac) == (2, (1, 3), 3)
+    assert lb.load_plan(state) == plan  # a restart without options
+    assert lb.load_plan(state, {"runs_ppo": 2}) == plan  # or with the same ones
+    with pytest.raises(ValueError, match="runs_ppo = 2"):
+        lb.load_plan(state, {"runs_ppo": 5})
+    state.write_text("ppo1_0 runs/bench/x\n")
+    assert lb.load_plan(state, {"runs_ppo": 5}, fresh=True).runs_ppo == 5
+    assert state.read_text() == ""
+    with pytest.raises(ValueError, match="levels must be among 1-4"):
+        lb.Plan(levels=(5,))
+    with pytest.raises(FileNotFoundError, match="no levels.csv"):
+        lb.Plan(fixed_boards=(str(tmp_path),))
+
+
+def test_the_jobs_of_a_plan():
+    plan = lb.Plan(levels=(1, 4), runs_hympc=2, runs_ppo=1, runs_sac=1, budget=40)
+    todo = lb.jobs(plan, threads=1)
+    assert [j.key for j in todo] == [
+        "hympc1_0",
+        "hympc1_1",
+        "ppo1_0",
+        "sac1_0",
+        "hympc4_0",
+        "hympc4_1",
+        "ppo4_0",
+        "sac4_0",
+    ]
+    search, distill = todo[1].steps
+    assert search.argv[:3] == ("search", "--config", "levels/level1") and "seed=1" in search.argv
+    assert search.resume == ("search", "--workers", "1", "--resume")
+    assert "{search1_1}" in distill.argv and distill.resume == ()  # a distillation starts again
+    sac = todo[3].steps[0]
+    assert sac.argv[:3] == ("bench", "--agent", "sac") and "500000" in sac.argv and "--eval-freq" in sac.argv
+
+
+def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake, monkeypatch):
+    plan = lb.Plan(levels=(1,), runs_hympc=1, runs_ppo=2, runs_sac=0)
+    state_path = fake / "s.state"
+    todo = lb.jobs(plan, threads=1)
+    monkeypatch.setenv("FAKE_STOP", "seed=1")  # ppo1_1 stops after printing its folder, as if killed
+    with pytest.raises(RuntimeError, match=r"ppo1_1 failed \(exit 3\).*ppo1_1.log"):
+        list(lb.run_jobs(todo, state_path, fake / "logs", 2, 1, "local", None))
+    monkeypatch.delenv("FAKE_STOP")
+    state = lb.State(state_path)
+    stopped = state.get("ppo1_1")
+    assert stopped is not None and not (fake / stopped / "bench_summary.json").exists()
+    done = {key: did for key, _, did in lb.run_jobs(todo, state_path, fake / "logs", 2, 1, "local", None)}
+    assert set(done) == {"hympc1_0", "ppo1_0", "ppo1_1"}
+    assert done["ppo1_1"] == [f"ppo1_1 continued {stopped}"]
+    assert f"bench --resume {stopped}" in _calls(fake)
+    distill_argv = json.loads((fake / state.get("distill1_0") / "argv.json").read_text())
+    assert distill_argv[distill_argv.index("--data") + 1] == state.get("search1_0")
+    again = {key: did for key, _, did in lb.run_jobs(todo, state_path, fake / "logs", 1, 1, "local", None)}
+    assert all(" done " in d for did in again.values() for d in did)  # a third start does nothing
+
+
+def test_the_whole_leaderboard_validates_selects_and_flies_the_board(fake):
+    plan = lb.load_plan(fake / "s.state", {"levels": (1, 2), "runs_hympc": 1, "runs_ppo": 2, "runs_sac": 1})
+    lines = []
+    board = lb.Leaderboard(
+        plan, fake / "s.state", workers=2, threads=1, eval_workers=2, echo=lines.append
+    ).run()
+    calls = _calls(fake)
+    validation = [c for c in calls if c.startswith("eval") and "eval.seed=300000" in c]
+    assert len(validation) == 1 and "--methods hympc-nn@0,ppo@0,ppo@1,sac@0 " in validation[0]
+    flown = [c for c in calls if c.startswith("eval") and "eval.seed=300000" not in c]
+    assert (
+        "--methods random,best-constant,standard-mpc,planner,decider,privileged,hympc-gaussian,hympc-nn@0"
+        in flown[0]
+    )
+    chosen = {(c["level"], c["method"]): c["key"] for c in json.loads((fake / "s_selected.json").read_text())}
+    assert chosen[(1, "ppo")] == "ppo@1"  # the fake gives later runs more validation success
+    assert (fake / board / "levels.md").is_file() and lines[-1].startswith("leaderboard: ")
+    artefacts = (fake / "s_artifacts.yaml").read_text()
+    assert "SwingingGateUnknown-v1" in artefacts and "sac@0:" in artefacts
+
+
+def test_the_command_names_bad_options(tmp_path):
+    from typer.testing import CliRunner
+
+    from hympc_train.cli import app
+
+    state = str(tmp_path / "s.state")
+    result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--backend", "slurm"])
+    assert result.exit_code == 2 and "choose local or ray" in result.output
+    result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--levels", "1,7"])
+    assert result.exit_code == 2 and "levels must be among 1-4" in result.output
+    lb.load_plan(tmp_path / "s.state", {"runs_sac": 1})
+    result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--runs-sac", "3"])
+    assert result.exit_code == 2 and "runs_sac = 1" in result.output and "--fresh" in result.output
