@@ -15,9 +15,11 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   (:mod:`hympc_train.aggregates`; a method of one run has a point value: nothing to resample);
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
   their bands, and the matrix of P(row > column) between every pair of methods;
-* ``levels_learning_curves.png``: per level, each trained method's validation success (the
+* ``levels_learning_curves.png``: per level, each SB3 method's validation success (the
   ``evaluations.csv`` that ``bench --eval-freq`` writes next to a run's ``model.zip``)
-  against training steps, the median over runs and the interquartile band.
+  against training steps and, for hyMPC, the success of the last 10 episodes of each run's
+  search (its ``episodes.jsonl``; training seeds: the search flies no validation episodes)
+  against Algorithm-1 samples, the median over runs and the interquartile band.
 
 The aggregate is over the levels where every aggregated method flew every run with a defined
 score (random and the decider on the board, the decider above random); a method complete on
@@ -210,31 +212,91 @@ def learning_curve(tables: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return np.array(steps, dtype=np.int64), median, q25, q75
 
 
-def plot_learning_curves(curves: dict[tuple[int, str], list[Path]], path: Path) -> Path | None:
-    """``levels_learning_curves.png``: per level, each trained method's validation success
-    against training steps, the median over runs and the interquartile band."""
+def search_logs(level_artifacts: dict[int, dict[str, str]]) -> dict[tuple[int, str], list[Path]]:
+    """``(level, method) -> [episodes.jsonl, ...]``: the search log of each distilled run
+    (``runs/distill/<run>/policy.pt``: the ``--data`` folder of its ``meta.json``)."""
+    import json
+
+    out: dict[tuple[int, str], list[Path]] = {}
+    for level, entries in level_artifacts.items():
+        for key, artefact in sorted(entries.items()):
+            meta = Path(str(artefact)).parent / "meta.json"
+            if Path(str(artefact)).suffix != ".pt" or not meta.is_file():
+                continue
+            argv = json.loads(meta.read_text()).get("argv", [])
+            if "--data" in argv:
+                log = Path(argv[argv.index("--data") + 1])
+                log = (log.parent if log.name == "data" else log) / "episodes.jsonl"
+                if log.is_file():
+                    out.setdefault((level, base_method(key)), []).append(log)
+    return out
+
+
+def search_curve(logs: list[Path], window: int = 10, points: int = 12):
+    """``(samples, median, 25th, 75th percentile)`` over runs of the success of the last
+    ``window`` search episodes (training seeds), at ``points`` sample counts up to the
+    shortest run's samples."""
+    import json
+
+    runs = []
+    for log in logs:
+        episodes = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+        samples = np.cumsum([e.get("samples", 0) for e in episodes])
+        runs.append((samples, np.array([bool(e["success"]) for e in episodes], dtype=np.float64)))
+    if not runs or min(len(s) for s, _ in runs) == 0:
+        empty = np.empty(0)
+        return np.empty(0, dtype=np.int64), empty, empty, empty
+    grid = np.linspace(0, min(s[-1] for s, _ in runs), points + 1)[1:]
+    values = np.empty((len(runs), grid.size))
+    for k, (samples, success) in enumerate(runs):
+        for g, t in enumerate(grid):
+            last = int(np.searchsorted(samples, t, side="right"))  # episodes finished by t samples
+            values[k, g] = success[max(0, last - window) : max(1, last)].mean()
+    q25, median, q75 = np.percentile(values, [25, 50, 75], axis=0)
+    return grid.astype(np.int64), median, q25, q75
+
+
+def plot_learning_curves(
+    curves: dict[tuple[int, str], list[Path]],
+    path: Path,
+    searches: dict[tuple[int, str], list[Path]] | None = None,
+) -> Path | None:
+    """``levels_learning_curves.png``: per level (a column), the SB3 runs' validation success
+    against training steps (top row) and, for hyMPC, the success of the last 10 search episodes
+    (training seeds) against Algorithm-1 samples (bottom row); the median over runs and the
+    interquartile band."""
     from hympc_train.plots import pyplot_agg, save_figure
 
-    levels = sorted({level for level, _ in curves})
+    searches = searches or {}
+    levels = sorted({level for level, _ in curves} | {level for level, _ in searches})
     if not levels:
         return None
     plt = pyplot_agg()
-    fig, axes = plt.subplots(1, len(levels), figsize=(4.2 * len(levels), 3.6), squeeze=False)
-    for ax, level in zip(axes[0], levels, strict=True):
-        for (lv, method), tables in sorted(curves.items()):
-            if lv != level:
-                continue
-            steps, median, q25, q75 = learning_curve(tables)
-            if not steps.size:
-                continue
-            (line,) = ax.plot(steps, 100 * median, marker="o", ms=3, label=f"{method} ({len(tables)} runs)")
-            ax.fill_between(steps, 100 * q25, 100 * q75, color=line.get_color(), alpha=0.2)
-        ax.set_title(f"level {level}", fontsize=10)
-        ax.set_xlabel("training steps")
-        ax.set_ylabel("validation success (%)")
-        ax.set_ylim(-2, 102)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+    rows = [(curves, learning_curve, "training steps", "validation success (%)")]
+    if searches:
+        rows.append((searches, search_curve, "Algorithm-1 samples", "search success, last 10 (%)"))
+    fig, axes = plt.subplots(
+        len(rows), len(levels), figsize=(max(6.0, 4.2 * len(levels)), 3.4 * len(rows)), squeeze=False
+    )
+    for row, (table, curve, xlabel, ylabel) in enumerate(rows):
+        for ax, level in zip(axes[row], levels, strict=True):
+            for (lv, method), files in sorted(table.items()):
+                if lv != level:
+                    continue
+                steps, median, q25, q75 = curve(files)
+                if not steps.size:
+                    continue
+                (line,) = ax.plot(
+                    steps, 100 * median, marker="o", ms=3, label=f"{method} ({len(files)} runs)"
+                )
+                ax.fill_between(steps, 100 * q25, 100 * q75, color=line.get_color(), alpha=0.2)
+            ax.set_title(f"level {level}", fontsize=10)
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel(ylabel)
+            ax.set_ylim(-2, 102)
+            ax.grid(alpha=0.3)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7)
     return save_figure(fig, path, "learning curves: median and interquartile band over runs")
 
 
@@ -310,9 +372,21 @@ def write(
     figures = [plot(rows, run_dir / "levels_aggregate.png", seed)]
     if level_artifacts:
         figures.append(
-            plot_learning_curves(evaluation_tables(level_artifacts), run_dir / "levels_learning_curves.png")
+            plot_learning_curves(
+                evaluation_tables(level_artifacts),
+                run_dir / "levels_learning_curves.png",
+                search_logs(level_artifacts),
+            )
         )
     return [csv_path, md_path] + [f for f in figures if f is not None]
 
 
-__all__ = ["aggregate", "base_method", "learning_curve", "per_level", "score_matrices", "write"]
+__all__ = [
+    "aggregate",
+    "base_method",
+    "learning_curve",
+    "per_level",
+    "score_matrices",
+    "search_curve",
+    "write",
+]

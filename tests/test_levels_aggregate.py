@@ -136,3 +136,27 @@ def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_
     assert "| mine | 2 |" in (tmp_path / "out2" / "levels_aggregate.md").read_text()
     script.main([str(tmp_path / "out3"), str(board), str(tmp_path / "old"), str(mine)])
     assert "| mine | 3 |" in (tmp_path / "out3" / "levels_aggregate.md").read_text()
+
+
+def test_search_learning_curves_from_the_distilled_runs_search_logs(tmp_path):
+    """hyMPC's curve: the success of the last search episodes against samples, found through
+    the distillation's ``--data`` (its meta.json), median and quartiles over runs."""
+    import json
+
+    artefacts = {}
+    for k, successes in enumerate([[0, 0, 1, 1], [0, 1, 1, 1]]):
+        search, distill = tmp_path / f"search{k}", tmp_path / f"distill{k}"
+        search.mkdir(), distill.mkdir()
+        lines = [json.dumps({"episode": i, "success": bool(s), "samples": 50}) for i, s in enumerate(successes)]
+        (search / "episodes.jsonl").write_text("\n".join(lines) + "\n")
+        (distill / "meta.json").write_text(json.dumps({"argv": ["hympc-train", "distill", "--data", str(search / "data")]}))
+        artefacts[f"hympc-nn@{k}"] = str(distill / "policy.pt")
+    artefacts["ppo@0"] = str(tmp_path / "nowhere" / "model.zip")  # not a distilled run
+    logs = agg.search_logs({1: artefacts})
+    assert list(logs) == [(1, "hympc-nn")] and len(logs[(1, "hympc-nn")]) == 2
+    samples, median, q25, q75 = agg.search_curve(logs[(1, "hympc-nn")], window=2, points=4)
+    np.testing.assert_array_equal(samples, [50, 100, 150, 200])
+    # run 0 over its last 2 episodes: 0, 0, 0.5, 1; run 1: 0, 0.5, 1, 1
+    np.testing.assert_allclose(median, [0.0, 0.25, 0.75, 1.0])
+    np.testing.assert_allclose(q25, [0.0, 0.125, 0.625, 1.0])
+    assert agg.plot_learning_curves({}, tmp_path / "curves.png", logs) == tmp_path / "curves.png"
