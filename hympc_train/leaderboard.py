@@ -133,6 +133,26 @@ class State:
         with self.path.open("a") as f:
             f.write(f"{key} {value}\n")
 
+    @property
+    def walls_path(self) -> Path:
+        """One JSON line per command that ended: step, command, start, wall time (s), exit
+        code (a command killed with its session has none: its log says when it started)."""
+        return self.path.with_name(self.path.name + ".walls.jsonl")
+
+    def record_wall(self, key: str, command: str, started: str, wall_s: float, code: int) -> None:
+        line = {"key": key, "command": command, "started": started, "wall_s": round(wall_s, 1), "exit": code}
+        with self.walls_path.open("a") as f:
+            f.write(json.dumps(line) + "\n")
+
+    def walls(self) -> dict[str, float]:
+        """Step key -> wall time summed over its commands that ended (s)."""
+        out: dict[str, float] = {}
+        if self.walls_path.is_file():
+            for line in self.walls_path.read_text().splitlines():
+                entry = json.loads(line)
+                out[entry["key"]] = out.get(entry["key"], 0.0) + float(entry["wall_s"])
+        return out
+
 
 # --- steps and jobs ------------------------------------------------------------------------------------
 
@@ -271,8 +291,9 @@ def run_command(
     cmd = [*program, *argv]
     out = log.open("a") if log is not None else sys.stderr
     folder = None
+    started, clock = time.strftime("%Y-%m-%dT%H:%M:%S"), time.perf_counter()
     try:
-        out.write(f"$ hympc-train {' '.join(argv)}\n")
+        out.write(f"$ hympc-train {' '.join(argv)}   # started {started}\n")
         out.flush()
         proc = subprocess.Popen(
             cmd,
@@ -291,6 +312,9 @@ def run_command(
                 folder = line[len(RUN_FOLDER) :].strip()
                 state.put(key, folder)
         code = proc.wait()
+        wall = time.perf_counter() - clock
+        out.write(f"# exit {code} after {wall:.0f} s\n")
+        state.record_wall(key, argv[0], started, wall, code)
     finally:
         if log is not None:
             out.close()

@@ -88,6 +88,11 @@ def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake,
     assert f"bench --resume {stopped}" in _calls(fake)
     distill_argv = json.loads((fake / state.get("distill1_0") / "argv.json").read_text())
     assert distill_argv[distill_argv.index("--data") + 1] == state.get("search1_0")
+    walls = state.walls()
+    assert set(walls) == {"search1_0", "distill1_0", "ppo1_0", "ppo1_1"} and all(
+        w >= 0 for w in walls.values()
+    )
+    assert "# exit 3 after" in (fake / "logs" / "ppo1_1.log").read_text()
     again = {key: did for key, _, did in lb.run_jobs(todo, state_path, fake / "logs", 1, 1, "local", None)}
     assert all(" done " in d for did in again.values() for d in did)  # a third start does nothing
 

@@ -147,9 +147,13 @@ def test_search_learning_curves_from_the_distilled_runs_search_logs(tmp_path):
     for k, successes in enumerate([[0, 0, 1, 1], [0, 1, 1, 1]]):
         search, distill = tmp_path / f"search{k}", tmp_path / f"distill{k}"
         search.mkdir(), distill.mkdir()
-        lines = [json.dumps({"episode": i, "success": bool(s), "samples": 50}) for i, s in enumerate(successes)]
+        lines = [
+            json.dumps({"episode": i, "success": bool(s), "samples": 50}) for i, s in enumerate(successes)
+        ]
         (search / "episodes.jsonl").write_text("\n".join(lines) + "\n")
-        (distill / "meta.json").write_text(json.dumps({"argv": ["hympc-train", "distill", "--data", str(search / "data")]}))
+        (distill / "meta.json").write_text(
+            json.dumps({"argv": ["hympc-train", "distill", "--data", str(search / "data")]})
+        )
         artefacts[f"hympc-nn@{k}"] = str(distill / "policy.pt")
     artefacts["ppo@0"] = str(tmp_path / "nowhere" / "model.zip")  # not a distilled run
     logs = agg.search_logs({1: artefacts})
