@@ -520,13 +520,9 @@ class Leaderboard:
             *(f"sac@{r}" for r in range(p.runs_sac)),
         ]
 
-    def evaluate(self) -> str:
-        """Validation flights, the selection, the board; returns the board's folder."""
-        import yaml
-
-        p, state, cwd = self.plan, State(self.state_path), os.getcwd()
-        Path(self.artifacts_file).parent.mkdir(parents=True, exist_ok=True)
-        Path(self.artifacts_file).write_text(yaml.safe_dump(self.artifacts(), sort_keys=False))
+    def eval_steps(self) -> tuple[Step, Step]:
+        """The validation flights of every run and the board (levels experiments)."""
+        p = self.plan
         levels = "[" + ", ".join(str(n) for n in p.levels) + "]"
         common = (
             "--config",
@@ -538,6 +534,7 @@ class Leaderboard:
         )
         common += ("--set", f"experiments.levels_artifacts={self.artifacts_file}")
         trained = ",".join(self.trained_methods())
+        resume = ("eval", "--experiment", "levels", "--resume")
         validation = Step(
             "validation",
             "levels.md",
@@ -550,17 +547,17 @@ class Leaderboard:
                 "--methods",
                 trained,
                 *common,
-                "--set",
-                f"eval.seed={VALIDATION_SEED}",
-            ),
-            ("eval", "--experiment", "levels", "--resume"),
+            )
+            + ("--set", f"eval.seed={VALIDATION_SEED}"),
+            resume,
         )
-        folder, _ = run_step(validation, state, None, python_env(), cwd)
-        self._script("select_runs.py", folder, self.artifacts_file, self.selected_file)
-        fixed = "" if p.fixed_boards else "random,best-constant,standard-mpc,planner,decider,privileged,"
-        if p.gaussian_episodes > 0:
-            fixed += "hympc-gaussian,"
-        board_step = Step(
+        flown = (
+            []
+            if p.fixed_boards
+            else ["random", "best-constant", "standard-mpc", "planner", "decider", "privileged"]
+        )
+        flown += ["hympc-gaussian"] if p.gaussian_episodes > 0 else []
+        board = Step(
             "levels",
             "levels.md",
             (
@@ -570,15 +567,25 @@ class Leaderboard:
                 "--episodes",
                 str(p.episodes),
                 "--methods",
-                f"{fixed}{trained}",
-                *common,
-                "--set",
-                f"experiments.levels_train_episodes={p.train_episodes}",
-                "--set",
-                f"experiments.levels_gaussian_episodes={max(1, p.gaussian_episodes)}",
-            ),
-            ("eval", "--experiment", "levels", "--resume"),
+                ",".join([*flown, trained]),
+            )
+            + common
+            + ("--set", f"experiments.levels_train_episodes={p.train_episodes}")
+            + ("--set", f"experiments.levels_gaussian_episodes={max(1, p.gaussian_episodes)}"),
+            resume,
         )
+        return validation, board
+
+    def evaluate(self) -> str:
+        """Validation flights, the selection, the board; returns the board's folder."""
+        import yaml
+
+        p, state, cwd = self.plan, State(self.state_path), os.getcwd()
+        Path(self.artifacts_file).parent.mkdir(parents=True, exist_ok=True)
+        Path(self.artifacts_file).write_text(yaml.safe_dump(self.artifacts(), sort_keys=False))
+        validation, board_step = self.eval_steps()
+        folder, _ = run_step(validation, state, None, python_env(), cwd)
+        self._script("select_runs.py", folder, self.artifacts_file, self.selected_file)
         board, _ = run_step(board_step, state, None, python_env(), cwd)
         if p.fixed_boards:  # the older boards' single-run rows of the trained methods are dropped
             self._script(

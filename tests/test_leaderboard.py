@@ -131,3 +131,33 @@ def test_the_command_names_bad_options(tmp_path):
     lb.load_plan(tmp_path / "s.state", {"runs_sac": 1})
     result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--runs-sac", "3"])
     assert result.exit_code == 2 and "runs_sac = 1" in result.output and "--fresh" in result.output
+
+
+def _sets(argv):
+    return [argv[i + 1] for i, a in enumerate(argv) if a == "--set"]
+
+
+def test_every_command_of_the_leaderboard_is_one_the_real_cli_accepts(tmp_path):
+    """The jobs' and the evaluations' argv (fresh and resumed) parse with hympc-train's own
+    options, and their --config and --set give valid configs: the fake program cannot see a
+    renamed option."""
+    import typer
+
+    from hympc_train.cli import app
+    from hympc_train.config import load_config
+
+    group = typer.main.get_command(app)
+    plan = lb.Plan(levels=(1, 3), runs_hympc=1, runs_ppo=1, runs_sac=1)
+    board = lb.Leaderboard(plan, tmp_path / "s.state", eval_workers=2)
+    steps = [step for job in lb.jobs(plan, threads=1) for step in job.steps] + list(board.eval_steps())
+    assert len(steps) == 10
+    for step in steps:
+        argv = [a.format(**{k: "runs/search/x" for k in ("search1_0", "search3_0")}) for a in step.argv]
+        for args in (argv, [*step.resume, "runs/x"] if step.resume else None):
+            if args is None:
+                continue
+            command = group.get_command(None, args[0])
+            command.make_context(args[0], list(args[1:]))  # a bad option raises click's UsageError
+        if "--config" in argv:
+            name = argv[argv.index("--config") + 1]
+            load_config(lb.__file__.replace("leaderboard.py", f"configs/{name}.yaml"), _sets(argv))
