@@ -631,6 +631,9 @@ def leaderboard_cmd(
     backend: str = typer.Option("local", help="local (processes) or ray (one job per Ray task)."),
     address: str | None = typer.Option(None, help="Ray cluster address (none: a local Ray instance)."),
     fresh: bool = typer.Option(False, help="Forget the state and start again."),
+    status: bool = typer.Option(
+        False, help="Print every step's folder, progress and wall time; run nothing."
+    ),
 ) -> None:
     """The levels leaderboard end to end (SPEC section 11): every level's training runs, the
     validation flights that choose the runs to ship, the board over runs and levels. Run the
@@ -675,6 +678,11 @@ def leaderboard_cmd(
         address=address,
         echo=typer.echo,
     )
+    if status:
+        from hympc_train.leaderboard import status_markdown
+
+        typer.echo(status_markdown(board.status()))
+        return
     typer.echo(f"leaderboard state: {state} (plan: {state.name}.plan.json)")
     try:
         board.run()

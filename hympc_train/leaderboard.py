@@ -618,6 +618,53 @@ class Leaderboard:
         self.train()
         return self.evaluate()
 
+    def status(self) -> list[dict[str, Any]]:
+        """Every step of the plan: its run folder, whether it is complete, how far it got
+        (samples of a search, steps of an SB3 run at its last checkpoint) and its wall time
+        summed over the commands that ended (``<state>.walls.jsonl``)."""
+        state, walls, out = State(self.state_path), State(self.state_path).walls(), []
+        steps = [step for job in jobs(self.plan, self.threads) for step in job.steps] + list(
+            self.eval_steps()
+        )
+        for step in steps:
+            folder = state.get(step.key)
+            path = Path(folder) if folder else None
+            row = {
+                "step": step.key,
+                "folder": folder or "",
+                "done": bool(path and (path / step.done).is_file()),
+            }
+            row["progress"] = _progress(step, path) if path and path.is_dir() else ""
+            row["wall_min"] = round(walls[step.key] / 60, 1) if step.key in walls else None
+            out.append(row)
+        return out
+
+
+def _progress(step: Step, folder: Path) -> str:
+    """How far a step's run got: samples of a search, steps of an SB3 run's last checkpoint."""
+    if step.argv[0] == "search":
+        log = folder / "episodes.jsonl"
+        lines = log.read_text().splitlines() if log.is_file() else []
+        samples = sum(json.loads(line).get("samples", 0) for line in lines if line.strip())
+        return f"{samples} samples, {len(lines)} episodes"
+    if step.argv[0] == "bench":
+        steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
+        return f"{max(steps)} steps (checkpoint)" if steps else ""
+    return ""
+
+
+def status_markdown(rows: list[dict[str, Any]]) -> str:
+    """:meth:`Leaderboard.status` as a markdown table."""
+    lines = [
+        "| step | run folder | complete | progress | wall time (min, ended commands) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        wall = "-" if r["wall_min"] is None else f"{r['wall_min']:.1f}"
+        done = "yes" if r["done"] else ("started" if r["folder"] else "-")
+        lines.append(f"| {r['step']} | {r['folder'] or '-'} | {done} | {r['progress'] or '-'} | {wall} |")
+    return "\n".join(lines)
+
 
 def load_plan(state_path: Path, given: dict[str, Any] | None = None, fresh: bool = False) -> Plan:
     """The plan of the leaderboard recorded in ``state_path``: the saved one on a restart

@@ -161,3 +161,22 @@ def test_every_command_of_the_leaderboard_is_one_the_real_cli_accepts(tmp_path):
         if "--config" in argv:
             name = argv[argv.index("--config") + 1]
             load_config(lb.__file__.replace("leaderboard.py", f"configs/{name}.yaml"), _sets(argv))
+
+
+def test_the_status_names_every_step_with_its_progress(fake):
+    plan = lb.load_plan(fake / "s.state", {"levels": (1,), "runs_hympc": 1, "runs_ppo": 1, "runs_sac": 0})
+    board = lb.Leaderboard(plan, fake / "s.state", workers=1, threads=1, echo=lambda line: None)
+    assert [r["step"] for r in board.status()] == [
+        "search1_0",
+        "distill1_0",
+        "ppo1_0",
+        "validation",
+        "levels",
+    ]
+    assert not any(r["done"] for r in board.status())
+    board.train()
+    rows = {r["step"]: r for r in board.status()}
+    assert rows["search1_0"]["done"] and rows["ppo1_0"]["done"] and not rows["levels"]["done"]
+    assert rows["search1_0"]["progress"] == "0 samples, 0 episodes" and rows["ppo1_0"]["wall_min"] >= 0
+    table = lb.status_markdown(board.status())
+    assert "| ppo1_0 | runs/bench/run000 | yes |" in table and "| levels | - | - | - | - |" in table
