@@ -180,3 +180,20 @@ def test_the_status_names_every_step_with_its_progress(fake):
     assert rows["search1_0"]["progress"] == "0 samples, 0 episodes" and rows["ppo1_0"]["wall_min"] >= 0
     table = lb.status_markdown(board.status())
     assert "| ppo1_0 | runs/bench/run000 | yes |" in table and "| levels | - | - | - | - |" in table
+
+
+def test_the_jobs_run_as_ray_tasks(fake):
+    """One run per Ray task (a cluster trains them side by side); a local instance here."""
+    ray = pytest.importorskip("ray")
+    plan = lb.Plan(levels=(1,), runs_hympc=1, runs_ppo=2, runs_sac=0)
+    if ray.is_initialized():  # the tasks inherit this process's environment only at ray.init
+        ray.shutdown()
+    try:
+        done = list(lb.run_jobs(lb.jobs(plan, 1), fake / "s.state", fake / "logs", 2, 1, "ray", None))
+    finally:
+        ray.shutdown()
+    assert sorted(key for key, _, _ in done) == ["hympc1_0", "ppo1_0", "ppo1_1"]
+    state = lb.State(fake / "s.state")
+    assert all(
+        (fake / state.get(k) / f).is_file() for k, f in [("distill1_0", "policy.pt"), ("ppo1_1", "model.zip")]
+    )
