@@ -166,12 +166,13 @@ def _is_entry_point(spec: str) -> bool:
 
 
 def shipped_artifacts() -> dict[str, dict[str, str]]:
-    """Level id -> method -> the shipped artefact (``hympc-nn``: policy.pt, ``ppo``: ppo.zip)."""
+    """Level id -> method -> the shipped artefact (``hympc-nn``: policy.pt, ``ppo``: ppo.zip,
+    ``sac``: sac.zip)."""
     from hympc_env.pretrained import find
 
     out: dict[str, dict[str, str]] = {}
     for level in (v for lv in LEVELS[1:] for v in (lv, *lv.previous_worlds)):
-        for method, kind in (("hympc-nn", "policy"), ("ppo", "ppo")):
+        for method, kind in (("hympc-nn", "policy"), ("ppo", "ppo"), ("sac", "sac")):
             path = find(level.env_id, kind)
             if path is not None:
                 out.setdefault(level.env_id, {})[method] = str(path)

@@ -8,6 +8,15 @@
     python scripts/ship_pretrained.py --env-id SwingingGates-v1 --kind gate_predictor --gates 3 \
         --source runs/eval/<run>/gate_predictor.pt --run runs/eval/<run>   # one file per gate
 
+    python scripts/ship_pretrained.py --selected runs/levels_leaderboard_selected.json \
+        --board runs/eval/<the leaderboard's board run>   # every run the leaderboard chose
+
+``--selected``: the runs that ``hympc-train leaderboard`` chose on validation seeds (one per
+level and trained method: hyMPC-NN's ``policy.pt``, PPO's and SAC's ``model.zip``), each
+shipped under its level's id with the figures of its row ``<method>@<run>`` on the board's
+``levels.csv``, its training budget and how it was chosen (the validation run, every run's
+validation success).
+
 The manifest (``<file>.json``) records the level, the source run's config hash and commit, the
 command that made the artefact, its evaluation figures (from an eval summary JSON, if given)
 and, for a gate predictor, the recipe hash that ``hympc-train`` compares before it uses the
@@ -21,6 +30,7 @@ import csv
 import hashlib
 import json
 import shutil
+import sys
 from pathlib import Path
 
 from hympc_env.levels import get_level
@@ -43,8 +53,67 @@ def _evaluation(args: argparse.Namespace) -> dict | None:
     return {"source": str(args.levels_csv), **rows[0]}
 
 
+KIND_OF = {"hympc-nn": "policy", "ppo": "ppo", "sac": "sac"}
+"""Trained method of the leaderboard -> artefact kind."""
+
+
+def budget(run: Path) -> dict:
+    """The training budget of a run folder: an SB3 run's steps and envs (bench_request.json),
+    a distillation's search samples (the config of its ``--data`` run)."""
+    request = run / "bench_request.json"
+    if request.is_file():
+        r = json.loads(request.read_text())
+        return {"env_steps": r["timesteps"], "n_envs": r["n_envs"]}
+    argv = json.loads((run / "meta.json").read_text())["argv"]
+    if "--data" not in argv:
+        return {}
+    search = Path(argv[argv.index("--data") + 1])
+    search = search.parent if search.name == "data" else search
+    return {
+        "search_run": str(search),
+        "search_samples": load_config(search / "config.yaml").search.budget_samples,
+    }
+
+
+def ship_selected(selected: Path, board: Path, into: Path) -> None:
+    """Ship every run of ``selected`` (scripts/select_runs.py) with its board row."""
+    with (board / "levels.csv").open() as f:
+        rows = {(r["env_id"], r["method"]): r for r in csv.DictReader(f)}
+    for choice in json.loads(selected.read_text()):
+        env_id, key = choice["env_id"], choice["key"]
+        if (env_id, key) not in rows:
+            raise SystemExit(f"{board}/levels.csv: no row of {key} on {env_id}")
+        artefact = Path(choice["artefact"])
+        args = argparse.Namespace(
+            env_id=env_id, kind=KIND_OF[choice["method"]], source=artefact, run=artefact.parent,
+            command=None, eval=None, levels_csv=None, method=None, gates=1, into=into,
+            note=f"run {key} of the leaderboard, chosen on validation seeds",
+        )  # fmt: skip
+        extra = {
+            "evaluation": {"source": str(board / "levels.csv"), **rows[(env_id, key)]},
+            "budget": budget(artefact.parent),
+            "chosen": {
+                "by": "the highest validation success (ties: the lower run index)",
+                "validation_run": choice["validation_run"],
+                "validation_success": choice["success"],
+                "validation_episodes": choice["episodes"],
+                "candidates": choice["candidates"],
+            },
+        }
+        ship(args, artefact, None, extra)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--selected", type=Path, help="the leaderboard's choice (select_runs.py's JSON)")
+    parser.add_argument("--board", type=Path, help="with --selected: the board's levels run")
+    parser.add_argument("--into", type=Path, default=PRETRAINED_DIR, help="the package's pretrained folder")
+    if "--selected" in sys.argv:
+        args = parser.parse_args()
+        if args.board is None:
+            raise SystemExit("--selected needs --board RUN_DIR (the levels run of the board)")
+        ship_selected(args.selected, args.board, args.into)
+        return
     parser.add_argument("--env-id", required=True)
     parser.add_argument("--kind", required=True, choices=list(KINDS))
     parser.add_argument("--source", required=True, type=Path)
@@ -69,15 +138,16 @@ def main() -> None:
         ship(args, args.source, None)
 
 
-def ship(args: argparse.Namespace, source: str | Path, gate: int | None) -> None:
-    """Copy ``source`` into the package under ``args.env_id`` and write its manifest."""
+def ship(args: argparse.Namespace, source: str | Path, gate: int | None, extra: dict | None = None) -> None:
+    """Copy ``source`` into the package (``args.into``) under ``args.env_id`` and write its
+    manifest (with ``extra``'s fields on top)."""
     level = get_level(args.env_id.replace("Gates-", "Gate-"))
     cfg = load_config(args.run / "config.yaml")
     if gate is not None:
         cfg = cfg.with_env(n_gates=args.gates)
     meta = json.loads((args.run / "meta.json").read_text())
     config_text = (args.run / "config.yaml").read_bytes()
-    base = PRETRAINED_DIR / args.env_id / KINDS[args.kind]
+    base = Path(args.into) / args.env_id / KINDS[args.kind]
     target = Path(predictor_file(base, gate, args.gates)) if gate is not None else base
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(source, target)
@@ -92,6 +162,7 @@ def ship(args: argparse.Namespace, source: str | Path, gate: int | None) -> None
         "command": args.command or " ".join(["hympc-train", *meta["argv"][1:]]),
         "evaluation": _evaluation(args),
         "note": args.note,
+        **(extra or {}),
     }
     if args.kind == "gate_predictor":
         manifest["recipe_hash"] = recipe_hash(args.env_id, cfg.env, cfg.search.predictor_pretrain_s, cfg.seed)

@@ -6,7 +6,8 @@
   trains in a run folder before flying; levels with ``cold_predictor`` have none, since their
   predictor starts every episode untrained);
 - ``policy.pt``: the distilled hyMPC networks (``hympc-train eval --policy hympc-nn``);
-- ``ppo.zip``: a Stable-Baselines3 PPO agent (the levels leaderboard's ``ppo`` rows).
+- ``ppo.zip``, ``sac.zip``: Stable-Baselines3 PPO and SAC agents (the levels leaderboard's
+  ``ppo`` and ``sac`` rows; of its several training runs, the one chosen on validation seeds).
 
 Next to each file, ``<file>.json`` is its manifest: the level, the commit and the command
 that made it, the hash of the recipe (:func:`recipe_hash`) and its evaluation figures.
@@ -27,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
-KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "ppo.zip"}
+KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "ppo.zip", "sac": "sac.zip"}
 """Artefact kind -> file name."""
 VERSIONS = {
     "SwingingGate-v1": "SwingingGate-v0",
