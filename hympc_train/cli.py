@@ -664,7 +664,7 @@ def leaderboard_cmd(
             given["levels"] = tuple(int(n) for n in levels.split(","))
         if fixed_board:
             given["fixed_boards"] = tuple(str(b) for b in fixed_board)
-        plan = load_plan(state, given, fresh)
+        plan = load_plan(state, given, fresh and not status, save=not status)
     except (ValueError, FileNotFoundError) as exc:
         _fail(str(exc))
     cores = os.cpu_count() or 1

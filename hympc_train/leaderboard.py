@@ -666,7 +666,9 @@ def status_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def load_plan(state_path: Path, given: dict[str, Any] | None = None, fresh: bool = False) -> Plan:
+def load_plan(
+    state_path: Path, given: dict[str, Any] | None = None, fresh: bool = False, save: bool = True
+) -> Plan:
     """The plan of the leaderboard recorded in ``state_path``: the saved one on a restart
     (a field of ``given`` that differs from it is an error), the defaults with ``given`` on the
     first start or with ``fresh``, which also empties the state."""
@@ -688,6 +690,8 @@ def load_plan(state_path: Path, given: dict[str, Any] | None = None, fresh: bool
             )
         return saved
     plan = dataclasses.replace(Plan(), **given)
+    if not save:  # (--status of a leaderboard not started: nothing is written)
+        return plan
     plan_path.parent.mkdir(parents=True, exist_ok=True)
     plan_path.write_text(json.dumps(plan.to_json(), indent=2) + "\n")
     return plan

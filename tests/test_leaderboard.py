@@ -126,6 +126,9 @@ def test_the_command_names_bad_options(tmp_path):
     state = str(tmp_path / "s.state")
     result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--backend", "slurm"])
     assert result.exit_code == 2 and "choose local or ray" in result.output
+    result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--status", "--runs-ppo", "1"])
+    assert result.exit_code == 0 and "| ppo1_0 | - | - |" in result.output and "ppo1_1" not in result.output
+    assert not (tmp_path / "s.state.plan.json").exists()  # a status writes nothing
     result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--levels", "1,7"])
     assert result.exit_code == 2 and "levels must be among 1-4" in result.output
     lb.load_plan(tmp_path / "s.state", {"runs_sac": 1})
