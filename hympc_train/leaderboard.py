@@ -12,8 +12,11 @@ Run ``k`` of a method is trained with ``seed = k``. Each run is one job, and the
 a cluster trains them side by side). A job runs ``hympc-train`` commands as child processes,
 each on ``threads`` cores (``NUMBA_NUM_THREADS``; one BLAS, OpenMP and torch thread): on the 2
 cores here, 2 jobs of 1 thread keep both cores busy where one job of 2 threads leaves one idle
-through SB3's updates and the gate predictor's roll-outs. A job's output goes to
-``<state>.logs/<key>.log``.
+through SB3's updates and the gate predictor's roll-outs (``benchmarks/side_by_side.py``:
+1.61x). A job's output goes to ``<state>.logs/<key>.log``. On a Ray cluster every node runs
+its jobs in the driver's folder with the driver's hympc (``PYTHONPATH``), so the nodes need
+this checkout and ``runs/`` at the same paths (a shared file system), as the episode actors of
+:mod:`hympc_train.parallel` do.
 
 Then, in this process: every run flown on validation seeds (``eval.seed = 300000``) by the levels
 experiment, the run of each level and method to ship chosen on them (:mod:`run_selection`,
