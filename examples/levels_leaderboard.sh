@@ -11,7 +11,7 @@
 #   bash examples/levels_leaderboard.sh --state runs/try.state --levels 1 --runs-hympc 1 \
 #       --runs-ppo 1 --runs-sac 1 --budget 40 --ppo-steps 1024 --sac-steps 512 --envs 2 \
 #       --eval-freq 512 --eval-episodes 1 --val-episodes 1 --episodes 1 --train-episodes 1 \
-#       --gaussian-episodes 0        # a quick try (3 min)
+#       --gaussian-episodes 0        # a quick try (3.5 min)
 #
 # Restartable: run the same command again (the options may be left out: the plan is kept next
 # to the state file) and it continues where it was killed.
