@@ -381,32 +381,52 @@ def run_jobs(
     address: str | None,
 ) -> Iterator[tuple[str, float, list[str]]]:
     """Run the jobs on ``workers`` workers (local processes or Ray tasks), yield each as it
-    ends. A failed job stops the others (their commands resume on the next start)."""
+    ends. A job that fails does not stop the others: when all have ended, a ``RuntimeError``
+    names every failed job (the next start continues them with their ``--resume``)."""
     from hympc_train.parallel import check_backend
 
     check_backend(backend)
     cwd = os.getcwd()
     tasks = [(job, str(state_path), str(log_dir), threads, cwd) for job in todo]
     if backend == "ray":
-        yield from _run_ray(tasks, workers, address)
+        results = _run_ray(tasks, workers, address)
     elif workers <= 1:
-        for task in tasks:
-            yield _run_job_args(task)
+        results = (_call(task) for task in tasks)
     else:
-        yield from _run_pool(tasks, workers)
+        results = _run_pool(tasks, workers)
+    failed = []
+    for result in results:
+        if isinstance(result, BaseException):
+            failed.append(str(result))
+        else:
+            yield result
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(todo)} jobs failed: " + "; ".join(failed))
 
 
-def _run_pool(tasks: list[tuple], workers: int) -> Iterator[tuple[str, float, list[str]]]:
+def _call(task: tuple) -> tuple[str, float, list[str]] | Exception:
+    try:
+        return _run_job_args(task)
+    except Exception as exc:  # reported with the others once every job has ended
+        return exc
+
+
+def _run_pool(tasks: list[tuple], workers: int) -> Iterator[tuple[str, float, list[str]] | Exception]:
     import multiprocessing as mp
 
-    pool = mp.get_context("spawn").Pool(workers, maxtasksperchild=1)
+    before = {process.pid for process in mp.active_children()}
+    pool = mp.get_context("spawn").Pool(workers)
+    processes = {process.pid for process in mp.active_children()} - before  # the pool's workers
     finished = False
     try:
-        pending = [pool.apply_async(_run_job_args, (t,)) for t in tasks]
+        pending = [pool.apply_async(_call, (t,)) for t in tasks]
         while pending:
             ready = [p for p in pending if p.ready()]
             if not ready:
                 pending[0].wait(1.0)
+                # a pool replaces a worker that died and never answers for its job: fail instead
+                if not processes <= {p.pid for p in mp.active_children()}:
+                    raise RuntimeError("a leaderboard worker process died (killed, out of memory or crashed)")
                 continue
             for p in ready:
                 pending.remove(p)
@@ -420,7 +440,9 @@ def _run_pool(tasks: list[tuple], workers: int) -> Iterator[tuple[str, float, li
         pool.join()
 
 
-def _run_ray(tasks: list[tuple], workers: int, address: str | None) -> Iterator[tuple[str, float, list[str]]]:
+def _run_ray(
+    tasks: list[tuple], workers: int, address: str | None
+) -> Iterator[tuple[str, float, list[str]] | Exception]:
     from hympc_train.parallel import _actor_runtime_env, _import_ray
 
     ray = _import_ray()
@@ -433,12 +455,15 @@ def _run_ray(tasks: list[tuple], workers: int, address: str | None) -> Iterator[
     runtime_env = _actor_runtime_env(address)
     if runtime_env is not None:
         options["runtime_env"] = runtime_env
-    remote = ray.remote(_run_job_args).options(**options)
+    remote = ray.remote(_call).options(**options)
     pending = [remote.remote(t) for t in tasks]
     try:
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
+            try:
+                yield ray.get(ready[0])
+            except ray.exceptions.RayError as exc:  # the task's worker died
+                yield RuntimeError(f"a Ray task died: {str(exc).splitlines()[0]}")
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)

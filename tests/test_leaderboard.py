@@ -76,8 +76,11 @@ def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake,
     state_path = fake / "s.state"
     todo = lb.jobs(plan, threads=1)
     monkeypatch.setenv("FAKE_STOP", "seed=1")  # ppo1_1 stops after printing its folder, as if killed
-    with pytest.raises(RuntimeError, match=r"ppo1_1 failed \(exit 3\).*ppo1_1.log"):
-        list(lb.run_jobs(todo, state_path, fake / "logs", 2, 1, "local", None))
+    ended = []
+    with pytest.raises(RuntimeError, match=r"1 of 3 jobs failed: .*ppo1_1 failed \(exit 3\).*ppo1_1.log"):
+        for key, _, _ in lb.run_jobs(todo, state_path, fake / "logs", 2, 1, "local", None):
+            ended.append(key)
+    assert sorted(ended) == ["hympc1_0", "ppo1_0"]  # the failure did not stop the other jobs
     monkeypatch.delenv("FAKE_STOP")
     state = lb.State(state_path)
     stopped = state.get("ppo1_1")
