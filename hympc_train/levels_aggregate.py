@@ -132,6 +132,34 @@ def aggregate(rows: list[dict[str, Any]], seed: int = 0) -> tuple[list[dict[str,
     return out, levels, left_out
 
 
+FIXED = ("random", "best-constant", "standard-mpc", "planner", "decider", "privileged")
+"""Methods without a training seed: the rows of the improvement table are the others."""
+
+
+def improvements(rows: list[dict[str, Any]], seed: int = 0) -> list[dict[str, Any]]:
+    """``P(row > column)`` over runs x levels with its 95 % stratified-bootstrap interval, for
+    every trained method (not in :data:`FIXED`) against every other aggregated method."""
+    table, levels, _ = aggregate(rows, seed)
+    if not levels:
+        return []
+    matrices, _, _ = score_matrices(rows)
+    methods = [r["method"] for r in table]
+    out = []
+    for a in (m for m in methods if m not in FIXED):
+        for b in (m for m in methods if m != a):
+            lo, hi = stratified_interval(probability_of_improvement, matrices[a], matrices[b], seed=seed)
+            out.append(
+                {
+                    "row": a,
+                    "column": b,
+                    "p": probability_of_improvement(matrices[a], matrices[b]),
+                    "lo": lo,
+                    "hi": hi,
+                }
+            )
+    return out
+
+
 TAUS = np.linspace(0.0, 1.2, 61)
 """Thresholds of the performance profiles (normalised score)."""
 
@@ -355,6 +383,24 @@ def write(
         lines.append(f"| {r['method']} | {r['runs']} | {iqm_text} | {mean_text} | {p} |")
     if left_out and levels:
         lines += ["", f"Left out of the aggregate (not flown on the same levels): {', '.join(left_out)}."]
+    pairs = improvements(rows, seed)
+    if pairs:
+        columns = [r["method"] for r in agg]
+        lines += [
+            "",
+            "Probability of improvement P(row > column) over runs x levels, 95 % stratified-bootstrap "
+            "intervals (0.5: no difference):",
+            "",
+            "| method | " + " | ".join(columns) + " |",
+            "| --- |" + " --- |" * len(columns),
+        ]
+        by = {(q["row"], q["column"]): q for q in pairs}
+        for a in dict.fromkeys(q["row"] for q in pairs):
+            cells = [
+                _fmt(by[(a, b)]["p"], by[(a, b)]["lo"], by[(a, b)]["hi"]) if (a, b) in by else "-"
+                for b in columns
+            ]
+            lines.append(f"| {a} | " + " | ".join(cells) + " |")
     for level in sorted({r["level"] for r in levels_rows}):
         lines += [
             "",
@@ -384,6 +430,7 @@ def write(
 __all__ = [
     "aggregate",
     "base_method",
+    "improvements",
     "learning_curve",
     "per_level",
     "score_matrices",

@@ -164,3 +164,16 @@ def test_search_learning_curves_from_the_distilled_runs_search_logs(tmp_path):
     np.testing.assert_allclose(median, [0.0, 0.25, 0.75, 1.0])
     np.testing.assert_allclose(q25, [0.0, 0.125, 0.625, 1.0])
     assert agg.plot_learning_curves({}, tmp_path / "curves.png", logs) == tmp_path / "curves.png"
+
+
+def test_the_improvement_table_has_every_trained_method_against_every_other(tmp_path):
+    pairs = {(q["row"], q["column"]): q for q in agg.improvements(_rows(BOARD))}
+    assert {r for r, _ in pairs} == {"ppo"}  # the fixed methods are columns only
+    assert pairs[("ppo", "standard-mpc")]["p"] == pytest.approx(2 / 3)
+    # the decider scores 1 on both levels: one of ppo's 6 run x level scores ties it (level 2, run 2)
+    assert pairs[("ppo", "decider")]["p"] == pytest.approx((0 + 0.5 / 3) / 2)
+    q = pairs[("ppo", "random")]
+    assert q["lo"] <= q["p"] <= q["hi"]
+    agg.write(_rows(BOARD), tmp_path)
+    text = (tmp_path / "levels_aggregate.md").read_text()
+    assert "Probability of improvement P(row > column)" in text and "\n| ppo | " in text
