@@ -136,26 +136,6 @@ class State:
         with self.path.open("a") as f:
             f.write(f"{key} {value}\n")
 
-    @property
-    def walls_path(self) -> Path:
-        """One JSON line per command that ended: step, command, start, wall time (s), exit
-        code (a command killed with its session has none: its log says when it started)."""
-        return self.path.with_name(self.path.name + ".walls.jsonl")
-
-    def record_wall(self, key: str, command: str, started: str, wall_s: float, code: int) -> None:
-        line = {"key": key, "command": command, "started": started, "wall_s": round(wall_s, 1), "exit": code}
-        with self.walls_path.open("a") as f:
-            f.write(json.dumps(line) + "\n")
-
-    def walls(self) -> dict[str, float]:
-        """Step key -> wall time summed over its commands that ended (s)."""
-        out: dict[str, float] = {}
-        if self.walls_path.is_file():
-            for line in self.walls_path.read_text().splitlines():
-                entry = json.loads(line)
-                out[entry["key"]] = out.get(entry["key"], 0.0) + float(entry["wall_s"])
-        return out
-
 
 # --- steps and jobs ------------------------------------------------------------------------------------
 
@@ -317,7 +297,6 @@ def run_command(
         code = proc.wait()
         wall = time.perf_counter() - clock
         out.write(f"# exit {code} after {wall:.0f} s\n")
-        state.record_wall(key, argv[0], started, wall, code)
     finally:
         if log is not None:
             out.close()
@@ -649,8 +628,9 @@ class Leaderboard:
     def status(self) -> list[dict[str, Any]]:
         """Every step of the plan: its run folder, whether it is complete, how far it got
         (samples of a search, steps of an SB3 run at its last checkpoint) and its wall time
-        summed over the commands that ended (``<state>.walls.jsonl``)."""
-        state, walls, out = State(self.state_path), State(self.state_path).walls(), []
+        summed over its commands (:func:`command_walls`)."""
+        state, out = State(self.state_path), []
+        walls = command_walls(self.log_dir, state)
         steps = [step for job in jobs(self.plan, self.threads) for step in job.steps] + list(
             self.eval_steps()
         )
@@ -663,9 +643,51 @@ class Leaderboard:
                 "done": bool(path and (path / step.done).is_file()),
             }
             row["progress"] = _progress(step, path) if path and path.is_dir() else ""
-            row["wall_min"] = round(walls[step.key] / 60, 1) if step.key in walls else None
+            wall, estimated = walls.get(step.key, (None, False))
+            row["wall_min"] = None if wall is None else round(wall / 60, 1)
+            row["wall_estimated"] = estimated
             out.append(row)
         return out
+
+
+def command_walls(log_dir: Path, state: State) -> dict[str, tuple[float, bool]]:
+    """Step key -> (wall time in s summed over its commands, whether part of it is estimated),
+    from the jobs' logs: a command that ended has its ``# exit ... after S s`` line; one killed
+    with its session has none, and its end is taken as the last change to a file of its run
+    folder (or the next command's start, if earlier). Commands without a start time (logs of
+    older versions) are not counted."""
+    import datetime as dt
+
+    by_folder: dict[str, str] = {}
+    if state.path.is_file():
+        for line in state.path.read_text().splitlines():
+            key, _, folder = line.partition(" ")
+            by_folder[folder] = key
+    out: dict[str, tuple[float, bool]] = {}
+    for log in sorted(Path(log_dir).glob("*.log")):
+        blocks: list[dict[str, Any]] = []
+        for line in log.read_text(errors="replace").splitlines():
+            if line.startswith("$ hympc-train ") and "# started " in line:
+                started = dt.datetime.fromisoformat(line.rsplit("# started ", 1)[1].strip()).timestamp()
+                blocks.append({"start": started, "folder": None, "wall": None})
+            elif blocks and line.startswith(RUN_FOLDER) and blocks[-1]["folder"] is None:
+                blocks[-1]["folder"] = line[len(RUN_FOLDER) :].strip()
+            elif blocks and line.startswith("# exit ") and " after " in line:
+                blocks[-1]["wall"] = float(line.split(" after ")[1].split()[0])
+        for i, block in enumerate(blocks):
+            key = by_folder.get(block["folder"] or "")
+            if key is None:
+                continue
+            estimated = block["wall"] is None
+            if estimated:
+                files = [f for f in Path(block["folder"]).rglob("*") if f.is_file()]
+                end = max((f.stat().st_mtime for f in files), default=block["start"])
+                if i + 1 < len(blocks):
+                    end = min(end, blocks[i + 1]["start"])
+                block["wall"] = max(0.0, end - block["start"])
+            total, guessed = out.get(key, (0.0, False))
+            out[key] = (total + block["wall"], guessed or estimated)
+    return out
 
 
 def _progress(step: Step, folder: Path) -> str:
@@ -682,13 +704,16 @@ def _progress(step: Step, folder: Path) -> str:
 
 
 def status_markdown(rows: list[dict[str, Any]]) -> str:
-    """:meth:`Leaderboard.status` as a markdown table."""
+    """:meth:`Leaderboard.status` as a markdown table (``~``: the wall time includes a command
+    killed with its session, whose end is estimated: :func:`command_walls`)."""
     lines = [
-        "| step | run folder | complete | progress | wall time (min, ended commands) |",
+        "| step | run folder | complete | progress | wall time (min) |",
         "| --- | --- | --- | --- | --- |",
     ]
     for r in rows:
-        wall = "-" if r["wall_min"] is None else f"{r['wall_min']:.1f}"
+        wall = (
+            "-" if r["wall_min"] is None else f"{'~' if r.get('wall_estimated') else ''}{r['wall_min']:.1f}"
+        )
         done = "yes" if r["done"] else ("started" if r["folder"] else "-")
         lines.append(f"| {r['step']} | {r['folder'] or '-'} | {done} | {r['progress'] or '-'} | {wall} |")
     return "\n".join(lines)

@@ -91,9 +91,9 @@ def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake,
     assert f"bench --resume {stopped}" in _calls(fake)
     distill_argv = json.loads((fake / state.get("distill1_0") / "argv.json").read_text())
     assert distill_argv[distill_argv.index("--data") + 1] == state.get("search1_0")
-    walls = state.walls()
+    walls = lb.command_walls(fake / "logs", state)
     assert set(walls) == {"search1_0", "distill1_0", "ppo1_0", "ppo1_1"} and all(
-        w >= 0 for w in walls.values()
+        w >= 0 for w, _ in walls.values()
     )
     assert "# exit 3 after" in (fake / "logs" / "ppo1_1.log").read_text()
     again = {key: did for key, _, did in lb.run_jobs(todo, state_path, fake / "logs", 1, 1, "local", None)}
@@ -203,3 +203,30 @@ def test_the_jobs_run_as_ray_tasks(fake):
     assert all(
         (fake / state.get(k) / f).is_file() for k, f in [("distill1_0", "policy.pt"), ("ppo1_1", "model.zip")]
     )
+
+
+def test_wall_times_count_ended_commands_and_estimate_killed_ones(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    state = lb.State(tmp_path / "s.state")
+    folder = tmp_path / "runs" / "bench" / "r0"
+    folder.mkdir(parents=True)
+    state.put("ppo1_0", "runs/bench/r0")
+    (folder / "model.zip").write_text("x")
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "ppo1_0.log").write_text(
+        "$ hympc-train bench --agent ppo   # started 2026-12-17T10:00:00\n"
+        "run folder: runs/bench/r0\n"
+        "| a table line |\n"  # killed: no exit line; it ended when the folder last changed
+        "$ hympc-train bench --resume runs/bench/r0   # started 2026-12-17T11:00:00\n"
+        "run folder: runs/bench/r0\n"
+        "# exit 0 after 600 s\n"
+    )
+    import datetime as dt
+
+    changed = dt.datetime.fromisoformat("2026-12-17T10:20:00").timestamp()
+    os.utime(folder / "model.zip", (changed, changed))
+    wall, estimated = lb.command_walls(logs, state)["ppo1_0"]
+    assert wall == pytest.approx(20 * 60 + 600) and estimated
