@@ -253,7 +253,8 @@ def child_env(threads: int) -> dict[str, str]:
     return env
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    """SIGTERM this process when its parent dies (Linux; a no-op elsewhere)."""
     try:
         import ctypes
         import signal
@@ -394,7 +395,8 @@ def _run_pool(tasks: list[tuple], workers: int) -> Iterator[tuple[str, float, li
     import multiprocessing as mp
 
     before = {process.pid for process in mp.active_children()}
-    pool = mp.get_context("spawn").Pool(workers)
+    # a worker (and through it its command) dies with this process, even if it is SIGKILLed
+    pool = mp.get_context("spawn").Pool(workers, initializer=_die_with_parent)
     processes = {process.pid for process in mp.active_children()} - before  # the pool's workers
     finished = False
     try:

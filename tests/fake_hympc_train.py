@@ -1,7 +1,8 @@
 """A fake ``hympc-train`` for tests/test_leaderboard.py: each command makes a run folder under
 ``runs/<command>/``, prints it as the real one does and writes the file that says it is
 complete (``FAKE_STOP=<key>`` exits 3 before that file for the command whose argv contains it,
-as a kill would leave it). Every call is appended to ``calls.txt``."""
+as a kill would leave it; ``FAKE_SLEEP=<s>`` sleeps first, its pid in ``pids.txt``). Every call
+is appended to ``calls.txt``."""
 
 import csv
 import json
@@ -35,6 +36,12 @@ def main(argv):
         folder.mkdir()
         (folder / "argv.json").write_text(json.dumps(argv))
     print(f"run folder: {folder}", flush=True)
+    if os.environ.get("FAKE_SLEEP"):
+        with open("pids.txt", "a") as f:
+            f.write(f"{os.getpid()}\n")
+        import time
+
+        time.sleep(float(os.environ["FAKE_SLEEP"]))
     stop = os.environ.get("FAKE_STOP")
     if stop and stop in " ".join(argv) and resume is None:
         sys.exit(3)

@@ -230,3 +230,41 @@ def test_wall_times_count_ended_commands_and_estimate_killed_ones(tmp_path, monk
     os.utime(folder / "model.zip", (changed, changed))
     wall, estimated = lb.command_walls(logs, state)["ppo1_0"]
     assert wall == pytest.approx(20 * 60 + 600) and estimated
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="PR_SET_PDEATHSIG is Linux's")
+def test_the_commands_die_with_a_killed_leaderboard(fake, monkeypatch):
+    """A session's end may SIGKILL only the leaderboard's own process: its workers and their
+    commands must not go on writing into run folders that the next start continues."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    monkeypatch.setenv("FAKE_SLEEP", "60")
+    driver = subprocess.Popen(
+        [sys.executable, "-m", "hympc_train", "leaderboard", "--state", "s.state", "--levels", "1",
+         "--runs-hympc", "0", "--runs-ppo", "2", "--runs-sac", "0", "--workers", "2"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    pids_file = fake / "pids.txt"
+    for _ in range(300):
+        if pids_file.is_file() and len(pids_file.read_text().split()) == 2:
+            break
+        time.sleep(0.1)
+    pids = [int(p) for p in pids_file.read_text().split()]
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+
+    def alive(pid):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+    for _ in range(100):
+        if not any(alive(p) for p in pids):
+            break
+        time.sleep(0.1)
+    assert not any(alive(p) for p in pids)
