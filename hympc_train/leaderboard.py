@@ -50,10 +50,10 @@ from typing import Any
 
 RUN_FOLDER = "run folder: "
 QUIET = ("--set", "run.progress=false")
+"""A job's commands write to a log file: no progress bars."""
 PROGRAM_ENV = "HYMPC_LEADERBOARD_PROGRAM"
 """An environment variable naming another program to run the steps' commands with (the tests'
 fake ``hympc-train``; space-separated words). Unset: ``python -m hympc_train``."""
-"""A job's commands write to a log file: no progress bars."""
 VALIDATION_SEED = 300_000
 """``eval.seed`` of the validation flights (bench's ``eval_seed``; the calibration seeds)."""
 

@@ -17,6 +17,7 @@ names: ``--drop hympc-nn,ppo`` drops the single-run rows of an older board, not 
 
 from __future__ import annotations
 
+import argparse
 import csv
 import sys
 from pathlib import Path
@@ -42,33 +43,22 @@ def read_rows(run_dirs: list[Path]) -> list[dict]:
     return list(by_key.values())
 
 
-def _option(argv: list[str], name: str) -> tuple[str | None, list[str]]:
-    """The value of ``name VALUE`` in ``argv`` (None if absent) and ``argv`` without them."""
-    if name not in argv:
-        return None, argv
-    at = argv.index(name)
-    if at + 1 >= len(argv):
-        raise SystemExit(f"{name} needs a value")
-    return argv[at + 1], argv[:at] + argv[at + 2 :]
-
-
 def main(argv: list[str]) -> None:
-    artifacts_file, argv = _option(argv, "--artifacts")
-    drop, argv = _option(argv, "--drop")
-    if len(argv) < 2:
-        raise SystemExit(__doc__)
-    out = Path(argv[0])
-    out.mkdir(parents=True, exist_ok=True)
-    rows = read_rows([Path(a) for a in argv[1:]])
-    if drop:
-        rows = [r for r in rows if r["method"] not in drop.split(",")]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", type=Path, help="the folder of the merged board")
+    parser.add_argument("runs", type=Path, nargs="+", help="levels run folders, in order")
+    parser.add_argument("--artifacts", help="the trained runs' artefacts file (learning curves)")
+    parser.add_argument("--drop", default="", help="methods to leave out, comma-separated (exact names)")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = [r for r in read_rows(args.runs) if r["method"] not in args.drop.split(",")]
     add_normalised_scores(rows)
     level_artifacts = None
-    if artifacts_file is not None:
-        by_id = load_artifacts(artifacts_file)
+    if args.artifacts is not None:
+        by_id = load_artifacts(args.artifacts)
         numbers = {r["env_id"]: r["level"] for r in rows if "env_id" in r}
         level_artifacts = {numbers[i]: entries for i, entries in by_id.items() if i in numbers}
-    for path in levels_aggregate.write(rows, out, level_artifacts=level_artifacts):
+    for path in levels_aggregate.write(rows, args.out, level_artifacts=level_artifacts):
         print(path)
 
 
