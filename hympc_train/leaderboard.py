@@ -630,7 +630,8 @@ class Leaderboard:
     def status(self) -> list[dict[str, Any]]:
         """Every step of the plan: its run folder, whether it is complete, how far it got
         (samples of a search, steps of an SB3 run at its last checkpoint) and its wall time
-        summed over its commands (:func:`command_walls`)."""
+        summed over its commands (:func:`command_walls`) and as its run recorded it
+        (:func:`recorded_wall`)."""
         state, out = State(self.state_path), []
         walls = command_walls(self.log_dir, state)
         steps = [step for job in jobs(self.plan, self.threads) for step in job.steps] + list(
@@ -648,6 +649,8 @@ class Leaderboard:
             wall, estimated = walls.get(step.key, (None, False))
             row["wall_min"] = None if wall is None else round(wall / 60, 1)
             row["wall_estimated"] = estimated
+            recorded = recorded_wall(step, path) if path and path.is_dir() else None
+            row["recorded_min"] = None if recorded is None else round(recorded / 60, 1)
             out.append(row)
         return out
 
@@ -692,6 +695,37 @@ def command_walls(log_dir: Path, state: State) -> dict[str, tuple[float, bool]]:
     return out
 
 
+def recorded_wall(step: Step, folder: Path) -> float | None:
+    """A step's wall time in s as its run folder records it, over all its sessions, None where
+    it records none (yet): a search the sum of its episodes' ``wall_s`` (the flights, without
+    start-up), an SB3 run its ``train_wall_s`` (training with its validation evaluations, once
+    complete), a distillation its ``wall_time_s``, a levels run the sum of its sessions. Unlike
+    :func:`command_walls` it needs no log, so it also covers steps run before the logs had
+    start times, and it is never an estimate."""
+
+    def load(name: str) -> Any:
+        f = folder / name
+        return json.loads(f.read_text()) if f.is_file() else None
+
+    command = step.argv[0]
+    if command == "search":
+        log = folder / "episodes.jsonl"
+        if not log.is_file():
+            return None
+        lines = [line for line in log.read_text().splitlines() if line.strip()]
+        return sum(float(json.loads(line).get("wall_s", 0.0)) for line in lines) if lines else None
+    if command == "bench":
+        wall = ((load("bench_summary.json") or {}).get("training") or {}).get("train_wall_s")
+        return None if wall is None else float(wall)
+    if command == "distill":
+        wall = (load("distill_summary.json") or {}).get("wall_time_s")
+        return None if wall is None else float(wall)
+    if command == "eval":
+        sessions = load("levels_sessions.json")
+        return None if not sessions else sum(float(s["wall_s"]) for s in sessions)
+    return None
+
+
 def _progress(step: Step, folder: Path) -> str:
     """How far a step's run got: samples of a search, steps of an SB3 run's last checkpoint."""
     if step.argv[0] == "search":
@@ -707,17 +741,21 @@ def _progress(step: Step, folder: Path) -> str:
 
 def status_markdown(rows: list[dict[str, Any]]) -> str:
     """:meth:`Leaderboard.status` as a markdown table (``~``: the wall time includes a command
-    killed with its session, whose end is estimated: :func:`command_walls`)."""
+    killed with its session, whose end is estimated: :func:`command_walls`; "recorded": the
+    run's own record, :func:`recorded_wall`)."""
     lines = [
-        "| step | run folder | complete | progress | wall time (min) |",
-        "| --- | --- | --- | --- | --- |",
+        "| step | run folder | complete | progress | wall time (min) | recorded (min) |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         wall = (
             "-" if r["wall_min"] is None else f"{'~' if r.get('wall_estimated') else ''}{r['wall_min']:.1f}"
         )
+        recorded = "-" if r.get("recorded_min") is None else f"{r['recorded_min']:.1f}"
         done = "yes" if r["done"] else ("started" if r["folder"] else "-")
-        lines.append(f"| {r['step']} | {r['folder'] or '-'} | {done} | {r['progress'] or '-'} | {wall} |")
+        lines.append(
+            f"| {r['step']} | {r['folder'] or '-'} | {done} | {r['progress'] or '-'} | {wall} | {recorded} |"
+        )
     return "\n".join(lines)
 
 

@@ -268,3 +268,26 @@ def test_the_commands_die_with_a_killed_leaderboard(fake, monkeypatch):
             break
         time.sleep(0.1)
     assert not any(alive(p) for p in pids)
+
+
+def test_recorded_wall_times_come_from_each_run_folder(tmp_path):
+    """The runs' own records, summed over their sessions; nothing where a run records none."""
+    plan = lb.Plan(levels=(1,), runs_hympc=1, runs_ppo=1, runs_sac=0)
+    steps = {s.key: s for job in lb.jobs(plan, 1) for s in job.steps}
+    search, distill, bench, levels = (tmp_path / n for n in ("search", "distill", "bench", "levels"))
+    for folder in (search, distill, bench, levels):
+        folder.mkdir()
+        assert lb.recorded_wall(steps.get(folder.name + "1_0", steps["ppo1_0"]), folder) is None
+    (search / "episodes.jsonl").write_text('{"wall_s": 30.5, "samples": 60}\n\n{"wall_s": 12.0}\n')
+    (distill / "distill_summary.json").write_text(json.dumps({"wall_time_s": 11.5}))
+    (bench / "bench_summary.json").write_text(json.dumps({"training": {"train_wall_s": 4813.0}}))
+    (levels / "levels_sessions.json").write_text(json.dumps([{"wall_s": 261.5}, {"wall_s": 3278.5}]))
+    assert lb.recorded_wall(steps["search1_0"], search) == 42.5
+    assert lb.recorded_wall(steps["distill1_0"], distill) == 11.5
+    assert lb.recorded_wall(steps["ppo1_0"], bench) == 4813.0
+    validation, _ = lb.Leaderboard(plan, tmp_path / "s.state", workers=1, threads=1).eval_steps()
+    assert lb.recorded_wall(validation, levels) == 3540.0
+    row = {"step": "ppo1_0", "folder": "runs/bench/r", "done": True, "progress": "", "wall_min": None}
+    assert lb.status_markdown([{**row, "recorded_min": 80.2}]).endswith(
+        "| ppo1_0 | runs/bench/r | yes | - | - | 80.2 |"
+    )
