@@ -632,7 +632,9 @@ def leaderboard_cmd(
     address: str | None = typer.Option(None, help="Ray cluster address (none: a local Ray instance)."),
     fresh: bool = typer.Option(False, help="Forget the state and start again."),
     status: bool = typer.Option(
-        False, help="Print every step's folder, progress and wall time; run nothing."
+        False,
+        help="Print every step's folder, progress and wall time, and the runs per level and "
+        "method; run nothing.",
     ),
 ) -> None:
     """The levels leaderboard end to end (SPEC section 11): every level's training runs, the
@@ -679,9 +681,10 @@ def leaderboard_cmd(
         echo=typer.echo,
     )
     if status:
-        from hympc_train.leaderboard import status_markdown
+        from hympc_train.leaderboard import method_markdown, status_markdown
 
-        typer.echo(status_markdown(board.status()))
+        rows = board.status()
+        typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))
         return
     typer.echo(f"leaderboard state: {state} (plan: {state.name}.plan.json)")
     try:

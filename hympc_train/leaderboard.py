@@ -40,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -756,6 +757,34 @@ def status_markdown(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {r['step']} | {r['folder'] or '-'} | {done} | {r['progress'] or '-'} | {wall} | {recorded} |"
         )
+    return "\n".join(lines)
+
+
+def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:
+    """The runs of every level and trained method: how many are complete, the budget of each
+    and its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation), median
+    and range over the complete runs."""
+    by_step = {r["step"]: r for r in rows}
+    lines = [
+        "| level | method | runs complete | budget per run | wall time per run (min), median [min - max] |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    methods = (
+        ("hyMPC (search + distillation)", ("search", "distill"), plan.runs_hympc, f"{plan.budget} samples"),
+        ("PPO", ("ppo",), plan.runs_ppo, f"{plan.ppo_steps:,} steps x {plan.envs} envs"),
+        ("SAC", ("sac",), plan.runs_sac, f"{plan.sac_steps:,} steps x {plan.envs} envs"),
+    )
+    for n in plan.levels:
+        for name, keys, runs, budget in methods:
+            if runs == 0:
+                continue
+            walls = []
+            for r in range(runs):
+                steps = [by_step.get(f"{key}{n}_{r}", {}) for key in keys]
+                if all(s.get("done") and s.get("recorded_min") is not None for s in steps):
+                    walls.append(sum(s["recorded_min"] for s in steps))
+            wall = f"{statistics.median(walls):.0f} [{min(walls):.0f} - {max(walls):.0f}]" if walls else "-"
+            lines.append(f"| {n} | {name} | {len(walls)} of {runs} | {budget} | {wall} |")
     return "\n".join(lines)
 
 

@@ -131,6 +131,7 @@ def test_the_command_names_bad_options(tmp_path):
     assert result.exit_code == 2 and "choose local or ray" in result.output
     result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--status", "--runs-ppo", "1"])
     assert result.exit_code == 0 and "| ppo1_0 | - | - |" in result.output and "ppo1_1" not in result.output
+    assert "| 4 | PPO | 0 of 1 | 1,000,000 steps x 64 envs | - |" in result.output
     assert not (tmp_path / "s.state.plan.json").exists()  # a status writes nothing
     result = CliRunner().invoke(app, ["leaderboard", "--state", state, "--levels", "1,7"])
     assert result.exit_code == 2 and "levels must be among 1-4" in result.output
@@ -291,3 +292,20 @@ def test_recorded_wall_times_come_from_each_run_folder(tmp_path):
     assert lb.status_markdown([{**row, "recorded_min": 80.2}]).endswith(
         "| ppo1_0 | runs/bench/r | yes | - | - | 80.2 |"
     )
+
+
+def test_the_method_table_counts_complete_runs_and_their_recorded_wall_times():
+    plan = lb.Plan(levels=(2,), runs_hympc=2, runs_ppo=3, runs_sac=0)
+    rows = [
+        {"step": "search2_0", "done": True, "recorded_min": 50.0},
+        {"step": "distill2_0", "done": True, "recorded_min": 0.5},
+        {"step": "search2_1", "done": True, "recorded_min": 40.0},  # its distillation not done
+        {"step": "distill2_1", "done": False, "recorded_min": None},
+        {"step": "ppo2_0", "done": True, "recorded_min": 60.0},
+        {"step": "ppo2_1", "done": True, "recorded_min": 70.0},
+        {"step": "ppo2_2", "done": True, "recorded_min": 90.0},
+    ]
+    table = lb.method_markdown(rows, plan).splitlines()
+    assert table[2] == "| 2 | hyMPC (search + distillation) | 1 of 2 | 3000 samples | 50 [50 - 50] |"
+    assert table[3] == "| 2 | PPO | 3 of 3 | 1,000,000 steps x 64 envs | 70 [60 - 90] |"
+    assert len(table) == 4  # no SAC runs planned: no row
