@@ -217,6 +217,41 @@ def distill(
     typer.echo(jsonio.dumps(summary))
 
 
+@app.command()
+def curve(
+    distill: Path = typer.Option(..., help="Distillation run folder (hympc-train distill)."),
+    points: int = typer.Option(6, help="Points: the first N i / points samples, i = 1..points."),
+    episodes: int | None = typer.Option(
+        None, help="Validation episodes per point (default: bench.eval_episodes)."
+    ),
+    workers: int = typer.Option(1, help="Local worker processes of the flights."),
+    set_: list[str] | None = SetOpt,
+) -> None:
+    """hyMPC-NN's validation learning curve: distil again from the first samples of the run's
+    search and fly each on validation seeds (hympc_train/distill_curve.py). Run it again after
+    a kill: it flies the points not done."""
+    from hympc_train.distill_curve import TABLE, distill_curve
+
+    config = distill / "config.yaml"
+    if not config.is_file():
+        _fail(f"--distill {distill}: no config.yaml (not a hympc-train distill run folder)")
+    cfg = _load(config, set_)
+    _seed_everything(cfg.seed)
+    typer.echo(f"run folder: {distill}")
+    try:
+        rows = distill_curve(
+            cfg,
+            distill,
+            points,
+            cfg.bench.eval_episodes if episodes is None else episodes,
+            workers,
+            typer.echo,
+        )
+    except (FileNotFoundError, ValueError) as exc:
+        _fail(str(exc))
+    typer.echo(f"{len(rows)} points -> {distill / TABLE}")
+
+
 @app.command("eval")
 def eval_(
     policy: str | None = typer.Option(

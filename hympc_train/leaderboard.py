@@ -2,7 +2,9 @@
 
 What it runs, per level of :attr:`Plan.levels`:
 
-* ``runs_hympc`` hyMPC runs: Algorithm 1's search of ``budget`` samples, then its distillation;
+* ``runs_hympc`` hyMPC runs: Algorithm 1's search of ``budget`` samples, its distillation,
+  then its validation curve (``hympc-train curve``: networks distilled from the first
+  ``budget i / curve_points`` samples, each flown on ``eval_episodes`` validation episodes);
 * ``runs_ppo`` PPO runs of ``ppo_steps`` and ``runs_sac`` SAC runs of ``sac_steps`` steps on one
   native vector env of ``envs``, with a validation evaluation every ``eval_freq`` steps (the
   learning curves; ``bench.eval_seed``'s validation seeds).
@@ -29,10 +31,10 @@ Restartable: every step's run folder is appended to the state file (``<key> <fol
 as soon as its command prints it. On a restart a complete step (its output file exists) is
 skipped, an interrupted search, SB3 run or levels evaluation continues with its own
 ``--resume`` (the result is that of an uninterrupted run), an interrupted distillation (seconds)
-starts again. The plan is saved next to the state file on the first start; a restart takes it
-from there, and a different plan is an error (``fresh`` starts again from nothing). How the jobs
-run (``workers``, ``threads``, ``backend``) may change between restarts: the results do not
-depend on it.
+starts again, an interrupted curve flies its missing points. The plan is saved next to the
+state file on the first start; a restart takes it from there, and a different plan is an error
+(``fresh`` starts again from nothing). How the jobs run (``workers``, ``threads``,
+``backend``) may change between restarts: the results do not depend on it.
 """
 
 from __future__ import annotations
@@ -76,7 +78,10 @@ class Plan:
     """Envs of the native vector env of every SB3 run."""
     eval_freq: int = 100_000
     eval_episodes: int = 10
-    """Episodes of each validation evaluation during SB3 training."""
+    """Episodes of each validation evaluation during SB3 training and of each point of a
+    hyMPC run's validation curve."""
+    curve_points: int = 6
+    """Points of each hyMPC run's validation curve (``hympc-train curve``; 0: none)."""
     val_episodes: int = 20
     """Validation episodes per run that choose the run to ship."""
     episodes: int = 100
@@ -92,7 +97,7 @@ class Plan:
         for name in ("budget", "ppo_steps", "sac_steps", "envs", "eval_episodes", "val_episodes", "episodes"):
             if getattr(self, name) < 1:
                 raise ValueError(f"leaderboard: {name} must be at least 1, got {getattr(self, name)}")
-        for name in ("runs_hympc", "runs_ppo", "runs_sac", "eval_freq"):
+        for name in ("runs_hympc", "runs_ppo", "runs_sac", "eval_freq", "curve_points"):
             if getattr(self, name) < 0:
                 raise ValueError(f"leaderboard: {name} must be at least 0, got {getattr(self, name)}")
         if not self.levels or any(n not in (1, 2, 3, 4) for n in self.levels):
@@ -166,7 +171,8 @@ def _level_config(n: int) -> str:
 
 
 def jobs(plan: Plan, threads: int) -> list[Job]:
-    """The training jobs, level by level: the hyMPC runs, then PPO's, then SAC's."""
+    """The training jobs, level by level: the hyMPC runs (search, distillation, validation
+    curve), then PPO's, then SAC's."""
     out = []
     w = str(max(1, threads))
     for n in plan.levels:
@@ -203,7 +209,24 @@ def jobs(plan: Plan, threads: int) -> list[Job]:
                     *QUIET,
                 ),
             )
-            out.append(Job(f"hympc{n}_{r}", (search, distill)))
+            curve = Step(
+                f"curve{n}_{r}",
+                "curve_summary.json",
+                (
+                    "curve",
+                    "--distill",
+                    f"{{distill{n}_{r}}}",
+                    "--points",
+                    str(plan.curve_points),
+                    "--workers",
+                    w,
+                    "--set",
+                    f"bench.eval_episodes={plan.eval_episodes}",
+                    *QUIET,
+                ),
+            )  # (no resume command: the same command continues in the distillation's folder)
+            steps = (search, distill, curve) if plan.curve_points > 0 else (search, distill)
+            out.append(Job(f"hympc{n}_{r}", steps))
         for algo, runs, steps in (
             ("ppo", plan.runs_ppo, plan.ppo_steps),
             ("sac", plan.runs_sac, plan.sac_steps),
@@ -664,24 +687,27 @@ def command_walls(log_dir: Path, state: State) -> dict[str, tuple[float, bool]]:
     older versions) are not counted."""
     import datetime as dt
 
-    by_folder: dict[str, str] = {}
+    by_folder: dict[str, list[str]] = {}  # (a distillation's folder is its curve's too)
     if state.path.is_file():
         for line in state.path.read_text().splitlines():
             key, _, folder = line.partition(" ")
-            by_folder[folder] = key
+            if key not in by_folder.setdefault(folder, []):
+                by_folder[folder].append(key)
     out: dict[str, tuple[float, bool]] = {}
     for log in sorted(Path(log_dir).glob("*.log")):
         blocks: list[dict[str, Any]] = []
         for line in log.read_text(errors="replace").splitlines():
             if line.startswith("$ hympc-train ") and "# started " in line:
                 started = dt.datetime.fromisoformat(line.rsplit("# started ", 1)[1].strip()).timestamp()
-                blocks.append({"start": started, "folder": None, "wall": None})
+                command = line.split()[2] if len(line.split()) > 2 else ""
+                blocks.append({"start": started, "folder": None, "wall": None, "command": command})
             elif blocks and line.startswith(RUN_FOLDER) and blocks[-1]["folder"] is None:
                 blocks[-1]["folder"] = line[len(RUN_FOLDER) :].strip()
             elif blocks and line.startswith("# exit ") and " after " in line:
                 blocks[-1]["wall"] = float(line.split(" after ")[1].split()[0])
         for i, block in enumerate(blocks):
-            key = by_folder.get(block["folder"] or "")
+            keys = by_folder.get(block["folder"] or "", [])
+            key = next((k for k in keys if _command_of(k) == block["command"]), keys[-1] if keys else None)
             if key is None:
                 continue
             estimated = block["wall"] is None
@@ -696,17 +722,27 @@ def command_walls(log_dir: Path, state: State) -> dict[str, tuple[float, bool]]:
     return out
 
 
+def _command_of(key: str) -> str:
+    """The ``hympc-train`` command of a step's key (``ppo1_0``: bench)."""
+    name = key.rstrip("0123456789_")
+    return {"ppo": "bench", "sac": "bench", "validation": "eval", "levels": "eval"}.get(name, name)
+
+
 def recorded_wall(step: Step, folder: Path) -> float | None:
     """A step's wall time in s as its run folder records it, over all its sessions, None where
     it records none (yet): a search the sum of its episodes' ``wall_s`` (the flights, without
     start-up), an SB3 run its ``train_wall_s`` (training with its validation evaluations, once
-    complete), a distillation its ``wall_time_s``, a levels run the sum of its sessions. Unlike
+    complete), a distillation its ``wall_time_s``, a validation curve the sum of its points'
+    (once complete), a levels run the sum of its sessions. Unlike
     :func:`command_walls` it needs no log, so it also covers steps run before the logs had
     start times, and it is never an estimate."""
 
-    def load(name: str) -> Any:
-        f = folder / name
-        return json.loads(f.read_text()) if f.is_file() else None
+    def load(name: str, kind: type = dict) -> Any:  # (None for a file being written, or not a run's)
+        try:
+            data = json.loads((folder / name).read_text())
+        except (OSError, ValueError):
+            return None
+        return data if isinstance(data, kind) else None
 
     command = step.argv[0]
     if command == "search":
@@ -716,13 +752,17 @@ def recorded_wall(step: Step, folder: Path) -> float | None:
         lines = [line for line in log.read_text().splitlines() if line.strip()]
         return sum(float(json.loads(line).get("wall_s", 0.0)) for line in lines) if lines else None
     if command == "bench":
-        wall = ((load("bench_summary.json") or {}).get("training") or {}).get("train_wall_s")
+        training = (load("bench_summary.json") or {}).get("training")
+        wall = training.get("train_wall_s") if isinstance(training, dict) else None
         return None if wall is None else float(wall)
     if command == "distill":
         wall = (load("distill_summary.json") or {}).get("wall_time_s")
         return None if wall is None else float(wall)
+    if command == "curve":
+        wall = (load("curve_summary.json") or {}).get("wall_s")
+        return None if wall is None else float(wall)
     if command == "eval":
-        sessions = load("levels_sessions.json")
+        sessions = load("levels_sessions.json", list)
         return None if not sessions else sum(float(s["wall_s"]) for s in sessions)
     return None
 
@@ -737,6 +777,11 @@ def _progress(step: Step, folder: Path) -> str:
     if step.argv[0] == "bench":
         steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
         return f"{max(steps)} steps (checkpoint)" if steps else ""
+    if step.argv[0] == "curve":
+        from hympc_train.distill_curve import TABLE, read_table
+
+        points = step.argv[step.argv.index("--points") + 1]
+        return f"{len(read_table(folder / TABLE))} of {points} points"
     return ""
 
 
@@ -762,7 +807,8 @@ def status_markdown(rows: list[dict[str, Any]]) -> str:
 
 def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:
     """The runs of every level and trained method: how many are complete, the budget of each
-    and its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation), median
+    and its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation + validation
+    curve), median
     and range over the complete runs."""
     by_step = {r["step"]: r for r in rows}
     lines = [
@@ -770,7 +816,12 @@ def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:
         "| --- | --- | --- | --- | --- |",
     ]
     methods = (
-        ("hyMPC (search + distillation)", ("search", "distill"), plan.runs_hympc, f"{plan.budget} samples"),
+        (
+            "hyMPC (search + distillation + curve)" if plan.curve_points else "hyMPC (search + distillation)",
+            ("search", "distill", "curve") if plan.curve_points else ("search", "distill"),
+            plan.runs_hympc,
+            f"{plan.budget} samples",
+        ),
         ("PPO", ("ppo",), plan.runs_ppo, f"{plan.ppo_steps:,} steps x {plan.envs} envs"),
         ("SAC", ("sac",), plan.runs_sac, f"{plan.sac_steps:,} steps x {plan.envs} envs"),
     )

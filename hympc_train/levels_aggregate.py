@@ -17,9 +17,11 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   their bands, and the matrix of P(row > column) between every pair of methods;
 * ``levels_learning_curves.png``: per level, each SB3 method's validation success (the
   ``evaluations.csv`` that ``bench --eval-freq`` writes next to a run's ``model.zip``)
-  against training steps and, for hyMPC, the success of the last 10 episodes of each run's
-  search (its ``episodes.jsonl``; training seeds: the search flies no validation episodes)
-  against Algorithm-1 samples, the median over runs and the interquartile band.
+  against training steps and, for hyMPC, the validation success of the networks distilled
+  from the first samples of each run's search (the ``validation_curve.csv`` that
+  ``hympc-train curve`` writes next to its ``policy.pt``) against Algorithm-1 samples, with
+  the success of the last 10 search episodes (its ``episodes.jsonl``; training seeds, the
+  exploring Gaussian policy) dashed; the median over runs and the interquartile band.
 
 The aggregate is over the levels where every aggregated method flew every run with a defined
 score (random and the decider on the board, the decider above random); a method complete on
@@ -211,14 +213,17 @@ def plot(rows: list[dict[str, Any]], path: Path, seed: int = 0) -> Path | None:
     return save_figure(fig, path, f"levels {levels}: over runs x levels")
 
 
-def evaluation_tables(level_artifacts: dict[int, dict[str, str]]) -> dict[tuple[int, str], list[Path]]:
+def evaluation_tables(
+    level_artifacts: dict[int, dict[str, str]], name: str = "evaluations.csv"
+) -> dict[tuple[int, str], list[Path]]:
     """``(level, method) -> [evaluations.csv, ...]``: the validation evaluations that ``bench
     --eval-freq`` wrote next to each run's artefact (``runs/bench/<run>/model.zip``), one
-    table per run that has one."""
+    table per run that has one; ``name="validation_curve.csv"``: the curves that ``hympc-train
+    curve`` wrote next to distilled runs' ``policy.pt``."""
     out: dict[tuple[int, str], list[Path]] = {}
     for level, entries in level_artifacts.items():
         for key, artefact in sorted(entries.items()):
-            table = Path(str(artefact)).parent / "evaluations.csv"
+            table = Path(str(artefact)).parent / name
             if ":" not in Path(str(artefact)).name and table.is_file():
                 out.setdefault((level, base_method(key)), []).append(table)
     return out
@@ -226,11 +231,13 @@ def evaluation_tables(level_artifacts: dict[int, dict[str, str]]) -> dict[tuple[
 
 def learning_curve(tables: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(timesteps, median, 25th, 75th percentile)`` of the validation success over runs, at
-    the timesteps every run evaluated."""
+    the timesteps (a curve's table: the samples) every run evaluated."""
     runs = []
     for table in tables:
         with table.open() as f:
-            runs.append({int(float(r["timesteps"])): float(r["success_rate"]) for r in csv.DictReader(f)})
+            reader = csv.DictReader(f)
+            x = "samples" if "samples" in (reader.fieldnames or []) else "timesteps"
+            runs.append({int(float(r[x])): float(r["success_rate"]) for r in reader})
     steps = sorted(set.intersection(*(set(r) for r in runs))) if runs else []
     values = np.array([[r[t] for t in steps] for r in runs], dtype=np.float64).reshape(len(runs), len(steps))
     if not steps:
@@ -288,36 +295,53 @@ def plot_learning_curves(
     curves: dict[tuple[int, str], list[Path]],
     path: Path,
     searches: dict[tuple[int, str], list[Path]] | None = None,
+    distilled: dict[tuple[int, str], list[Path]] | None = None,
 ) -> Path | None:
     """``levels_learning_curves.png``: per level (a column), the SB3 runs' validation success
-    against training steps (top row) and, for hyMPC, the success of the last 10 search episodes
-    (training seeds) against Algorithm-1 samples (bottom row); the median over runs and the
-    interquartile band."""
+    against training steps (top row) and, for hyMPC (bottom row, against Algorithm-1 samples),
+    the validation success of the networks distilled from the first samples (``distilled``)
+    and, dashed, the success of the last 10 search episodes (``searches``: training seeds);
+    the median over runs and the interquartile band."""
     from hympc_train.plots import pyplot_agg, save_figure
 
-    searches = searches or {}
-    levels = sorted({level for level, _ in curves} | {level for level, _ in searches})
+    searches, distilled = searches or {}, distilled or {}
+    levels = sorted({level for table in (curves, searches, distilled) for level, _ in table})
     if not levels:
         return None
     plt = pyplot_agg()
-    rows = [(curves, learning_curve, "training steps", "validation success (%)")]
-    if searches:
-        rows.append((searches, search_curve, "Algorithm-1 samples", "search success, last 10 (%)"))
+    rows = [([(curves, learning_curve, "-", "")], "training steps", "validation success (%)")]
+    if searches or distilled:
+        rows.append(
+            (
+                [
+                    (distilled, learning_curve, "-", ", validation"),
+                    (searches, search_curve, "--", " search, training seeds, last 10"),
+                ],
+                "Algorithm-1 samples",
+                "success (%)",
+            )
+        )
     fig, axes = plt.subplots(
         len(rows), len(levels), figsize=(max(6.0, 4.2 * len(levels)), 3.4 * len(rows)), squeeze=False
     )
-    for row, (table, curve, xlabel, ylabel) in enumerate(rows):
+    for row, (tables, xlabel, ylabel) in enumerate(rows):
         for ax, level in zip(axes[row], levels, strict=True):
-            for (lv, method), files in sorted(table.items()):
-                if lv != level:
-                    continue
-                steps, median, q25, q75 = curve(files)
-                if not steps.size:
-                    continue
-                (line,) = ax.plot(
-                    steps, 100 * median, marker="o", ms=3, label=f"{method} ({len(files)} runs)"
-                )
-                ax.fill_between(steps, 100 * q25, 100 * q75, color=line.get_color(), alpha=0.2)
+            for table, curve, style, what in tables:
+                for (lv, method), files in sorted(table.items()):
+                    if lv != level:
+                        continue
+                    steps, median, q25, q75 = curve(files)
+                    if not steps.size:
+                        continue
+                    (line,) = ax.plot(
+                        steps,
+                        100 * median,
+                        style,
+                        marker="o",
+                        ms=3,
+                        label=f"{method}{what} ({len(files)} runs)",
+                    )
+                    ax.fill_between(steps, 100 * q25, 100 * q75, color=line.get_color(), alpha=0.2)
             ax.set_title(f"level {level}", fontsize=10)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
@@ -422,6 +446,7 @@ def write(
                 evaluation_tables(level_artifacts),
                 run_dir / "levels_learning_curves.png",
                 search_logs(level_artifacts),
+                evaluation_tables(level_artifacts, "validation_curve.csv"),
             )
         )
     return [csv_path, md_path] + [f for f in figures if f is not None]

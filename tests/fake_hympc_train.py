@@ -1,15 +1,21 @@
 """A fake ``hympc-train`` for tests/test_leaderboard.py: each command makes a run folder under
-``runs/<command>/``, prints it as the real one does and writes the file that says it is
-complete (``FAKE_STOP=<key>`` exits 3 before that file for the command whose argv contains it,
-as a kill would leave it; ``FAKE_SLEEP=<s>`` sleeps first, its pid in ``pids.txt``). Every call
-is appended to ``calls.txt``."""
+``runs/<command>/`` (``curve`` uses its ``--distill`` folder), prints it as the real one does
+and writes the file that says it is complete (``FAKE_STOP=<key>`` exits 3 before that file for
+the command whose argv contains it, as a kill would leave it; ``FAKE_SLEEP=<s>`` sleeps first,
+its pid in ``pids.txt``). Every call is appended to ``calls.txt``."""
 
 import csv
 import json
 import sys
 from pathlib import Path
 
-DONE = {"search": "search_summary.json", "distill": "policy.pt", "bench": "model.zip", "eval": "levels.md"}
+DONE = {
+    "search": "search_summary.json",
+    "distill": "policy.pt",
+    "curve": "curve_summary.json",
+    "bench": "model.zip",
+    "eval": "levels.md",
+}
 
 
 def _value(argv, name):
@@ -29,6 +35,8 @@ def main(argv):
     resume = _value(argv, "--resume")
     if resume is not None:
         folder = Path(resume)
+    elif command == "curve":  # it writes into the distillation's folder
+        folder = Path(_value(argv, "--distill"))
     else:
         root = Path("runs") / command
         root.mkdir(parents=True, exist_ok=True)

@@ -63,10 +63,13 @@ def test_the_jobs_of_a_plan():
         "ppo4_0",
         "sac4_0",
     ]
-    search, distill = todo[1].steps
+    search, distill, curve = todo[1].steps
     assert search.argv[:3] == ("search", "--config", "levels/level1") and "seed=1" in search.argv
     assert search.resume == ("search", "--workers", "1", "--resume")
     assert "{search1_1}" in distill.argv and distill.resume == ()  # a distillation starts again
+    assert curve.argv[:3] == ("curve", "--distill", "{distill1_1}") and "6" in curve.argv
+    assert "bench.eval_episodes=10" in curve.argv and curve.done == "curve_summary.json"
+    assert len(lb.jobs(lb.Plan(levels=(1,), curve_points=0), threads=1)[0].steps) == 2
     sac = todo[3].steps[0]
     assert sac.argv[:3] == ("bench", "--agent", "sac") and "500000" in sac.argv and "--eval-freq" in sac.argv
 
@@ -92,9 +95,10 @@ def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake,
     distill_argv = json.loads((fake / state.get("distill1_0") / "argv.json").read_text())
     assert distill_argv[distill_argv.index("--data") + 1] == state.get("search1_0")
     walls = lb.command_walls(fake / "logs", state)
-    assert set(walls) == {"search1_0", "distill1_0", "ppo1_0", "ppo1_1"} and all(
+    assert set(walls) == {"search1_0", "distill1_0", "curve1_0", "ppo1_0", "ppo1_1"} and all(
         w >= 0 for w, _ in walls.values()
     )
+    assert state.get("curve1_0") == state.get("distill1_0")  # the curve is the distillation's
     assert "# exit 3 after" in (fake / "logs" / "ppo1_1.log").read_text()
     again = {key: did for key, _, did in lb.run_jobs(todo, state_path, fake / "logs", 1, 1, "local", None)}
     assert all(" done " in d for did in again.values() for d in did)  # a third start does nothing
@@ -157,9 +161,10 @@ def test_every_command_of_the_leaderboard_is_one_the_real_cli_accepts(tmp_path):
     plan = lb.Plan(levels=(1, 3), runs_hympc=1, runs_ppo=1, runs_sac=1)
     board = lb.Leaderboard(plan, tmp_path / "s.state", eval_workers=2)
     steps = [step for job in lb.jobs(plan, threads=1) for step in job.steps] + list(board.eval_steps())
-    assert len(steps) == 10
+    assert len(steps) == 12
     for step in steps:
-        argv = [a.format(**{k: "runs/search/x" for k in ("search1_0", "search3_0")}) for a in step.argv]
+        folders = {f"{k}{n}_0": f"runs/{k}/x" for k in ("search", "distill") for n in (1, 3)}
+        argv = [a.format(**folders) for a in step.argv]
         for args in (argv, [*step.resume, "runs/x"] if step.resume else None):
             if args is None:
                 continue
@@ -168,6 +173,8 @@ def test_every_command_of_the_leaderboard_is_one_the_real_cli_accepts(tmp_path):
         if "--config" in argv:
             name = argv[argv.index("--config") + 1]
             load_config(lb.__file__.replace("leaderboard.py", f"configs/{name}.yaml"), _sets(argv))
+        else:  # (the curve: its run's config with these settings)
+            load_config(None, _sets(argv))
 
 
 def test_the_status_names_every_step_with_its_progress(fake):
@@ -176,6 +183,7 @@ def test_the_status_names_every_step_with_its_progress(fake):
     assert [r["step"] for r in board.status()] == [
         "search1_0",
         "distill1_0",
+        "curve1_0",
         "ppo1_0",
         "validation",
         "levels",
@@ -295,7 +303,7 @@ def test_recorded_wall_times_come_from_each_run_folder(tmp_path):
 
 
 def test_the_method_table_counts_complete_runs_and_their_recorded_wall_times():
-    plan = lb.Plan(levels=(2,), runs_hympc=2, runs_ppo=3, runs_sac=0)
+    plan = lb.Plan(levels=(2,), runs_hympc=2, runs_ppo=3, runs_sac=0, curve_points=0)
     rows = [
         {"step": "search2_0", "done": True, "recorded_min": 50.0},
         {"step": "distill2_0", "done": True, "recorded_min": 0.5},

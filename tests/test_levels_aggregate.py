@@ -166,6 +166,28 @@ def test_search_learning_curves_from_the_distilled_runs_search_logs(tmp_path):
     assert agg.plot_learning_curves({}, tmp_path / "curves.png", logs) == tmp_path / "curves.png"
 
 
+def test_the_validation_curves_of_distilled_runs_are_read_against_samples(tmp_path):
+    """``hympc-train curve``'s ``validation_curve.csv`` next to a run's policy.pt: median and
+    quartiles over runs at the samples every run has, in the plot's second row."""
+    artefacts = {}
+    for k, success in enumerate([[0.2, 0.5, 0.6], [0.4, 0.7, 0.6]]):
+        folder = tmp_path / f"distill{k}"
+        folder.mkdir()
+        lines = ["samples,episodes,success_rate,error_mean_m,time_mean_s,wall_s"]
+        lines += [f"{n},10,{v},0.3,1.1,12.5" for n, v in zip((500, 1000, 1500), success, strict=True)]
+        (folder / "validation_curve.csv").write_text("\n".join(lines) + "\n")
+        artefacts[f"hympc-nn@{k}"] = str(folder / "policy.pt")
+    assert agg.evaluation_tables({2: artefacts}) == {}  # not an SB3 run's evaluations.csv
+    tables = agg.evaluation_tables({2: artefacts}, "validation_curve.csv")
+    assert list(tables) == [(2, "hympc-nn")] and len(tables[(2, "hympc-nn")]) == 2
+    samples, median, q25, q75 = agg.learning_curve(tables[(2, "hympc-nn")])
+    assert samples.tolist() == [500, 1000, 1500]
+    np.testing.assert_allclose(median, [0.3, 0.6, 0.6])
+    np.testing.assert_allclose(q25, [0.25, 0.55, 0.6])
+    path = tmp_path / "curves.png"
+    assert agg.plot_learning_curves({}, path, None, tables) == path and path.stat().st_size > 0
+
+
 def test_the_improvement_table_has_every_trained_method_against_every_other(tmp_path):
     pairs = {(q["row"], q["column"]): q for q in agg.improvements(_rows(BOARD))}
     assert {r for r, _ in pairs} == {"ppo"}  # the fixed methods are columns only
