@@ -645,6 +645,9 @@ def leaderboard_cmd(
         None, help="SB3 runs: validation evaluation every N steps (100000)."
     ),
     eval_episodes: int | None = typer.Option(None, help="... of this many episodes (10)."),
+    curve_points: int | None = typer.Option(
+        None, help="Points of each hyMPC run's validation curve (6; 0: none)."
+    ),
     val_episodes: int | None = typer.Option(
         None, help="Validation episodes per run, to choose the shipped run (20)."
     ),
@@ -688,6 +691,7 @@ def leaderboard_cmd(
         "envs": envs,
         "eval_freq": eval_freq,
         "eval_episodes": eval_episodes,
+        "curve_points": curve_points,
         "val_episodes": val_episodes,
         "episodes": episodes,
         "train_episodes": train_episodes,
