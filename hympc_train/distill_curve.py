@@ -27,6 +27,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,8 @@ from hympc_train.config import TrainConfig
 
 TABLE = "validation_curve.csv"
 SUMMARY = "curve_summary.json"
+SETTINGS = "settings.json"
+"""In ``curve/``: the points, episodes and validation seed the curve was started with."""
 COLUMNS = ("samples", "episodes", "success_rate", "error_mean_m", "time_mean_s", "wall_s")
 
 
@@ -100,9 +103,10 @@ def distill_curve(
     ks = curve_points(n, points)
     val = validation_config(cfg, episodes)
     table = run_dir / TABLE
-    rows = read_table(table)
     folder = run_dir / "curve"
     folder.mkdir(exist_ok=True)
+    _check_settings(folder / SETTINGS, {"points": ks, "episodes": episodes, "eval_seed": cfg.bench.eval_seed})
+    rows = read_table(table)
     predictor = None
     start = time.perf_counter()
     for k in ks:
@@ -138,16 +142,11 @@ def distill_curve(
             "time_mean_s": summary["time_mean_s"],
             "wall_s": time.perf_counter() - clock,
         }
-        new = not table.exists()
-        with table.open("a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=COLUMNS)
-            if new:
-                writer.writeheader()
-            writer.writerow(row)
         rows[k] = {key: float(v) for key, v in row.items()}
+        _write_table(table, [rows[j] for j in sorted(rows)])
         echo(f"curve: {k} samples: {summary['success_rate']:.0%} of {episodes} validation episodes")
     done = [rows[k] for k in ks]
-    summary: dict[str, Any] = {
+    record: dict[str, Any] = {
         "points": ks,
         "episodes": episodes,
         "eval_seed": cfg.bench.eval_seed,
@@ -155,5 +154,32 @@ def distill_curve(
         "wall_s": sum(r["wall_s"] for r in done),
         "this_session_s": time.perf_counter() - start,
     }
-    (run_dir / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
+    (run_dir / SUMMARY).write_text(json.dumps(record, indent=2) + "\n")
     return done
+
+
+def _check_settings(path: Path, settings: dict[str, Any]) -> None:
+    """Save the curve's settings on its first start; a restart with others is an error (its
+    table would mix them)."""
+    if path.is_file():
+        saved = json.loads(path.read_text())
+        diff = [name for name in settings if saved.get(name) != settings[name]]
+        if diff:
+            raise ValueError(
+                f"{path.parent.parent}: its curve was started with "
+                + ", ".join(f"{name} = {saved.get(name)}" for name in diff)
+                + f"; run it with those, or delete {TABLE} and curve/ to start again"
+            )
+        return
+    path.write_text(json.dumps(settings) + "\n")
+
+
+def _write_table(path: Path, rows: list[dict[str, float]]) -> None:
+    """The whole table, replaced at once (a kill leaves the old one or the new one)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: int(v) if k in ("samples", "episodes") else v for k, v in row.items()})
+    os.replace(tmp, path)

@@ -87,6 +87,11 @@ def test_the_curve_distils_from_the_first_samples_and_flies_validation_seeds(dis
     assert result.output.count("curve: ") == len(before) - 1  # the first point was not flown again
     assert _rows(distilled / TABLE) == before and (distilled / SUMMARY).is_file()
 
+    # a restart with other settings would mix them in one table: an error naming them
+    result = runner.invoke(app, ["curve", "--distill", str(distilled), "--points", "2", "--episodes", "2"])
+    assert result.exit_code == 2 and "started with points = " in result.output and "delete" in result.output
+    assert _rows(distilled / TABLE) == before
+
 
 def test_a_folder_that_is_not_a_distillation_is_one_line(tmp_path):
     result = CliRunner().invoke(app, ["curve", "--distill", str(tmp_path)])
