@@ -720,10 +720,11 @@ def leaderboard_cmd(
         echo=typer.echo,
     )
     if status:
-        from hympc_train.leaderboard import method_markdown, status_markdown
+        from hympc_train.leaderboard import method_markdown, status_markdown, training_left
 
         rows = board.status()
         typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))
+        typer.echo("\n" + training_left(rows, plan, board.workers))
         return
     typer.echo(f"leaderboard state: {state} (plan: {state.name}.plan.json)")
     try:

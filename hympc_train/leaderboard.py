@@ -675,6 +675,9 @@ class Leaderboard:
             row["wall_estimated"] = estimated
             recorded = recorded_wall(step, path) if path and path.is_dir() else None
             row["recorded_min"] = None if recorded is None else round(recorded / 60, 1)
+            row["fraction"] = (
+                1.0 if row["done"] else (_fraction(step, path) if path and path.is_dir() else 0.0)
+            )
             out.append(row)
         return out
 
@@ -767,6 +770,20 @@ def recorded_wall(step: Step, folder: Path) -> float | None:
     return None
 
 
+def _fraction(step: Step, folder: Path) -> float:
+    """How much of an unfinished search or SB3 run is done (samples or checkpointed steps over
+    its budget); 0 for other steps."""
+    if step.argv[0] == "search" and "--budget" in step.argv:
+        log = folder / "episodes.jsonl"
+        lines = log.read_text().splitlines() if log.is_file() else []
+        samples = sum(json.loads(line).get("samples", 0) for line in lines if line.strip())
+        return min(1.0, samples / int(step.argv[step.argv.index("--budget") + 1]))
+    if step.argv[0] == "bench" and "--timesteps" in step.argv:
+        steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
+        return min(1.0, max(steps, default=0) / int(step.argv[step.argv.index("--timesteps") + 1]))
+    return 0.0
+
+
 def _progress(step: Step, folder: Path) -> str:
     """How far a step's run got: samples of a search, steps of an SB3 run's last checkpoint."""
     if step.argv[0] == "search":
@@ -803,6 +820,50 @@ def status_markdown(rows: list[dict[str, Any]]) -> str:
             f"| {r['step']} | {r['folder'] or '-'} | {done} | {r['progress'] or '-'} | {wall} | {recorded} |"
         )
     return "\n".join(lines)
+
+
+def training_left(rows: list[dict[str, Any]], plan: Plan, workers: int) -> str:
+    """An estimate of the training time left, from :meth:`Leaderboard.status`'s rows: every
+    unfinished run at the median recorded wall time of its method's complete runs on its level
+    (else on every level), less the part it has done (a hyMPC run: its search's), over
+    ``workers`` jobs side by side."""
+    by_step = {r["step"]: r for r in rows}
+    keys = {"hyMPC": ("search", "distill", "curve") if plan.curve_points else ("search", "distill")}
+    keys.update(PPO=("ppo",), SAC=("sac",))
+    runs = {"hyMPC": plan.runs_hympc, "PPO": plan.runs_ppo, "SAC": plan.runs_sac}
+    walls: dict[tuple[str, int], list[float]] = {}
+    todo: list[tuple[str, int, float]] = []
+    for n in plan.levels:
+        for method, parts in keys.items():
+            for r in range(runs[method]):
+                steps = [by_step.get(f"{key}{n}_{r}", {}) for key in parts]
+                if all(s.get("done") for s in steps):
+                    recorded = [s.get("recorded_min") for s in steps]
+                    if None not in recorded:
+                        walls.setdefault((method, n), []).append(sum(recorded))
+                else:
+                    todo.append((method, n, float(steps[0].get("fraction") or 0.0)))
+    left, untimed, other_level = 0.0, 0, 0
+    for method, n, done in todo:
+        same = walls.get((method, n))
+        pool = same or [w for (m, _), ws in walls.items() if m == method for w in ws]
+        if not pool:
+            untimed += 1
+            continue
+        other_level += not same
+        left += statistics.median(pool) * (1.0 - done)
+    if not todo:
+        return "Training left: none (every training run is complete)."
+    text = (
+        f"Training left: about {left / 60 / max(1, workers):.1f} h on {workers} workers "
+        f"({len(todo)} unfinished runs, {left / 60:.1f} run-hours, each at the median wall time of "
+        "its method's complete runs on its level, less what it has done"
+    )
+    if other_level:
+        text += f"; {other_level} timed from other levels' runs, where a level's runs can cost more"
+    if untimed:
+        text += f"; {untimed} of methods with no complete run are not counted"
+    return text + ")."
 
 
 def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:

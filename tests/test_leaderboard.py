@@ -317,3 +317,25 @@ def test_the_method_table_counts_complete_runs_and_their_recorded_wall_times():
     assert table[2] == "| 2 | hyMPC (search + distillation) | 1 of 2 | 3000 samples | 50 [50 - 50] |"
     assert table[3] == "| 2 | PPO | 3 of 3 | 1,000,000 steps x 64 envs | 70 [60 - 90] |"
     assert len(table) == 4  # no SAC runs planned: no row
+
+
+def test_the_training_left_is_each_unfinished_run_at_its_methods_median_less_what_it_did():
+    plan = lb.Plan(levels=(1, 2), runs_hympc=1, runs_ppo=2, runs_sac=1, curve_points=0)
+    rows = [
+        {"step": "search1_0", "done": True, "recorded_min": 50.0},
+        {"step": "distill1_0", "done": True, "recorded_min": 1.0},
+        {"step": "ppo1_0", "done": True, "recorded_min": 60.0},
+        {"step": "ppo1_1", "done": True, "recorded_min": 80.0},
+        {"step": "sac1_0", "done": False, "recorded_min": None, "fraction": 0.5},  # no SAC timed
+        {"step": "search2_0", "done": False, "recorded_min": None, "fraction": 0.25},
+        {"step": "ppo2_0", "done": False, "recorded_min": None, "fraction": 0.0},
+    ]
+    # level 2: hyMPC 51 x 0.75 + PPO 2 x 70 (the median of level 1's), over 2 workers
+    text = lb.training_left(rows, plan, workers=2)
+    assert text.startswith(
+        f"Training left: about {(51 * 0.75 + 140) / 60 / 2:.1f} h on 2 workers (5 unfinished"
+    )
+    assert "3 timed from other levels' runs" in text and "2 of methods with no complete run" in text
+    done = [{**r, "done": True, "recorded_min": 1.0} for r in rows]
+    done += [{"step": k, "done": True, "recorded_min": 1.0} for k in ("distill2_0", "ppo2_1", "sac2_0")]
+    assert lb.training_left(done, plan, workers=2) == "Training left: none (every training run is complete)."
