@@ -189,7 +189,7 @@ def distill(
 ) -> None:
     """Train MLP_theta: o -> lambda and MLP_rho: o -> t_p on a collected dataset."""
     from hympc_train.dataset import load_dataset
-    from hympc_train.distill import train_policy_networks
+    from hympc_train.distill import distill_run
     from hympc_train.runs import new_run_dir
 
     cfg = _load(config, set_)
@@ -203,18 +203,9 @@ def distill(
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
     typer.echo(f"{arrays['lam'].shape[0]} samples from {data}")
-    result = train_policy_networks(
-        arrays,
-        cfg.distill,
-        seed=cfg.seed,
-        out_dir=run_dir,
-        prediction_horizon_s=cfg.env.prediction_horizon_s,
-        progress=cfg.run.progress,
-    )
+    result = distill_run(cfg, arrays, run_dir, cfg.run.progress)
     typer.echo(f"checkpoint: {result.checkpoint_path}")
-    summary = result.to_dict()
-    (run_dir / "distill_summary.json").write_text(jsonio.dumps(summary, indent=2))
-    typer.echo(jsonio.dumps(summary))
+    typer.echo(jsonio.dumps(result.to_dict()))
 
 
 @app.command()

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from hympc_train.config import INPUT_KINDS, DistillConfig
+from hympc_train.config import INPUT_KINDS, DistillConfig, TrainConfig
 from hympc_train.nn_policy import RELATIVE_DIM, make_checkpoint, save_checkpoint
 from hympc_train.plots import pyplot_agg, save_figure
 from hympc_train.progress import progress_bar
@@ -487,3 +487,25 @@ def train_policy_networks(
         n_val=len(val_idx),
         split=split,
     )
+
+
+SUMMARY_NAME = "distill_summary.json"
+
+
+def distill_run(
+    cfg: TrainConfig, data: dict[str, np.ndarray], out_dir: Path, progress: bool
+) -> DistillResult:
+    """:func:`train_policy_networks` with a run's config (``cfg.distill``, its seed and T_p),
+    its result also written to ``out_dir/distill_summary.json``."""
+    from hympc_train import jsonio
+
+    result = train_policy_networks(
+        data,
+        cfg.distill,
+        seed=cfg.seed,
+        out_dir=out_dir,
+        prediction_horizon_s=cfg.env.prediction_horizon_s,
+        progress=progress,
+    )
+    (Path(out_dir) / SUMMARY_NAME).write_text(jsonio.dumps(result.to_dict(), indent=2))
+    return result

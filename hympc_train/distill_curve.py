@@ -32,7 +32,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hympc_train import jsonio
 from hympc_train.config import TrainConfig
 
 TABLE = "validation_curve.csv"
@@ -88,7 +87,7 @@ def distill_curve(
 
     ``cfg``: the run's configuration (its ``config.yaml``, with any overrides)."""
     from hympc_train.dataset import load_dataset
-    from hympc_train.distill import CHECKPOINT_NAME, train_policy_networks
+    from hympc_train.distill import CHECKPOINT_NAME, distill_run
     from hympc_train.env_setup import gate_predictor_path
     from hympc_train.evaluate import evaluate
 
@@ -118,16 +117,7 @@ def distill_curve(
         policy = checkpoint
         if k < n:
             prefix = {key: value[:k] for key, value in data.items()}
-            result = train_policy_networks(
-                prefix,
-                cfg.distill,
-                seed=cfg.seed,
-                out_dir=point,
-                prediction_horizon_s=cfg.env.prediction_horizon_s,
-                progress=False,
-            )
-            (point / "distill_summary.json").write_text(jsonio.dumps(result.to_dict(), indent=2))
-            policy = result.checkpoint_path
+            policy = distill_run(cfg, prefix, point, progress=False).checkpoint_path
         if predictor is None:
             predictor = gate_predictor_path(cfg, folder, None) or ""
         summary, _ = evaluate(

@@ -770,35 +770,45 @@ def recorded_wall(step: Step, folder: Path) -> float | None:
     return None
 
 
+def _search_samples(folder: Path) -> tuple[int, int]:
+    """``(samples, episodes)`` a search's ``episodes.jsonl`` holds."""
+    log = folder / "episodes.jsonl"
+    lines = [line for line in log.read_text().splitlines() if line.strip()] if log.is_file() else []
+    return sum(json.loads(line).get("samples", 0) for line in lines), len(lines)
+
+
+def _checkpoint_steps(folder: Path) -> int | None:
+    """The steps of an SB3 run's last checkpoint, None before its first."""
+    steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
+    return max(steps) if steps else None
+
+
+def _option(step: Step, name: str) -> int:
+    return int(step.argv[step.argv.index(name) + 1])
+
+
 def _fraction(step: Step, folder: Path) -> float:
     """How much of an unfinished search or SB3 run is done (samples or checkpointed steps over
     its budget); 0 for other steps."""
     if step.argv[0] == "search" and "--budget" in step.argv:
-        log = folder / "episodes.jsonl"
-        lines = log.read_text().splitlines() if log.is_file() else []
-        samples = sum(json.loads(line).get("samples", 0) for line in lines if line.strip())
-        return min(1.0, samples / int(step.argv[step.argv.index("--budget") + 1]))
+        return min(1.0, _search_samples(folder)[0] / _option(step, "--budget"))
     if step.argv[0] == "bench" and "--timesteps" in step.argv:
-        steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
-        return min(1.0, max(steps, default=0) / int(step.argv[step.argv.index("--timesteps") + 1]))
+        return min(1.0, (_checkpoint_steps(folder) or 0) / _option(step, "--timesteps"))
     return 0.0
 
 
 def _progress(step: Step, folder: Path) -> str:
     """How far a step's run got: samples of a search, steps of an SB3 run's last checkpoint."""
     if step.argv[0] == "search":
-        log = folder / "episodes.jsonl"
-        lines = log.read_text().splitlines() if log.is_file() else []
-        samples = sum(json.loads(line).get("samples", 0) for line in lines if line.strip())
-        return f"{samples} samples, {len(lines)} episodes"
+        samples, episodes = _search_samples(folder)
+        return f"{samples} samples, {episodes} episodes"
     if step.argv[0] == "bench":
-        steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
-        return f"{max(steps)} steps (checkpoint)" if steps else ""
+        steps = _checkpoint_steps(folder)
+        return f"{steps} steps (checkpoint)" if steps is not None else ""
     if step.argv[0] == "curve":
         from hympc_train.distill_curve import TABLE, read_table
 
-        points = step.argv[step.argv.index("--points") + 1]
-        return f"{len(read_table(folder / TABLE))} of {points} points"
+        return f"{len(read_table(folder / TABLE))} of {_option(step, '--points')} points"
     return ""
 
 
@@ -822,31 +832,47 @@ def status_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _methods(plan: Plan) -> tuple[tuple[str, tuple[str, ...], int, str], ...]:
+    """``(name, step keys of a run, runs per level, budget)`` of every trained method."""
+    hympc = ("search", "distill", "curve") if plan.curve_points else ("search", "distill")
+    return (
+        (f"hyMPC ({' + '.join(('search', 'distillation', 'curve')[: len(hympc)])})", hympc,
+         plan.runs_hympc, f"{plan.budget} samples"),
+        ("PPO", ("ppo",), plan.runs_ppo, f"{plan.ppo_steps:,} steps x {plan.envs} envs"),
+        ("SAC", ("sac",), plan.runs_sac, f"{plan.sac_steps:,} steps x {plan.envs} envs"),
+    )  # fmt: skip
+
+
+def _runs(rows: list[dict[str, Any]], plan: Plan) -> dict[tuple[int, str], list[tuple[float | None, float]]]:
+    """``(level, method) -> [(recorded wall time in min of a complete run, else None; the part
+    of it done), ...]``, one entry per planned run, from :meth:`Leaderboard.status`'s rows (a
+    hyMPC run: all its steps complete, its search's part done)."""
+    by_step = {r["step"]: r for r in rows}
+    out: dict[tuple[int, str], list[tuple[float | None, float]]] = {}
+    for n in plan.levels:
+        for name, keys, runs, _ in _methods(plan):
+            for r in range(runs):
+                steps = [by_step.get(f"{key}{n}_{r}", {}) for key in keys]
+                recorded = [s.get("recorded_min") for s in steps]
+                complete = all(s.get("done") for s in steps) and None not in recorded
+                wall = sum(recorded) if complete else None  # type: ignore[arg-type]
+                done = 1.0 if all(s.get("done") for s in steps) else float(steps[0].get("fraction") or 0.0)
+                out.setdefault((n, name), []).append((wall, done))
+    return out
+
+
 def training_left(rows: list[dict[str, Any]], plan: Plan, workers: int) -> str:
     """An estimate of the training time left, from :meth:`Leaderboard.status`'s rows: every
     unfinished run at the median recorded wall time of its method's complete runs on its level
     (else on every level), less the part it has done (a hyMPC run: its search's), over
     ``workers`` jobs side by side."""
-    by_step = {r["step"]: r for r in rows}
-    keys = {"hyMPC": ("search", "distill", "curve") if plan.curve_points else ("search", "distill")}
-    keys.update(PPO=("ppo",), SAC=("sac",))
-    runs = {"hyMPC": plan.runs_hympc, "PPO": plan.runs_ppo, "SAC": plan.runs_sac}
-    walls: dict[tuple[str, int], list[float]] = {}
-    todo: list[tuple[str, int, float]] = []
-    for n in plan.levels:
-        for method, parts in keys.items():
-            for r in range(runs[method]):
-                steps = [by_step.get(f"{key}{n}_{r}", {}) for key in parts]
-                if all(s.get("done") for s in steps):
-                    recorded = [s.get("recorded_min") for s in steps]
-                    if None not in recorded:
-                        walls.setdefault((method, n), []).append(sum(recorded))
-                else:
-                    todo.append((method, n, float(steps[0].get("fraction") or 0.0)))
+    runs = _runs(rows, plan)
+    walls = {key: [w for w, _ in entries if w is not None] for key, entries in runs.items()}
+    todo = [(key, done) for key, entries in runs.items() for _, done in entries if done < 1.0]
     left, untimed, other_level = 0.0, 0, 0
-    for method, n, done in todo:
-        same = walls.get((method, n))
-        pool = same or [w for (m, _), ws in walls.items() if m == method for w in ws]
+    for (n, method), done in todo:
+        same = walls[(n, method)]
+        pool = same or [w for (_, m), ws in walls.items() if m == method for w in ws]
         if not pool:
             untimed += 1
             continue
@@ -869,34 +895,19 @@ def training_left(rows: list[dict[str, Any]], plan: Plan, workers: int) -> str:
 def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:
     """The runs of every level and trained method: how many are complete, the budget of each
     and its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation + validation
-    curve), median
-    and range over the complete runs."""
-    by_step = {r["step"]: r for r in rows}
+    curve), median and range over the complete runs."""
+    runs = _runs(rows, plan)
     lines = [
         "| level | method | runs complete | budget per run | wall time per run (min), median [min - max] |",
         "| --- | --- | --- | --- | --- |",
     ]
-    methods = (
-        (
-            "hyMPC (search + distillation + curve)" if plan.curve_points else "hyMPC (search + distillation)",
-            ("search", "distill", "curve") if plan.curve_points else ("search", "distill"),
-            plan.runs_hympc,
-            f"{plan.budget} samples",
-        ),
-        ("PPO", ("ppo",), plan.runs_ppo, f"{plan.ppo_steps:,} steps x {plan.envs} envs"),
-        ("SAC", ("sac",), plan.runs_sac, f"{plan.sac_steps:,} steps x {plan.envs} envs"),
-    )
     for n in plan.levels:
-        for name, keys, runs, budget in methods:
-            if runs == 0:
+        for name, _, planned, budget in _methods(plan):
+            if planned == 0:
                 continue
-            walls = []
-            for r in range(runs):
-                steps = [by_step.get(f"{key}{n}_{r}", {}) for key in keys]
-                if all(s.get("done") and s.get("recorded_min") is not None for s in steps):
-                    walls.append(sum(s["recorded_min"] for s in steps))
+            walls = [w for w, _ in runs[(n, name)] if w is not None]
             wall = f"{statistics.median(walls):.0f} [{min(walls):.0f} - {max(walls):.0f}]" if walls else "-"
-            lines.append(f"| {n} | {name} | {len(walls)} of {runs} | {budget} | {wall} |")
+            lines.append(f"| {n} | {name} | {len(walls)} of {planned} | {budget} | {wall} |")
     return "\n".join(lines)
 
 
