@@ -76,3 +76,29 @@ def load_dataset(folder: str | Path) -> dict[str, np.ndarray]:
             for key in KEYS:
                 parts[key].append(data[key])
     return {k: np.concatenate(v) for k, v in parts.items()}
+
+
+def target_spread(data: dict[str, np.ndarray], prediction_horizon_s: float) -> dict[str, dict[str, float]]:
+    """How much of each distillation target a network of ``o_t`` can learn, in the
+    distillation's scaled units (``lambda`` as is, ``tp`` = ``t_p / prediction_horizon_s``).
+
+    For each target: ``variance`` over all samples, and ``step_noise``: half the mean squared
+    change between consecutive samples of one episode (von Neumann's estimate of the variance
+    of what changes from one control step to the next). ``o_t`` moves little in one control
+    step, so a target that is a smooth function of it changes little too; ``step_noise`` is
+    then the part no network of ``o_t`` can follow, and a held-out MSE near it is at the
+    targets' floor. NaN where no episode has two samples.
+    """
+    episode = np.asarray(data["episode"])
+    same = episode[1:] == episode[:-1]
+    out = {}
+    for name, values in (
+        ("lambda", np.asarray(data["lam"], dtype=np.float64)),
+        ("tp", np.asarray(data["t_p"], dtype=np.float64) / prediction_horizon_s),
+    ):
+        steps = np.diff(values)[same]
+        out[name] = {
+            "variance": float(values.var()),
+            "step_noise": float(0.5 * np.mean(steps**2)) if steps.size else float("nan"),
+        }
+    return out

@@ -46,6 +46,7 @@ import numpy as np
 import torch
 
 from hympc_train.config import INPUT_KINDS, DistillConfig, TrainConfig
+from hympc_train.dataset import target_spread
 from hympc_train.nn_policy import RELATIVE_DIM, make_checkpoint, save_checkpoint
 from hympc_train.plots import pyplot_agg, save_figure
 from hympc_train.progress import progress_bar
@@ -96,6 +97,10 @@ class DistillResult:
     """Validation samples."""
     split: str
     """``"episode"``, ``"sample"`` (single-episode fallback) or ``"none"`` (``val_fraction=0``)."""
+    targets: dict[str, dict[str, float]]
+    """``{"lambda": {...}, "tp": {...}}``, each with the target's ``variance`` and its
+    ``step_noise`` over all samples, in the losses' units (:func:`hympc_train.dataset.target_spread`):
+    a validation loss near ``step_noise`` is at what a network of ``o_t`` can learn."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-friendly dict (paths as strings)."""
@@ -486,6 +491,7 @@ def train_policy_networks(
         n_train=len(train_idx),
         n_val=len(val_idx),
         split=split,
+        targets=target_spread(data, prediction_horizon_s),
     )
 
 

@@ -13,6 +13,7 @@ import torch
 
 from hympc_env.config import ConfigError
 from hympc_train.config import DistillConfig, load_config
+from hympc_train.dataset import target_spread
 from hympc_train.distill import split_indices, train_policy_networks
 from hympc_train.nn_policy import NNPolicy, load
 
@@ -86,6 +87,32 @@ def test_training_fits_smooth_targets(data, trained):
     summary = json.loads(json.dumps(trained.to_dict()))
     assert summary["checkpoint_path"] == str(trained.checkpoint_path)
     assert summary["losses"] == trained.losses
+    assert summary["targets"] == target_spread(data, T_P)
+
+
+def test_target_spread_by_hand():
+    data = {
+        "lam": np.array([0.0, 1.0, 0.0, 0.5, 0.5]),
+        "t_p": np.array([0.0, 1.0, 0.0, 1.0, 1.0]),
+        "episode": np.array([3, 3, 3, 4, 4]),
+    }
+    spread = target_spread(data, prediction_horizon_s=2.0)
+    # steps within an episode: 1, -1 (episode 3) and 0 (episode 4); 0 -> 0.5 crosses episodes
+    assert spread["lambda"]["step_noise"] == pytest.approx(0.5 * 2 / 3)
+    assert spread["lambda"]["variance"] == pytest.approx(0.14)
+    assert spread["tp"]["step_noise"] == pytest.approx(0.5 * 0.5 / 3)  # t_p / 2
+    assert spread["tp"]["variance"] == pytest.approx(np.var([0, 0.5, 0, 0.5, 0.5]))
+    lonely = target_spread({**data, "episode": np.arange(5)}, 2.0)
+    assert np.isnan(lonely["lambda"]["step_noise"])
+
+
+def test_target_spread_sees_noise_added_to_smooth_targets(data):
+    smooth = target_spread(data, T_P)
+    for key in ("lambda", "tp"):
+        assert smooth[key]["step_noise"] < 0.01 * smooth[key]["variance"]
+    noise = np.random.default_rng(1).normal(scale=0.1, size=len(data["lam"]))
+    noisy = target_spread({**data, "lam": data["lam"] + noise}, T_P)["lambda"]["step_noise"]
+    assert noisy == pytest.approx(0.01, rel=0.15)
 
 
 def test_metrics_csv_and_plot(trained):
