@@ -5,7 +5,7 @@ level above it changes only the world and what the controller is not told; the M
 solver and the baselines are the same everywhere. ``gym.make(level_id, **kwargs)`` starts
 from the preset and applies ``kwargs`` on top (any :class:`~hympc_env.EnvConfig` field).
 
-The presets were calibrated (docs/BENCHMARK.md, "How the levels were calibrated") toward
+The presets were calibrated (docs/LEVELS_HISTORY.md, "How the levels were calibrated") toward
 SPEC section 10's targets (the privileged reference passes at least 95 %, random actions at
 most 40 %, the best constant decision at least 20 points below the privileged reference and
 lower from level to level) and section 11's (the privileged decider, which scores the env's
