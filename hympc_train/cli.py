@@ -711,7 +711,7 @@ def leaderboard_cmd(
         echo=typer.echo,
     )
     if status:
-        from hympc_train.leaderboard import method_markdown, status_markdown, training_left
+        from hympc_train.leaderboard_status import method_markdown, status_markdown, training_left
 
         rows = board.status()
         typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from hympc_train import leaderboard as lb
+from hympc_train import leaderboard_status as lbs
 
 FAKE = str(Path(__file__).with_name("fake_hympc_train.py"))
 
@@ -94,7 +95,7 @@ def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake,
     assert f"bench --resume {stopped}" in _calls(fake)
     distill_argv = json.loads((fake / state.get("distill1_0") / "argv.json").read_text())
     assert distill_argv[distill_argv.index("--data") + 1] == state.get("search1_0")
-    walls = lb.command_walls(fake / "logs", state)
+    walls = lbs.command_walls(fake / "logs", state)
     assert set(walls) == {"search1_0", "distill1_0", "curve1_0", "ppo1_0", "ppo1_1"} and all(
         w >= 0 for w, _ in walls.values()
     )
@@ -193,7 +194,7 @@ def test_the_status_names_every_step_with_its_progress(fake):
     rows = {r["step"]: r for r in board.status()}
     assert rows["search1_0"]["done"] and rows["ppo1_0"]["done"] and not rows["levels"]["done"]
     assert rows["search1_0"]["progress"] == "0 samples, 0 episodes" and rows["ppo1_0"]["wall_min"] >= 0
-    table = lb.status_markdown(board.status())
+    table = lbs.status_markdown(board.status())
     assert "| ppo1_0 | runs/bench/run000 | yes |" in table and "| levels | - | - | - | - |" in table
 
 
@@ -237,7 +238,7 @@ def test_wall_times_count_ended_commands_and_estimate_killed_ones(tmp_path, monk
 
     changed = dt.datetime.fromisoformat("2026-12-17T10:20:00").timestamp()
     os.utime(folder / "model.zip", (changed, changed))
-    wall, estimated = lb.command_walls(logs, state)["ppo1_0"]
+    wall, estimated = lbs.command_walls(logs, state)["ppo1_0"]
     assert wall == pytest.approx(20 * 60 + 600) and estimated
 
 
@@ -286,18 +287,18 @@ def test_recorded_wall_times_come_from_each_run_folder(tmp_path):
     search, distill, bench, levels = (tmp_path / n for n in ("search", "distill", "bench", "levels"))
     for folder in (search, distill, bench, levels):
         folder.mkdir()
-        assert lb.recorded_wall(steps.get(folder.name + "1_0", steps["ppo1_0"]), folder) is None
+        assert lbs.recorded_wall(steps.get(folder.name + "1_0", steps["ppo1_0"]), folder) is None
     (search / "episodes.jsonl").write_text('{"wall_s": 30.5, "samples": 60}\n\n{"wall_s": 12.0}\n')
     (distill / "distill_summary.json").write_text(json.dumps({"wall_time_s": 11.5}))
     (bench / "bench_summary.json").write_text(json.dumps({"training": {"train_wall_s": 4813.0}}))
     (levels / "levels_sessions.json").write_text(json.dumps([{"wall_s": 261.5}, {"wall_s": 3278.5}]))
-    assert lb.recorded_wall(steps["search1_0"], search) == 42.5
-    assert lb.recorded_wall(steps["distill1_0"], distill) == 11.5
-    assert lb.recorded_wall(steps["ppo1_0"], bench) == 4813.0
+    assert lbs.recorded_wall(steps["search1_0"], search) == 42.5
+    assert lbs.recorded_wall(steps["distill1_0"], distill) == 11.5
+    assert lbs.recorded_wall(steps["ppo1_0"], bench) == 4813.0
     validation, _ = lb.Leaderboard(plan, tmp_path / "s.state", workers=1, threads=1).eval_steps()
-    assert lb.recorded_wall(validation, levels) == 3540.0
+    assert lbs.recorded_wall(validation, levels) == 3540.0
     row = {"step": "ppo1_0", "folder": "runs/bench/r", "done": True, "progress": "", "wall_min": None}
-    assert lb.status_markdown([{**row, "recorded_min": 80.2}]).endswith(
+    assert lbs.status_markdown([{**row, "recorded_min": 80.2}]).endswith(
         "| ppo1_0 | runs/bench/r | yes | - | - | 80.2 |"
     )
 
@@ -313,7 +314,7 @@ def test_the_method_table_counts_complete_runs_and_their_recorded_wall_times():
         {"step": "ppo2_1", "done": True, "recorded_min": 70.0},
         {"step": "ppo2_2", "done": True, "recorded_min": 90.0},
     ]
-    table = lb.method_markdown(rows, plan).splitlines()
+    table = lbs.method_markdown(rows, plan).splitlines()
     assert table[2] == "| 2 | hyMPC (search + distillation) | 1 of 2 | 3000 samples | 50 [50 - 50] |"
     assert table[3] == "| 2 | PPO | 3 of 3 | 1,000,000 steps x 64 envs | 70 [60 - 90] |"
     assert len(table) == 4  # no SAC runs planned: no row
@@ -331,11 +332,11 @@ def test_the_training_left_is_each_unfinished_run_at_its_methods_median_less_wha
         {"step": "ppo2_0", "done": False, "recorded_min": None, "fraction": 0.0},
     ]
     # level 2: hyMPC 51 x 0.75 + PPO 2 x 70 (the median of level 1's), over 2 workers
-    text = lb.training_left(rows, plan, workers=2)
+    text = lbs.training_left(rows, plan, workers=2)
     assert text.startswith(
         f"Training left: about {(51 * 0.75 + 140) / 60 / 2:.1f} h on 2 workers (5 unfinished"
     )
     assert "3 timed from other levels' runs" in text and "2 of methods with no complete run" in text
     done = [{**r, "done": True, "recorded_min": 1.0} for r in rows]
     done += [{"step": k, "done": True, "recorded_min": 1.0} for k in ("distill2_0", "ppo2_1", "sac2_0")]
-    assert lb.training_left(done, plan, workers=2) == "Training left: none (every training run is complete)."
+    assert lbs.training_left(done, plan, workers=2) == "Training left: none (every training run is complete)."
