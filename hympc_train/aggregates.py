@@ -13,7 +13,10 @@ Methods may have different numbers of runs, never different levels.
   (a performance profile);
 - :func:`stratified_interval`: a 95 % percentile interval of any of them from the stratified
   bootstrap: the runs are resampled with replacement within each level, independently per
-  method, with a fixed generator (the same table every time).
+  method, with a fixed generator (the same table every time). A method of one run (a
+  :class:`OneRun`: the fixed methods, which have no training seed) has no runs to resample;
+  its draws resample each level's success over its evaluation episodes instead (SPEC section
+  11: a fixed method's interval is over its episodes), so every row has an interval.
 
 ``rliable`` itself is not a dependency: it pulls pandas, statsmodels, arch and seaborn into a
 project that needs these few estimators; ``tests/test_aggregates.py`` checks them against
@@ -23,6 +26,7 @@ hand-computed cases.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -70,7 +74,58 @@ def score_profile(scores, taus: Sequence[float]) -> np.ndarray:
     return (x[None, :, :] > t[:, None, None]).mean(axis=1).mean(axis=1)
 
 
-def _resample(x: Scores, rng: np.random.Generator) -> Scores:
+@dataclass(frozen=True)
+class OneRun:
+    """A method of one run, whose interval comes from its evaluation episodes: per level its
+    success rate over ``episodes`` episodes, normalised as ``(success - low) / (high - low)``
+    (``low``: random actions' success, ``high``: the decider's, both held fixed, as the
+    normalised score's Wilson interval of section 10 holds them). Each bootstrap draw
+    resamples every level's success from its episodes (binomial, the success rate as the
+    probability), the percentile bootstrap of a success rate."""
+
+    success: np.ndarray
+    """(levels,) success rates in [0, 1]."""
+    episodes: np.ndarray
+    """(levels,) evaluation episodes behind each rate (at least 1)."""
+    low: np.ndarray
+    """(levels,) the success that scores 0."""
+    high: np.ndarray
+    """(levels,) the success that scores 1 (above ``low``)."""
+
+    def __post_init__(self) -> None:
+        arrays = [
+            np.asarray(getattr(self, k), dtype=np.float64) for k in ("success", "episodes", "low", "high")
+        ]
+        if len({a.shape for a in arrays}) != 1 or arrays[0].ndim != 1 or arrays[0].size < 1:
+            raise ValueError(
+                "OneRun: success, episodes, low and high must be (levels,) alike, "
+                f"got {[a.shape for a in arrays]}"
+            )
+        success, episodes, low, high = arrays
+        if not np.all(np.isfinite(np.concatenate(arrays))):
+            raise ValueError("OneRun: values must be finite")
+        if np.any(episodes < 1) or np.any(episodes != np.round(episodes)):
+            raise ValueError(f"OneRun: episodes must be whole numbers of at least 1, got {episodes.tolist()}")
+        if np.any((success < 0) | (success > 1)) or np.any(high <= low):
+            raise ValueError("OneRun: success must lie in [0, 1] and high above low on every level")
+        for name, a in zip(("success", "episodes", "low", "high"), arrays, strict=True):
+            object.__setattr__(self, name, a)
+
+    @property
+    def scores(self) -> Scores:
+        """(1, levels) normalised scores."""
+        return ((self.success - self.low) / (self.high - self.low))[None, :]
+
+    def draw(self, rng: np.random.Generator) -> Scores:
+        """(1, levels) normalised scores of the successes resampled over the episodes."""
+        n = self.episodes.astype(np.int64)
+        success = rng.binomial(n, self.success) / n
+        return ((success - self.low) / (self.high - self.low))[None, :]
+
+
+def _resample(x: Scores | OneRun, rng: np.random.Generator) -> Scores:
+    if isinstance(x, OneRun):
+        return x.draw(rng)
     runs, levels = x.shape
     picks = rng.integers(0, runs, size=(runs, levels))
     return np.take_along_axis(x, picks, axis=0)
@@ -84,9 +139,10 @@ def stratified_interval(
     seed: int = 0,
 ) -> tuple[np.ndarray | float, np.ndarray | float]:
     """The percentile interval of ``statistic(*methods)`` from the stratified bootstrap (each
-    method's runs resampled within each level). With one run per level the interval is the
-    point value: there is nothing to resample."""
-    arrays = [_scores(m) for m in methods]
+    method's runs resampled within each level). A method given as a :class:`OneRun` is drawn
+    from its episodes instead; one given as a ``(1, levels)`` array has nothing to resample,
+    and it stays at its point value in every draw."""
+    arrays = [m if isinstance(m, OneRun) else _scores(m) for m in methods]
     rng = np.random.default_rng(seed)
     draws = np.array([statistic(*(_resample(a, rng) for a in arrays)) for _ in range(resamples)])
     alpha = (1.0 - level) / 2.0
@@ -97,6 +153,7 @@ def stratified_interval(
 
 
 __all__ = [
+    "OneRun",
     "iqm",
     "mean_score",
     "probability_of_improvement",

@@ -8,11 +8,15 @@ method (the part before ``@``; a method without ``@`` is one run: the fixed meth
 single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.md``:
 
 * per level and method: the number of runs, the mean success over runs with the percentile
-  bootstrap interval over runs and the spread (min to max), and the mean normalised score;
+  bootstrap interval over runs and the spread (min to max), and the mean normalised score
+  with its interval;
 * across levels, on the normalised score of every run and level (random 0, the privileged
   decider 1): the interquartile mean and the mean, and the probability of improvement over
   standard MPC, each with the 95 % stratified-bootstrap interval over runs
-  (:mod:`hympc_train.aggregates`; a method of one run has a point value: nothing to resample);
+  (:mod:`hympc_train.aggregates`); a method of one run (the fixed methods, which have no
+  training seed) has its interval over its evaluation episodes instead: per level the
+  Wilson interval, across levels each level's success resampled from its episodes
+  (:class:`~hympc_train.aggregates.OneRun`), random's and the decider's held fixed;
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
   their bands, and the matrix of P(row > column) between every pair of methods;
 * ``levels_learning_curves.png``: per level, each SB3 method's validation success (the
@@ -40,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from hympc_train.aggregates import (
+    OneRun,
     iqm,
     mean_score,
     probability_of_improvement,
@@ -67,13 +72,23 @@ def _runs(rows: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, dict[str,
 
 def per_level(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per level and method: runs, mean success over runs with its interval, spread,
-    mean normalised score."""
+    mean normalised score with its interval. The intervals are percentile-bootstrap intervals
+    over runs; a method of one run has the Wilson intervals of its episodes (SPEC section 11)."""
     out = []
     for method, levels in _runs(rows).items():
         for level, runs in sorted(levels.items()):
             success = np.array([r["success_rate"] for r in runs.values()], dtype=np.float64)
             scores = np.array([r.get("score", math.nan) for r in runs.values()], dtype=np.float64)
-            lo, hi = bootstrap_mean_interval(success, seed=level)
+            finite = bool(np.all(np.isfinite(scores)))
+            if success.size == 1:  # over its episodes: the row's Wilson intervals
+                (row,) = runs.values()
+                lo, hi = row.get("success_lo", math.nan), row.get("success_hi", math.nan)
+                score_lo, score_hi = row.get("score_lo", math.nan), row.get("score_hi", math.nan)
+            else:  # over runs
+                lo, hi = bootstrap_mean_interval(success, seed=level)
+                score_lo, score_hi = (
+                    bootstrap_mean_interval(scores, seed=level) if finite else (math.nan,) * 2
+                )
             out.append(
                 {
                     "level": level,
@@ -84,7 +99,9 @@ def per_level(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                     "success_hi": float(hi),
                     "success_min": float(success.min()),
                     "success_max": float(success.max()),
-                    "score_mean": float(scores.mean()) if np.all(np.isfinite(scores)) else math.nan,
+                    "score_mean": float(scores.mean()) if finite else math.nan,
+                    "score_lo": float(score_lo) if finite else math.nan,
+                    "score_hi": float(score_hi) if finite else math.nan,
                 }
             )
     return out
@@ -113,6 +130,31 @@ def score_matrices(rows: list[dict[str, Any]]) -> tuple[dict[str, np.ndarray], l
     return matrices, levels, left_out
 
 
+def bootstrap_inputs(rows: list[dict[str, Any]]) -> dict[str, np.ndarray | OneRun]:
+    """What the intervals resample, per aggregated method: its ``(runs, levels)`` scores (the
+    runs are resampled within each level), or for a method of one run a :class:`OneRun` (its
+    success on each level resampled over its episodes, random's and the decider's held fixed).
+    A one-run method whose rows do not say their episodes stays a ``(1, levels)`` array."""
+    matrices, levels, _ = score_matrices(rows)
+    runs = _runs(rows)
+    out: dict[str, np.ndarray | OneRun] = {}
+    for method, scores in matrices.items():
+        out[method] = scores
+        if scores.shape[0] != 1:
+            continue
+        picked = [next(iter(runs[method][lv].values())) for lv in levels]
+        refs = [
+            [next(iter(runs[ref][lv].values()))["success_rate"] for lv in levels]
+            for ref in ("random", "decider")
+        ]
+        episodes = [float(r.get("episodes", math.nan)) for r in picked]
+        if all(math.isfinite(e) and e >= 1 for e in episodes):
+            out[method] = OneRun(
+                np.array([r["success_rate"] for r in picked]), np.array(episodes), *map(np.array, refs)
+            )
+    return out
+
+
 def aggregate(rows: list[dict[str, Any]], seed: int = 0) -> tuple[list[dict[str, Any]], list[int], list[str]]:
     """Across levels, per method: runs, IQM and mean normalised score, P(method > standard
     MPC), each with its stratified-bootstrap interval."""
@@ -121,13 +163,16 @@ def aggregate(rows: list[dict[str, Any]], seed: int = 0) -> tuple[list[dict[str,
     if not levels:
         return out, levels, sorted(set(left_out) | set(matrices))
     baseline = matrices.get(BASELINE)
+    inputs = bootstrap_inputs(rows)
     for method, scores in matrices.items():
         row: dict[str, Any] = {"method": method, "runs": int(scores.shape[0]), "levels": len(levels)}
         for name, statistic in (("iqm", iqm), ("mean", mean_score)):
-            lo, hi = stratified_interval(statistic, scores, seed=seed)
+            lo, hi = stratified_interval(statistic, inputs[method], seed=seed)
             row.update({name: statistic(scores), f"{name}_lo": lo, f"{name}_hi": hi})
         if baseline is not None and method != BASELINE:
-            lo, hi = stratified_interval(probability_of_improvement, scores, baseline, seed=seed)
+            lo, hi = stratified_interval(
+                probability_of_improvement, inputs[method], inputs[BASELINE], seed=seed
+            )
             row.update(p_over_baseline=probability_of_improvement(scores, baseline), p_lo=lo, p_hi=hi)
         out.append(row)
     out.sort(key=lambda r: -r["iqm"])
@@ -145,11 +190,12 @@ def improvements(rows: list[dict[str, Any]], seed: int = 0) -> list[dict[str, An
     if not levels:
         return []
     matrices, _, _ = score_matrices(rows)
+    inputs = bootstrap_inputs(rows)
     methods = [r["method"] for r in table]
     out = []
     for a in (m for m in methods if m not in FIXED):
         for b in (m for m in methods if m != a):
-            lo, hi = stratified_interval(probability_of_improvement, matrices[a], matrices[b], seed=seed)
+            lo, hi = stratified_interval(probability_of_improvement, inputs[a], inputs[b], seed=seed)
             out.append(
                 {
                     "row": a,
@@ -191,10 +237,10 @@ def plot(rows: list[dict[str, Any]], path: Path, seed: int = 0) -> Path | None:
     axes[0].axvline(1, color="grey", lw=0.8, ls=":")
     axes[0].set_xlabel("normalised score (random 0, decider 1), 95 % CI")
     axes[0].legend(fontsize=8)
+    inputs = bootstrap_inputs(rows)
     for method in methods:
-        scores = matrices[method]
-        profile = score_profile(scores, TAUS)
-        lo, hi = stratified_interval(lambda s: score_profile(s, TAUS), scores, seed=seed)
+        profile = score_profile(matrices[method], TAUS)
+        lo, hi = stratified_interval(lambda s: score_profile(s, TAUS), inputs[method], seed=seed)
         (line,) = axes[1].plot(TAUS, profile, label=method, lw=1.2)
         axes[1].fill_between(TAUS, lo, hi, color=line.get_color(), alpha=0.15)
     axes[1].set_xlabel("normalised score tau")
@@ -357,7 +403,7 @@ def _fmt(value: float, lo: float | None = None, hi: float | None = None, pct: bo
         return "-"
     scale, digits = (100.0, 0) if pct else (1.0, 2)
     text = f"{value * scale:.{digits}f}"
-    if lo is not None and hi is not None and (lo != value or hi != value):
+    if lo is not None and hi is not None and math.isfinite(lo) and math.isfinite(hi):
         text += f" [{lo * scale:.{digits}f}, {hi * scale:.{digits}f}]"
     return text + (" %" if pct else "")
 
@@ -388,7 +434,7 @@ def write(
     if levels:
         lines += [
             f"Across levels {levels} (normalised score: random 0, the privileged decider 1; 95 % stratified-"
-            "bootstrap intervals over runs):",
+            "bootstrap intervals over runs, and for a method of one run over its episodes):",
             "",
             f"| method | runs | IQM | mean | P(method > {BASELINE}) |",
             "| --- | --- | --- | --- | --- |",
@@ -413,7 +459,7 @@ def write(
         lines += [
             "",
             "Probability of improvement P(row > column) over runs x levels, 95 % stratified-bootstrap "
-            "intervals (0.5: no difference):",
+            "intervals (over episodes for a method of one run; 0.5: no difference):",
             "",
             "| method | " + " | ".join(columns) + " |",
             "| --- |" + " --- |" * len(columns),
@@ -430,13 +476,22 @@ def write(
             "",
             f"## Level {level}",
             "",
-            "| method | runs | success, mean over runs [95 % interval] | min - max | normalised score |",
+            "| method | runs | success, mean over runs [95 % interval] | min - max "
+            "| normalised score [95 % interval] |",
             "| --- | --- | --- | --- | --- |",
         ]
         for r in sorted((r for r in levels_rows if r["level"] == level), key=lambda r: -r["success_mean"]):
             spread = f"{100 * r['success_min']:.0f} - {100 * r['success_max']:.0f} %"
             mean = _fmt(r["success_mean"], r["success_lo"], r["success_hi"], pct=True)
-            lines.append(f"| {r['method']} | {r['runs']} | {mean} | {spread} | {_fmt(r['score_mean'])} |")
+            score = _fmt(r["score_mean"], r.get("score_lo"), r.get("score_hi"))
+            lines.append(f"| {r['method']} | {r['runs']} | {mean} | {spread} | {score} |")
+    if levels_rows:
+        lines += [
+            "",
+            "Per level, the intervals are percentile-bootstrap intervals over runs; a method of one run "
+            "(the fixed methods) has the Wilson interval of its episodes, the normalised score's mapped "
+            "the same way with random's and the decider's success held fixed.",
+        ]
     md_path = run_dir / "levels_aggregate.md"
     md_path.write_text("\n".join(lines) + "\n")
     figures = [plot(rows, run_dir / "levels_aggregate.png", seed)]

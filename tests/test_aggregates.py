@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hympc_train.aggregates import (
+    OneRun,
     iqm,
     mean_score,
     probability_of_improvement,
@@ -67,6 +68,39 @@ def test_the_bootstrap_resamples_runs_within_each_level():
     assert stratified_interval(probability_of_improvement, x, y) == (lo, hi)  # seeded
     profile_lo, profile_hi = stratified_interval(lambda s: score_profile(s, [0.5, 0.6]), x)
     assert profile_lo.shape == (2,) and np.all(profile_lo <= profile_hi)
+
+
+def test_a_method_of_one_run_is_resampled_over_its_episodes():
+    one = OneRun(success=[0.5, 0.9], episodes=[100, 20], low=[0.1, 0.5], high=[0.9, 1.0])
+    assert one.scores == pytest.approx(np.array([[0.5, 0.8]]))
+    draws = np.array([one.draw(np.random.default_rng(k))[0] for k in range(4000)])
+    # level 1: success ~ B(100, 0.5) / 100, std 0.05, mapped by 1 / 0.8; level 2: B(20, 0.9) / 20 by 1 / 0.5
+    assert draws.mean(axis=0) == pytest.approx([0.5, 0.8], abs=0.01)
+    assert draws.std(axis=0) == pytest.approx([0.05 / 0.8, np.sqrt(0.09 / 20) / 0.5], rel=0.06)
+    lo, hi = stratified_interval(mean_score, one)
+    assert lo < mean_score(one.scores) < hi
+    assert stratified_interval(mean_score, one) == (lo, hi)  # seeded
+    # against runs: the runs resampled, the one run drawn from its episodes
+    runs = np.array([[0.3, 0.9], [0.7, 0.7]])
+    p_lo, p_hi = stratified_interval(probability_of_improvement, runs, one)
+    assert 0.0 <= p_lo < probability_of_improvement(runs, one.scores) < p_hi <= 1.0
+
+
+@pytest.mark.parametrize(
+    "fields, match",
+    [
+        ({"episodes": [0, 20]}, "whole numbers of at least 1"),
+        ({"episodes": [10.5, 20]}, "whole numbers"),
+        ({"success": [1.2, 0.5]}, r"\[0, 1\]"),
+        ({"high": [0.1, 1.0]}, "high above low"),
+        ({"low": [0.1]}, "alike"),
+        ({"success": [np.nan, 0.5]}, "finite"),
+    ],
+)
+def test_bad_one_run_is_a_clear_error(fields, match):
+    args = {"success": [0.5, 0.9], "episodes": [100, 20], "low": [0.1, 0.5], "high": [0.9, 1.0], **fields}
+    with pytest.raises(ValueError, match=match):
+        OneRun(**args)
 
 
 @pytest.mark.parametrize("bad", [[1.0, 2.0], [[np.nan]], np.zeros((0, 2))])

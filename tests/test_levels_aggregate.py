@@ -10,15 +10,27 @@ import pytest
 
 from hympc_train import levels_aggregate as agg
 from hympc_train.levels_experiment import add_normalised_scores
+from hympc_train.stats import wilson_interval
+
+EPISODES = 100
 
 
 def _rows(table: dict[str, tuple[float, float]]) -> list[dict]:
     """Rows of a board: method -> (success on level 1, success on level 2)."""
-    rows = [
-        {"level": level, "method": method, "success_rate": success[i], "success_lo": 0.0, "success_hi": 1.0}
-        for method, success in table.items()
-        for i, level in enumerate((1, 2))
-    ]
+    rows = []
+    for method, success in table.items():
+        for i, level in enumerate((1, 2)):
+            lo, hi = wilson_interval(round(success[i] * EPISODES), EPISODES)
+            rows.append(
+                {
+                    "level": level,
+                    "method": method,
+                    "episodes": EPISODES,
+                    "success_rate": success[i],
+                    "success_lo": lo,
+                    "success_hi": hi,
+                }
+            )
     add_normalised_scores(rows)
     return rows
 
@@ -41,8 +53,12 @@ def test_runs_are_grouped_by_method_and_averaged_per_level():
     assert ppo["success_lo"] < ppo["success_mean"] < ppo["success_hi"]
     # normalised: (s - random) / (decider - random), level 1: (0.5 - 0.1) / 0.8 ...
     assert ppo["score_mean"] == pytest.approx(np.mean([0.4 / 0.8, 0.6 / 0.8, 0.0]))
+    assert ppo["score_lo"] < ppo["score_mean"] < ppo["score_hi"]
+    # a method of one run: the Wilson intervals of its episodes, the score's mapped with it
     fixed = levels[("standard-mpc", 2)]
-    assert fixed["runs"] == 1 and fixed["success_lo"] == fixed["success_hi"] == 0.3
+    assert fixed["runs"] == 1 and fixed["success_mean"] == 0.3
+    assert (fixed["success_lo"], fixed["success_hi"]) == pytest.approx(wilson_interval(30, EPISODES))
+    assert fixed["score_lo"] == pytest.approx((fixed["success_lo"] - 0.2) / 0.4)
     assert agg.base_method("ppo@12") == "ppo" and agg.base_method("decider") == "decider"
 
 
@@ -57,7 +73,15 @@ def test_the_aggregate_is_the_iqm_and_mean_over_runs_and_levels_with_p_of_improv
     # standard MPC scores 0.25 on both levels; 2 of ppo's 3 runs beat it on each
     assert by["ppo"]["p_over_baseline"] == pytest.approx(2 / 3)
     assert by["decider"]["mean"] == 1.0 and by["random"]["mean"] == 0.0
-    assert by["decider"]["iqm_lo"] == by["decider"]["iqm_hi"] == 1.0  # one run: nothing to resample
+    # one run: the interval comes from its 100 episodes per level (binomial), the references fixed
+    assert by["decider"]["iqm_lo"] < 1.0 < by["decider"]["iqm_hi"]
+    assert by["random"]["mean_lo"] < 0.0 < by["random"]["mean_hi"]
+    # standard MPC: success 0.3 on both levels of 100 episodes, scores 0.25 each; the mean of two
+    # binomial draws, (k1 / 100 - 0.1) / 0.8 and (k2 / 100 - 0.2) / 0.4, has a standard deviation of
+    # about sqrt(0.0021 / 0.64 + 0.0021 / 0.16) / 2 = 0.064, so its interval is about +- 0.125
+    mpc = by["standard-mpc"]
+    assert mpc["mean"] == pytest.approx(0.25)
+    assert mpc["mean_hi"] - mpc["mean_lo"] == pytest.approx(2 * 1.96 * 0.064, rel=0.15)
     assert "p_over_baseline" not in by["standard-mpc"]
 
 
