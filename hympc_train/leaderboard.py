@@ -632,7 +632,8 @@ class Leaderboard:
             )
             self.echo(
                 f"leaderboard: {board}/levels.md (trained rows); "
-                f"with the fixed methods: {self.board_dir}/levels_aggregate.md"
+                f"with the fixed methods: {self.board_dir}/levels.md, "
+                f"over runs: {self.board_dir}/levels_aggregate.md"
             )
         else:
             self.echo(f"leaderboard: {board}/levels.md, over runs: {board}/levels_aggregate.md")

@@ -336,11 +336,10 @@ def run_levels(
         row.update(_metrics(res, seed=cell.level.number))
         rows.append(row)
     add_normalised_scores(rows)
-    files.append(_write_csv(rows, run_dir / "levels.csv"))
     missing = {
         lv.number: [m for m in methods if not flown_on(m, lv, artifacts, gaussian_levels)] for lv in chosen
     }
-    files.append(_write_markdown(rows, chosen, run_dir / "levels.md", missing))
+    files.extend(write_board(rows, chosen, run_dir, missing))
     files.extend(
         levels_aggregate.write(
             rows, run_dir, level_artifacts={lv.number: artifacts.get(lv.env_id, {}) for lv in chosen}
@@ -459,6 +458,20 @@ def target_checks(rows: list[dict[str, Any]], level: int) -> dict[str, Any]:
     }
 
 
+def write_board(
+    rows: list[dict[str, Any]],
+    levels: list[Level],
+    run_dir: Path,
+    missing: dict[int, list[str]] | None = None,
+) -> list[Path]:
+    """``levels.csv`` and ``levels.md`` (one table per level, the calibration targets) of
+    rows with their normalised scores; ``missing``: level -> methods not flown on it."""
+    return [
+        _write_csv(rows, run_dir / "levels.csv"),
+        _write_markdown(rows, levels, run_dir / "levels.md", missing),
+    ]
+
+
 def _write_markdown(
     rows: list[dict[str, Any]], levels: list[Level], path: Path, missing: dict[int, list[str]] | None = None
 ) -> Path:
@@ -477,12 +490,13 @@ def _write_markdown(
         for r in (r for r in rows if r["level"] == lv.number):
             success = _ci(r["success_rate"], r["success_lo"], r["success_hi"], 0, True)
             score = _ci(r.get("score"), r.get("score_lo"), r.get("score_hi"), 2)
+            error = _ci(r.get("error_mean_m"), r.get("error_lo_m"), r.get("error_hi_m"), 3)
+            duration = _ci(r.get("time_mean_s"), r.get("time_lo_s"), r.get("time_hi_s"), 2)
             lines.append(
-                f"| {r['label']} | {r['episodes']} | {success} | {score} "
-                f"| {_number_or_dash(r.get('score_privileged'), 2)} "
-                f"| {_ci(r['error_mean_m'], r['error_lo_m'], r['error_hi_m'], 3)} "
-                f"| {_ci(r['time_mean_s'], r['time_lo_s'], r['time_hi_s'], 2)} | {r['mpc_failures']} "
-                f"| {r['crashes']} | {r['decision_ms']:.1f} |"
+                f"| {r.get('label', r['method'])} | {r.get('episodes', '-')} | {success} | {score} "
+                f"| {_number_or_dash(r.get('score_privileged'), 2)} | {error} | {duration} "
+                f"| {r.get('mpc_failures', '-')} | {r.get('crashes', '-')} "
+                f"| {_number_or_dash(r.get('decision_ms'), 1)} |"
             )
         if (missing or {}).get(lv.number):
             lines += [

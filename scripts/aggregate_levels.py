@@ -1,5 +1,8 @@
 """Aggregate one or more levels runs (``eval --experiment levels``) into one board over runs and
-levels: ``levels_aggregate.md`` / ``.csv`` (:mod:`hympc_train.levels_aggregate`).
+levels: ``levels_aggregate.md`` / ``.csv`` (:mod:`hympc_train.levels_aggregate`), and the
+merged rows themselves, every run's row with its normalised score, as ``levels.csv`` /
+``levels.md`` (the tables a levels run writes; ``scripts/ship_pretrained.py --board`` reads
+them).
 
 Rows of the same level and method from several runs are several training runs when their
 method keys differ (``ppo@0``, ``ppo@1``); a level and method flown by two runs keeps the later
@@ -22,8 +25,12 @@ import csv
 import sys
 from pathlib import Path
 
+from hympc_env.levels import get_level
 from hympc_train import levels_aggregate
-from hympc_train.levels_experiment import add_normalised_scores, load_artifacts
+from hympc_train.levels_experiment import add_normalised_scores, load_artifacts, write_board
+
+COUNTS = ("episodes", "mpc_failures", "crashes")
+"""Columns that are whole numbers (the CSV's text read back as int)."""
 
 
 def _value(text: str):
@@ -39,6 +46,8 @@ def read_rows(run_dirs: list[Path]) -> list[dict]:
         for row in csv.DictReader((run / "levels.csv").open()):
             parsed = {k: _value(v) for k, v in row.items()}
             parsed["level"], parsed["method"] = int(row["level"]), row["method"]
+            parsed["label"] = row.get("label") or row["method"]
+            parsed.update({k: int(float(row[k])) for k in COUNTS if row.get(k, "") != ""})
             by_key[(parsed["level"], parsed["method"])] = parsed
     return list(by_key.values())
 
@@ -58,7 +67,10 @@ def main(argv: list[str]) -> None:
         by_id = load_artifacts(args.artifacts)
         numbers = {r["env_id"]: r["level"] for r in rows if "env_id" in r}
         level_artifacts = {numbers[i]: entries for i, entries in by_id.items() if i in numbers}
-    for path in levels_aggregate.write(rows, args.out, level_artifacts=level_artifacts):
+    levels = [get_level(n) for n in sorted({r["level"] for r in rows})]
+    for path in write_board(rows, levels, args.out) + levels_aggregate.write(
+        rows, args.out, level_artifacts=level_artifacts
+    ):
         print(path)
 
 

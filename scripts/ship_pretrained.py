@@ -9,12 +9,13 @@
         --source runs/eval/<run>/gate_predictor.pt --run runs/eval/<run>   # one file per gate
 
     python scripts/ship_pretrained.py --selected runs/levels_leaderboard_selected.json \
-        --board runs/eval/<the leaderboard's board run>   # every run the leaderboard chose
+        --board runs/levels_leaderboard_board   # every run the leaderboard chose
 
 ``--selected``: the runs that ``hympc-train leaderboard`` chose on validation seeds (one per
 level and trained method: hyMPC-NN's ``policy.pt``, PPO's and SAC's ``model.zip``), each
 shipped under its level's id with the figures of its row ``<method>@<run>`` on the board's
-``levels.csv``, its training budget and how it was chosen (the validation run, every run's
+``levels.csv`` (the merged board's, ``<state>_board/``, scores it against the fixed
+methods), its training budget and how it was chosen (the validation run, every run's
 validation success).
 
 The manifest (``<file>.json``) records the level, the source run's config hash and commit, the
@@ -75,10 +76,23 @@ def budget(run: Path) -> dict:
     }
 
 
+def _number(text: str) -> int | float | str | None:
+    """A CSV cell as JSON would hold it: a whole number, a float, None for an empty cell, else the text."""
+    if text == "":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return int(value) if value.is_integer() and "." not in text and "e" not in text.lower() else value
+
+
 def ship_selected(selected: Path, board: Path, into: Path) -> None:
-    """Ship every run of ``selected`` (scripts/select_runs.py) with its board row."""
+    """Ship every run of ``selected`` (scripts/select_runs.py) with its board row (``board``:
+    the leaderboard's merged board, whose ``levels.csv`` scores every run against the fixed
+    methods, or its levels run)."""
     with (board / "levels.csv").open() as f:
-        rows = {(r["env_id"], r["method"]): r for r in csv.DictReader(f)}
+        rows = {(r["env_id"], r["method"]): {k: _number(v) for k, v in r.items()} for r in csv.DictReader(f)}
     for choice in json.loads(selected.read_text()):
         env_id, key = choice["env_id"], choice["key"]
         if (env_id, key) not in rows:

@@ -149,6 +149,12 @@ def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_
     script.main([str(tmp_path / "out"), str(board), str(mine)])
     text = (tmp_path / "out" / "levels_aggregate.md").read_text()
     assert "| mine | 2 |" in text and "Across levels [1, 2]" in text
+    # the merged rows themselves, each run scored against the board's random and decider
+    merged = {(r["level"], r["method"]): r for r in csv.DictReader((tmp_path / "out" / "levels.csv").open())}
+    assert float(merged[("1", "mine@0")]["score"]) == pytest.approx((0.5 - 0.1) / (0.9 - 0.1))
+    assert float(merged[("2", "mine@1")]["score"]) == pytest.approx((0.2 - 0.2) / (0.6 - 0.2))
+    table = (tmp_path / "out" / "levels.md").read_text()
+    assert "### Level 1: `SwingingGateAgile-v1`" in table and "| mine@0 |" in table
     # an older board's single-run row of a method is dropped by name, the runs "mine@k" stay
     single = [
         {"level": lv, "method": "mine", "success_rate": 1.0, "success_lo": 0.0, "success_hi": 1.0}

@@ -62,7 +62,7 @@ def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path,
     ppo = json.loads((into / "SwingingGateAgile-v1" / "ppo.zip.json").read_text())
     assert (into / "SwingingGateAgile-v1" / "ppo.zip").read_text() == "zip"
     # the board's row of the chosen run, not of the run best on the evaluation seeds (ppo@0)
-    assert ppo["evaluation"]["method"] == "ppo@2" and ppo["evaluation"]["success_rate"] == "0.4"
+    assert ppo["evaluation"]["method"] == "ppo@2" and ppo["evaluation"]["success_rate"] == 0.4
     assert ppo["budget"] == {"env_steps": 1000000, "n_envs": 64} and ppo["source_run"] == str(bench)
     assert (
         ppo["chosen"]["candidates"] == {"ppo@0": 0.3, "ppo@2": 0.6}
