@@ -9,7 +9,8 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
 
 * per level and method: the number of runs, the mean success over runs with the percentile
   bootstrap interval over runs and the spread (min to max), and the mean normalised score
-  with its interval;
+  with its interval, and the probability that a run of each trained method scores above a run
+  of each other method on that level (P(row > column), with its bootstrap interval);
 * across levels, on the normalised score of every run and level (random 0, the privileged
   decider 1): the interquartile mean and the mean, and the probability of improvement over
   standard MPC, each with the 95 % stratified-bootstrap interval over runs
@@ -183,15 +184,19 @@ FIXED = ("random", "best-constant", "standard-mpc", "planner", "decider", "privi
 """Methods without a training seed: the rows of the improvement table are the others."""
 
 
+def ranked(matrices: dict[str, np.ndarray]) -> list[str]:
+    """The methods by IQM, best first (the aggregate table's order)."""
+    return sorted(matrices, key=lambda m: -iqm(matrices[m]))
+
+
 def improvements(rows: list[dict[str, Any]], seed: int = 0) -> list[dict[str, Any]]:
     """``P(row > column)`` over runs x levels with its 95 % stratified-bootstrap interval, for
     every trained method (not in :data:`FIXED`) against every other aggregated method."""
-    table, levels, _ = aggregate(rows, seed)
+    matrices, levels, _ = score_matrices(rows)
     if not levels:
         return []
-    matrices, _, _ = score_matrices(rows)
     inputs = bootstrap_inputs(rows)
-    methods = [r["method"] for r in table]
+    methods = ranked(matrices)
     out = []
     for a in (m for m in methods if m not in FIXED):
         for b in (m for m in methods if m != a):
@@ -408,6 +413,24 @@ def _fmt(value: float, lo: float | None = None, hi: float | None = None, pct: bo
     return text + (" %" if pct else "")
 
 
+def _improvement_table(rows: list[dict[str, Any]], seed: int, caption: str) -> list[str]:
+    """The markdown lines of :func:`improvements` on ``rows``: a row per trained method, a
+    column per aggregated method (none without a trained method)."""
+    pairs = improvements(rows, seed)
+    if not pairs:
+        return []
+    columns = ranked(score_matrices(rows)[0])
+    by = {(q["row"], q["column"]): q for q in pairs}
+    lines = ["", caption, "", "| method | " + " | ".join(columns) + " |", "| --- |" + " --- |" * len(columns)]
+    for a in dict.fromkeys(q["row"] for q in pairs):
+        cells = [
+            _fmt(by[(a, b)]["p"], by[(a, b)]["lo"], by[(a, b)]["hi"]) if (a, b) in by else "-"
+            for b in columns
+        ]
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def write(
     rows: list[dict[str, Any]],
     run_dir: Path,
@@ -453,24 +476,12 @@ def write(
         lines.append(f"| {r['method']} | {r['runs']} | {iqm_text} | {mean_text} | {p} |")
     if left_out and levels:
         lines += ["", f"Left out of the aggregate (not flown on the same levels): {', '.join(left_out)}."]
-    pairs = improvements(rows, seed)
-    if pairs:
-        columns = [r["method"] for r in agg]
-        lines += [
-            "",
-            "Probability of improvement P(row > column) over runs x levels, 95 % stratified-bootstrap "
-            "intervals (over episodes for a method of one run; 0.5: no difference):",
-            "",
-            "| method | " + " | ".join(columns) + " |",
-            "| --- |" + " --- |" * len(columns),
-        ]
-        by = {(q["row"], q["column"]): q for q in pairs}
-        for a in dict.fromkeys(q["row"] for q in pairs):
-            cells = [
-                _fmt(by[(a, b)]["p"], by[(a, b)]["lo"], by[(a, b)]["hi"]) if (a, b) in by else "-"
-                for b in columns
-            ]
-            lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    lines += _improvement_table(
+        rows,
+        seed,
+        "Probability of improvement P(row > column) over runs x levels, 95 % stratified-bootstrap "
+        "intervals (over episodes for a method of one run; 0.5: no difference):",
+    )
     for level in sorted({r["level"] for r in levels_rows}):
         lines += [
             "",
@@ -485,6 +496,13 @@ def write(
             mean = _fmt(r["success_mean"], r["success_lo"], r["success_hi"], pct=True)
             score = _fmt(r["score_mean"], r.get("score_lo"), r.get("score_hi"))
             lines.append(f"| {r['method']} | {r['runs']} | {mean} | {spread} | {score} |")
+        lines += _improvement_table(
+            [r for r in rows if r["level"] == level],
+            seed,
+            f"P(row > column) on level {level}: the probability that a random run of the row scores "
+            "above a random run of the column (95 % bootstrap intervals, runs resampled; over episodes "
+            "for a method of one run):",
+        )
     if levels_rows:
         lines += [
             "",

@@ -229,3 +229,14 @@ def test_the_improvement_table_has_every_trained_method_against_every_other(tmp_
     agg.write(_rows(BOARD), tmp_path)
     text = (tmp_path / "levels_aggregate.md").read_text()
     assert "Probability of improvement P(row > column)" in text and "\n| ppo | " in text
+    # and per level: on level 1 ppo's runs score 0.5, 0.75 and 0 against standard MPC's 0.25
+    level1 = text.split("## Level 1", 1)[1].split("## Level 2", 1)[0]
+    assert "P(row > column) on level 1" in level1
+    header, _, ppo_row = [line for line in level1.splitlines() if line.startswith("| ")][-3:]
+    cells = dict(zip(header.split(" | ")[1:], ppo_row.split(" | ")[1:], strict=True))
+    assert ppo_row.startswith("| ppo |") and cells["standard-mpc"].startswith("0.67 [")
+    level1_pairs = {
+        (q["row"], q["column"]): q for q in agg.improvements([r for r in _rows(BOARD) if r["level"] == 1])
+    }
+    assert level1_pairs[("ppo", "standard-mpc")]["p"] == pytest.approx(2 / 3)
+    assert level1_pairs[("ppo", "decider")]["p"] == 0.0  # the decider scores 1 there, no run reaches it
