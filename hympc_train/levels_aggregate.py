@@ -15,7 +15,8 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   decider 1): the interquartile mean and the mean, and the probability of improvement over
   standard MPC, each with the 95 % stratified-bootstrap interval over runs
   (:mod:`hympc_train.aggregates`); a method of one run (the fixed methods, which have no
-  training seed) has its interval over its evaluation episodes instead: per level the
+  training seed, or a single training run, whose spread over training seeds is then not
+  measured) has its interval over its evaluation episodes instead: per level the
   Wilson interval, across levels each level's success resampled from its episodes
   (:class:`~hympc_train.aggregates.OneRun`), random's and the decider's held fixed;
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
