@@ -50,14 +50,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hympc_train.config import BenchConfig
+
 RUN_FOLDER = "run folder: "
 QUIET = ("--set", "run.progress=false")
 """A job's commands write to a log file: no progress bars."""
 PROGRAM_ENV = "HYMPC_LEADERBOARD_PROGRAM"
 """An environment variable naming another program to run the steps' commands with (the tests'
 fake ``hympc-train``; space-separated words). Unset: ``python -m hympc_train``."""
-VALIDATION_SEED = 300_000
-"""``eval.seed`` of the validation flights (bench's ``eval_seed``; the calibration seeds)."""
+VALIDATION_SEED = BenchConfig().eval_seed
+"""``eval.seed`` of the validation flights: bench's ``eval_seed`` (300000, the calibration
+seeds), the seeds of the SB3 runs' and the curves' validation evaluations."""
 
 
 @dataclass(frozen=True)
