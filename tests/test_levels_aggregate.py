@@ -155,6 +155,10 @@ def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_
     assert float(merged[("2", "mine@1")]["score"]) == pytest.approx((0.2 - 0.2) / (0.6 - 0.2))
     table = (tmp_path / "out" / "levels.md").read_text()
     assert "### Level 1: `SwingingGateAgile-v1`" in table and "| mine@0 |" in table
+    # a merged board is a board too: merged again with another run, the same rows and scores
+    script.main([str(tmp_path / "again"), str(tmp_path / "out"), str(mine)])
+    again = (tmp_path / "again" / "levels.csv").read_text()
+    assert again == (tmp_path / "out" / "levels.csv").read_text()
     # an older board's single-run row of a method is dropped by name, the runs "mine@k" stay
     single = [
         {"level": lv, "method": "mine", "success_rate": 1.0, "success_lo": 0.0, "success_hi": 1.0}
