@@ -159,7 +159,8 @@ def _fraction(step: Step, folder: Path) -> float:
 
 
 def _progress(step: Step, folder: Path) -> str:
-    """How far a step's run got: samples of a search, steps of an SB3 run's last checkpoint."""
+    """How far a step's run got: samples of a search, steps of an SB3 run's last checkpoint,
+    points of a curve, episodes a levels run (validation, board) has flown."""
     if step.argv[0] == "search":
         samples, episodes = _search_samples(folder)
         return f"{samples} samples, {episodes} episodes"
@@ -170,6 +171,10 @@ def _progress(step: Step, folder: Path) -> str:
         from hympc_train.distill_curve import TABLE, read_table
 
         return f"{len(read_table(folder / TABLE))} of {_option(step, '--points')} points"
+    if step.argv[0] == "eval":
+        log = folder / "levels_episodes.jsonl"
+        flown = sum(1 for line in log.read_text().splitlines() if line.strip()) if log.is_file() else 0
+        return f"{flown} episodes flown"
     return ""
 
 

@@ -196,6 +196,13 @@ def test_the_status_names_every_step_with_its_progress(fake):
     assert rows["search1_0"]["progress"] == "0 samples, 0 episodes" and rows["ppo1_0"]["wall_min"] >= 0
     table = lbs.status_markdown(board.status())
     assert "| ppo1_0 | runs/bench/run000 | yes |" in table and "| levels | - | - | - | - |" in table
+    # a levels run under way: the episodes its log holds
+    flying = fake / "runs" / "eval" / "validation-run"
+    flying.mkdir(parents=True)
+    (flying / "levels_episodes.jsonl").write_text('{"episode": 0}\n{"episode": 1}\n{"episode": 2}\n')
+    lb.State(fake / "s.state").put("validation", str(flying))
+    rows = {r["step"]: r for r in board.status()}
+    assert rows["validation"]["progress"] == "3 episodes flown" and not rows["validation"]["done"]
 
 
 def test_the_jobs_run_as_ray_tasks(fake):
