@@ -397,7 +397,8 @@ def normalised(success: float, random: float | None, reference: float | None) ->
 def add_normalised_scores(rows: list[dict[str, Any]]) -> None:
     """Add to every row its normalised score against the decider (``score``, with ``score_lo``
     and ``score_hi``: the success's Wilson interval mapped the same way, the two references
-    taken as fixed) and against the privileged reference (``score_privileged``)."""
+    taken as fixed) and against the privileged reference (``score_privileged``, with
+    ``score_privileged_lo`` and ``score_privileged_hi`` the same way)."""
     for level in {r["level"] for r in rows}:
         by = {r["method"]: r["success_rate"] for r in rows if r["level"] == level}
         rand, decider, priv = by.get("random"), by.get("decider"), by.get("privileged")
@@ -406,6 +407,8 @@ def add_normalised_scores(rows: list[dict[str, Any]]) -> None:
             r["score_lo"] = normalised(r["success_lo"], rand, decider)
             r["score_hi"] = normalised(r["success_hi"], rand, decider)
             r["score_privileged"] = normalised(r["success_rate"], rand, priv)
+            r["score_privileged_lo"] = normalised(r["success_lo"], rand, priv)
+            r["score_privileged_hi"] = normalised(r["success_hi"], rand, priv)
 
 
 def _constant_label(c: tuple[float, float]) -> str:
@@ -482,7 +485,7 @@ def _write_markdown(
             "",
             lv.summary + ".",
             "",
-            "| method | episodes | success [95 % CI] | normalised score [95 % CI] | vs privileged "
+            "| method | episodes | success [95 % CI] | normalised score [95 % CI] | vs privileged [95 % CI] "
             "| traversal error (m) [95 % CI] | time to pass (s) [95 % CI] | MPC failures | crashes "
             "| ms per decision |",
             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -492,9 +495,12 @@ def _write_markdown(
             score = _ci(r.get("score"), r.get("score_lo"), r.get("score_hi"), 2)
             error = _ci(r.get("error_mean_m"), r.get("error_lo_m"), r.get("error_hi_m"), 3)
             duration = _ci(r.get("time_mean_s"), r.get("time_lo_s"), r.get("time_hi_s"), 2)
+            privileged = _ci(
+                r.get("score_privileged"), r.get("score_privileged_lo"), r.get("score_privileged_hi"), 2
+            )
             lines.append(
                 f"| {r.get('label', r['method'])} | {r.get('episodes', '-')} | {success} | {score} "
-                f"| {_number_or_dash(r.get('score_privileged'), 2)} | {error} | {duration} "
+                f"| {privileged} | {error} | {duration} "
                 f"| {r.get('mpc_failures', '-')} | {r.get('crashes', '-')} "
                 f"| {_number_or_dash(r.get('decision_ms'), 1)} |"
             )

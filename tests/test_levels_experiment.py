@@ -182,6 +182,8 @@ def test_normalised_score_puts_random_at_0_and_the_decider_at_1():
     planner = rows[1]
     assert (planner["score_lo"], planner["score_hi"]) == pytest.approx((1 / 3, 2 / 3))
     assert planner["score_privileged"] == pytest.approx(0.375)
+    lo, hi = planner["score_privileged_lo"], planner["score_privileged_hi"]
+    assert (lo, hi) == pytest.approx(((0.4 - 0.2) / 0.8, (0.6 - 0.2) / 0.8))
     assert math.isnan(normalised(0.5, 0.3, 0.3)) and math.isnan(normalised(0.5, None, 0.9))
 
 
