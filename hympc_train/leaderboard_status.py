@@ -39,6 +39,7 @@ def status_rows(board: Leaderboard) -> list[dict[str, Any]]:
         recorded = recorded_wall(step, path) if path and path.is_dir() else None
         row["recorded_min"] = None if recorded is None else round(recorded / 60, 1)
         row["fraction"] = 1.0 if row["done"] else (_fraction(step, path) if path and path.is_dir() else 0.0)
+        row["validation"] = final_validation(step, path) if row["done"] and path else None
         out.append(row)
     return out
 
@@ -131,6 +132,27 @@ def recorded_wall(step: Step, folder: Path) -> float | None:
     return None
 
 
+def final_validation(step: Step, folder: Path) -> float | None:
+    """A complete run's last validation success (``bench.eval_seed``'s seeds): an SB3 run's
+    last evaluation (``evaluations.csv``, at the end of its budget), a curve's last point (the
+    run's own networks, ``validation_curve.csv``); None for other steps or without one."""
+    import csv
+
+    if step.argv[0] == "bench":
+        table = folder / "evaluations.csv"
+        if not table.is_file():
+            return None
+        with table.open() as f:
+            rows = list(csv.DictReader(f))
+        return float(rows[-1]["success_rate"]) if rows else None
+    if step.argv[0] == "curve":
+        from hympc_train.distill_curve import TABLE, read_table
+
+        points = read_table(folder / TABLE)
+        return points[max(points)]["success_rate"] if points else None
+    return None
+
+
 def _search_samples(folder: Path) -> tuple[int, int]:
     """``(samples, episodes)`` a search's ``episodes.jsonl`` holds."""
     log = folder / "episodes.jsonl"
@@ -209,12 +231,15 @@ def _methods(plan: Plan) -> tuple[tuple[str, tuple[str, ...], int, str], ...]:
     )  # fmt: skip
 
 
-def _runs(rows: list[dict[str, Any]], plan: Plan) -> dict[tuple[int, str], list[tuple[float | None, float]]]:
+def _runs(
+    rows: list[dict[str, Any]], plan: Plan
+) -> dict[tuple[int, str], list[tuple[float | None, float, float | None]]]:
     """``(level, method) -> [(recorded wall time in min of a complete run, else None; the part
-    of it done), ...]``, one entry per planned run, from :meth:`Leaderboard.status`'s rows (a
-    hyMPC run: all its steps complete, its search's part done)."""
+    of it done; its last validation success, else None), ...]``, one entry per planned run,
+    from :meth:`Leaderboard.status`'s rows (a hyMPC run: all its steps complete, its search's
+    part done, its curve's last point)."""
     by_step = {r["step"]: r for r in rows}
-    out: dict[tuple[int, str], list[tuple[float | None, float]]] = {}
+    out: dict[tuple[int, str], list[tuple[float | None, float, float | None]]] = {}
     for n in plan.levels:
         for name, keys, runs, _ in _methods(plan):
             for r in range(runs):
@@ -223,7 +248,7 @@ def _runs(rows: list[dict[str, Any]], plan: Plan) -> dict[tuple[int, str], list[
                 complete = all(s.get("done") for s in steps) and None not in recorded
                 wall = sum(recorded) if complete else None  # type: ignore[arg-type]
                 done = 1.0 if all(s.get("done") for s in steps) else float(steps[0].get("fraction") or 0.0)
-                out.setdefault((n, name), []).append((wall, done))
+                out.setdefault((n, name), []).append((wall, done, steps[-1].get("validation")))
     return out
 
 
@@ -233,8 +258,8 @@ def training_left(rows: list[dict[str, Any]], plan: Plan, workers: int) -> str:
     (else on every level), less the part it has done (a hyMPC run: its search's), over
     ``workers`` jobs side by side."""
     runs = _runs(rows, plan)
-    walls = {key: [w for w, _ in entries if w is not None] for key, entries in runs.items()}
-    todo = [(key, done) for key, entries in runs.items() for _, done in entries if done < 1.0]
+    walls = {key: [w for w, _, _ in entries if w is not None] for key, entries in runs.items()}
+    todo = [(key, done) for key, entries in runs.items() for _, done, _ in entries if done < 1.0]
     left, untimed, other_level = 0.0, 0, 0
     for (n, method), done in todo:
         same = walls[(n, method)]
@@ -259,19 +284,24 @@ def training_left(rows: list[dict[str, Any]], plan: Plan, workers: int) -> str:
 
 
 def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:
-    """The runs of every level and trained method: how many are complete, the budget of each
-    and its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation + validation
-    curve), median and range over the complete runs."""
+    """The runs of every level and trained method: how many are complete, the budget of each,
+    its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation + validation
+    curve) and its last validation success (:func:`final_validation`: an early sign, on the
+    learning curves' few validation episodes, not the board), median and range over the
+    complete runs."""
     runs = _runs(rows, plan)
     lines = [
-        "| level | method | runs complete | budget per run | wall time per run (min), median [min - max] |",
-        "| --- | --- | --- | --- | --- |",
+        "| level | method | runs complete | budget per run | wall time per run (min), median [min - max] "
+        f"| last validation success ({plan.eval_episodes} episodes per run), median [min - max] |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for n in plan.levels:
         for name, _, planned, budget in _methods(plan):
             if planned == 0:
                 continue
-            walls = [w for w, _ in runs[(n, name)] if w is not None]
+            walls = [w for w, _, _ in runs[(n, name)] if w is not None]
             wall = f"{statistics.median(walls):.0f} [{min(walls):.0f} - {max(walls):.0f}]" if walls else "-"
-            lines.append(f"| {n} | {name} | {len(walls)} of {planned} | {budget} | {wall} |")
+            vals = [100 * v for _, _, v in runs[(n, name)] if v is not None]
+            val = f"{statistics.median(vals):.0f} [{min(vals):.0f} - {max(vals):.0f}] %" if vals else "-"
+            lines.append(f"| {n} | {name} | {len(walls)} of {planned} | {budget} | {wall} | {val} |")
     return "\n".join(lines)

@@ -317,14 +317,32 @@ def test_the_method_table_counts_complete_runs_and_their_recorded_wall_times():
         {"step": "distill2_0", "done": True, "recorded_min": 0.5},
         {"step": "search2_1", "done": True, "recorded_min": 40.0},  # its distillation not done
         {"step": "distill2_1", "done": False, "recorded_min": None},
-        {"step": "ppo2_0", "done": True, "recorded_min": 60.0},
-        {"step": "ppo2_1", "done": True, "recorded_min": 70.0},
-        {"step": "ppo2_2", "done": True, "recorded_min": 90.0},
+        {"step": "ppo2_0", "done": True, "recorded_min": 60.0, "validation": 0.8},
+        {"step": "ppo2_1", "done": True, "recorded_min": 70.0, "validation": 0.5},
+        {"step": "ppo2_2", "done": True, "recorded_min": 90.0, "validation": 1.0},
     ]
     table = lbs.method_markdown(rows, plan).splitlines()
-    assert table[2] == "| 2 | hyMPC (search + distillation) | 1 of 2 | 3000 samples | 50 [50 - 50] |"
-    assert table[3] == "| 2 | PPO | 3 of 3 | 1,000,000 steps x 64 envs | 70 [60 - 90] |"
+    assert "last validation success (10 episodes per run)" in table[0]
+    assert table[2] == "| 2 | hyMPC (search + distillation) | 1 of 2 | 3000 samples | 50 [50 - 50] | - |"
+    assert table[3] == "| 2 | PPO | 3 of 3 | 1,000,000 steps x 64 envs | 70 [60 - 90] | 80 [50 - 100] % |"
     assert len(table) == 4  # no SAC runs planned: no row
+
+
+def test_a_complete_runs_last_validation_success(tmp_path):
+    plan = lb.Plan(levels=(1,), runs_hympc=1, runs_ppo=1, runs_sac=0)
+    steps = {s.key: s for job in lb.jobs(plan, threads=1) for s in job.steps}
+    bench, distill = tmp_path / "bench", tmp_path / "distill"
+    bench.mkdir(), distill.mkdir()
+    assert lbs.final_validation(steps["ppo1_0"], bench) is None  # no evaluations yet
+    (bench / "evaluations.csv").write_text(
+        "timesteps,episodes,success_rate,error_mean_m,time_mean_s\n100000,10,0.3,0.5,1.1\n200000,10,0.7,0.3,1.0\n"
+    )
+    assert lbs.final_validation(steps["ppo1_0"], bench) == 0.7
+    (distill / "validation_curve.csv").write_text(
+        "samples,episodes,success_rate,error_mean_m,time_mean_s,wall_s\n3000,10,0.4,0.5,1.1,9\n1500,10,0.9,0.3,1.0,9\n"
+    )
+    assert lbs.final_validation(steps["curve1_0"], distill) == 0.4  # the most samples: the run's own
+    assert lbs.final_validation(steps["distill1_0"], distill) is None
 
 
 def test_the_training_left_is_each_unfinished_run_at_its_methods_median_less_what_it_did():
