@@ -15,8 +15,9 @@ Methods may have different numbers of runs, never different levels.
   bootstrap: the runs are resampled with replacement within each level, independently per
   method, with a fixed generator (the same table every time). A method of one run (a
   :class:`OneRun`: the fixed methods, which have no training seed) has no runs to resample;
-  its draws resample each level's success over its evaluation episodes instead (SPEC section
-  11: a fixed method's interval is over its episodes), so every row has an interval.
+  its draws take each level's success from its evaluation episodes instead (the Jeffreys
+  posterior of the rate; SPEC section 11: a fixed method's interval is over its episodes), so
+  every row has an interval.
 
 ``rliable`` itself is not a dependency: it pulls pandas, statsmodels, arch and seaborn into a
 project that needs these few estimators; ``tests/test_aggregates.py`` checks them against
@@ -79,9 +80,11 @@ class OneRun:
     """A method of one run, whose interval comes from its evaluation episodes: per level its
     success rate over ``episodes`` episodes, normalised as ``(success - low) / (high - low)``
     (``low``: random actions' success, ``high``: the decider's, both held fixed, as the
-    normalised score's Wilson interval of section 10 holds them). Each bootstrap draw
-    resamples every level's success from its episodes (binomial, the success rate as the
-    probability), the percentile bootstrap of a success rate."""
+    normalised score's Wilson interval of section 10 holds them). Each bootstrap draw takes
+    every level's success from its Jeffreys posterior, ``Beta(k + 1/2, n - k + 1/2)`` for ``k``
+    successes in ``n`` episodes: its central 95 % is the Jeffreys interval, close to the
+    Wilson interval of the per-level rows, and unlike resampling the episodes (a binomial
+    draw around the observed rate) it does not collapse to a point at 0 or 100 %."""
 
     success: np.ndarray
     """(levels,) success rates in [0, 1]."""
@@ -117,9 +120,9 @@ class OneRun:
         return ((self.success - self.low) / (self.high - self.low))[None, :]
 
     def draw(self, rng: np.random.Generator) -> Scores:
-        """(1, levels) normalised scores of the successes resampled over the episodes."""
-        n = self.episodes.astype(np.int64)
-        success = rng.binomial(n, self.success) / n
+        """(1, levels) normalised scores of successes drawn from their Jeffreys posteriors."""
+        k = np.round(self.success * self.episodes)
+        success = rng.beta(k + 0.5, self.episodes - k + 0.5)
         return ((success - self.low) / (self.high - self.low))[None, :]
 
 

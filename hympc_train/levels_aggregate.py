@@ -17,7 +17,8 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   (:mod:`hympc_train.aggregates`); a method of one run (the fixed methods, which have no
   training seed, or a single training run, whose spread over training seeds is then not
   measured) has its interval over its evaluation episodes instead: per level the
-  Wilson interval, across levels each level's success resampled from its episodes
+  Wilson interval, across levels each level's success drawn from its episodes (the rate's
+  Jeffreys posterior)
   (:class:`~hympc_train.aggregates.OneRun`), random's and the decider's held fixed;
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
   their bands, and the matrix of P(row > column) between every pair of methods;
@@ -135,7 +136,7 @@ def score_matrices(rows: list[dict[str, Any]]) -> tuple[dict[str, np.ndarray], l
 def bootstrap_inputs(rows: list[dict[str, Any]]) -> dict[str, np.ndarray | OneRun]:
     """What the intervals resample, per aggregated method: its ``(runs, levels)`` scores (the
     runs are resampled within each level), or for a method of one run a :class:`OneRun` (its
-    success on each level resampled over its episodes, random's and the decider's held fixed).
+    success on each level drawn from its episodes, random's and the decider's held fixed).
     A one-run method whose rows do not say their episodes stays a ``(1, levels)`` array."""
     matrices, levels, _ = score_matrices(rows)
     runs = _runs(rows)

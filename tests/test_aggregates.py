@@ -74,9 +74,15 @@ def test_a_method_of_one_run_is_resampled_over_its_episodes():
     one = OneRun(success=[0.5, 0.9], episodes=[100, 20], low=[0.1, 0.5], high=[0.9, 1.0])
     assert one.scores == pytest.approx(np.array([[0.5, 0.8]]))
     draws = np.array([one.draw(np.random.default_rng(k))[0] for k in range(4000)])
-    # level 1: success ~ B(100, 0.5) / 100, std 0.05, mapped by 1 / 0.8; level 2: B(20, 0.9) / 20 by 1 / 0.5
-    assert draws.mean(axis=0) == pytest.approx([0.5, 0.8], abs=0.01)
-    assert draws.std(axis=0) == pytest.approx([0.05 / 0.8, np.sqrt(0.09 / 20) / 0.5], rel=0.06)
+    # the Jeffreys posteriors: level 1 Beta(50.5, 50.5) (mean 0.5, std 0.0495) mapped by 1 / 0.8,
+    # level 2 Beta(18.5, 2.5) (mean 18.5 / 21, std 0.0690) by 1 / 0.5
+    assert draws.mean(axis=0) == pytest.approx([0.5, (18.5 / 21 - 0.5) / 0.5], abs=0.01)
+    beta_std = [np.sqrt(50.5**2 / (101**2 * 102)), np.sqrt(18.5 * 2.5 / (21**2 * 22))]
+    assert draws.std(axis=0) == pytest.approx([beta_std[0] / 0.8, beta_std[1] / 0.5], rel=0.06)
+    # at 100 % the interval does not collapse to a point (a binomial resample would)
+    full = OneRun(success=[1.0], episodes=[100], low=[0.2], high=[0.9])
+    lo, hi = stratified_interval(mean_score, full)
+    assert lo < hi < mean_score(full.scores) + 1e-12
     lo, hi = stratified_interval(mean_score, one)
     assert lo < mean_score(one.scores) < hi
     assert stratified_interval(mean_score, one) == (lo, hi)  # seeded

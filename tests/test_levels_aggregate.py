@@ -73,12 +73,12 @@ def test_the_aggregate_is_the_iqm_and_mean_over_runs_and_levels_with_p_of_improv
     # standard MPC scores 0.25 on both levels; 2 of ppo's 3 runs beat it on each
     assert by["ppo"]["p_over_baseline"] == pytest.approx(2 / 3)
     assert by["decider"]["mean"] == 1.0 and by["random"]["mean"] == 0.0
-    # one run: the interval comes from its 100 episodes per level (binomial), the references fixed
+    # one run: the interval comes from its 100 episodes per level (Jeffreys), the references fixed
     assert by["decider"]["iqm_lo"] < 1.0 < by["decider"]["iqm_hi"]
     assert by["random"]["mean_lo"] < 0.0 < by["random"]["mean_hi"]
     # standard MPC: success 0.3 on both levels of 100 episodes, scores 0.25 each; the mean of two
-    # binomial draws, (k1 / 100 - 0.1) / 0.8 and (k2 / 100 - 0.2) / 0.4, has a standard deviation of
-    # about sqrt(0.0021 / 0.64 + 0.0021 / 0.16) / 2 = 0.064, so its interval is about +- 0.125
+    # draws, (p1 - 0.1) / 0.8 and (p2 - 0.2) / 0.4 with p ~ Beta(30.5, 70.5) (std 0.0455), has a
+    # standard deviation of about sqrt(0.00207 / 0.64 + 0.00207 / 0.16) / 2 = 0.064: +- 0.125
     mpc = by["standard-mpc"]
     assert mpc["mean"] == pytest.approx(0.25)
     assert mpc["mean_hi"] - mpc["mean_lo"] == pytest.approx(2 * 1.96 * 0.064, rel=0.15)
