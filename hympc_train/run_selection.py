@@ -4,13 +4,14 @@ The leaderboard flies every run of a trained method (``ppo@0``, ``ppo@1``, ...) 
 validation seeds (``eval.seed`` of the validation run, disjoint from the evaluation seeds) to
 choose, and on the evaluation seeds to score. :func:`select` reads the validation run's rows
 and picks, per level and method, the run with the highest validation success; a tie goes to the
-lower run index, so the choice never looks at the evaluation seeds and is the same on every
-machine.
+lower mean traversal error on the same episodes (as the best constant's), then to the lower run
+index, so the choice never looks at the evaluation seeds and is the same on every machine.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,15 @@ def run_index(key: str) -> int:
     return int(index) if at else 0
 
 
+def _error(row: dict[str, Any]) -> float:
+    """A row's mean traversal error (m); infinite where it has none (no gate crossed)."""
+    try:
+        error = float(row.get("error_mean_m", ""))
+    except ValueError:
+        return math.inf
+    return error if math.isfinite(error) else math.inf
+
+
 def select(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per level and trained method (the methods whose keys carry ``@``): the chosen
     ``key``, its validation ``success`` and ``episodes``, and every run's success
@@ -33,7 +43,7 @@ def select(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             groups.setdefault((int(r["level"]), base_method(r["method"])), []).append(r)
     out = []
     for (level, method), runs in sorted(groups.items()):
-        best = max(runs, key=lambda r: (float(r["success_rate"]), -run_index(r["method"])))
+        best = max(runs, key=lambda r: (float(r["success_rate"]), -_error(r), -run_index(r["method"])))
         out.append(
             {
                 "level": level,

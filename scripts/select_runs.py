@@ -5,8 +5,8 @@
 ``VALIDATION_RUN``: a levels run (``eval --experiment levels``) that flew the runs
 ``<method>@<k>`` of ``ARTIFACTS_FILE`` on validation seeds (``--set eval.seed=300000``);
 ``OUT.json``: per level and method, the chosen run (the highest validation success, ties to
-the lower index: :mod:`hympc_train.run_selection`), its artefact and every run's validation
-success. Prints one line per choice.
+the lower mean traversal error, then the lower index: :mod:`hympc_train.run_selection`), its
+artefact and every run's validation success. Prints one line per choice.
 """
 
 from __future__ import annotations

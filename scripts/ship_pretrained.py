@@ -107,7 +107,8 @@ def ship_selected(selected: Path, board: Path, into: Path) -> None:
             "evaluation": {"source": str(board / "levels.csv"), **rows[(env_id, key)]},
             "budget": budget(artefact.parent),
             "chosen": {
-                "by": "the highest validation success (ties: the lower run index)",
+                "by": "the highest validation success "
+                "(ties: the lower mean traversal error, then the lower run index)",
                 "validation_run": choice["validation_run"],
                 "validation_success": choice["success"],
                 "validation_episodes": choice["episodes"],
