@@ -167,7 +167,8 @@ def aggregate(rows: list[dict[str, Any]], seed: int = 0) -> tuple[list[dict[str,
         return out, levels, sorted(set(left_out) | set(matrices))
     baseline = matrices.get(BASELINE)
     inputs = bootstrap_inputs(rows)
-    for method, scores in matrices.items():
+    for method in ranked(matrices):  # best first
+        scores = matrices[method]
         row: dict[str, Any] = {"method": method, "runs": int(scores.shape[0]), "levels": len(levels)}
         for name, statistic in (("iqm", iqm), ("mean", mean_score)):
             lo, hi = stratified_interval(statistic, inputs[method], seed=seed)
@@ -178,7 +179,6 @@ def aggregate(rows: list[dict[str, Any]], seed: int = 0) -> tuple[list[dict[str,
             )
             row.update(p_over_baseline=probability_of_improvement(scores, baseline), p_lo=lo, p_hi=hi)
         out.append(row)
-    out.sort(key=lambda r: -r["iqm"])
     return out, levels, left_out
 
 
