@@ -665,6 +665,18 @@ def leaderboard_cmd(
         help="Print every step's folder, progress and wall time, and the runs per level and "
         "method; run nothing.",
     ),
+    pack: Path | None = typer.Option(
+        None,
+        help="Copy the state and every step's run folder into this folder, to carry the "
+        "leaderboard elsewhere (stop it first); run nothing (hympc_train/leaderboard_carry.py).",
+    ),
+    unpack: Path | None = typer.Option(
+        None, help="Put a pack back into this folder (then run the same command to continue); run nothing."
+    ),
+    max_partial_mb: float = typer.Option(
+        50.0, help="--pack: an unfinished step larger than this is left out and trained again."
+    ),
+    force: bool = typer.Option(False, help="--unpack: overwrite files here that differ from the pack's."),
 ) -> None:
     """The levels leaderboard end to end (SPEC section 11): every level's training runs, the
     validation flights that choose the runs to ship, the board over runs and levels. Run the
@@ -672,6 +684,15 @@ def leaderboard_cmd(
 
     from hympc_train.leaderboard import Leaderboard, load_plan
 
+    if unpack is not None:
+        from hympc_train.leaderboard_carry import unpack as unpack_files
+
+        try:
+            written = unpack_files(unpack, force=force)
+        except (FileNotFoundError, FileExistsError) as exc:
+            _fail(str(exc))
+        typer.echo(f"unpacked {written} files from {unpack}; continue with: hympc-train leaderboard")
+        return
     given = {
         "runs_hympc": runs_hympc,
         "runs_ppo": runs_ppo,
@@ -696,7 +717,10 @@ def leaderboard_cmd(
             given["levels"] = tuple(int(n) for n in levels.split(","))
         if fixed_board:
             given["fixed_boards"] = tuple(str(b) for b in fixed_board)
-        plan = load_plan(state, given, fresh and not status, save=not status)
+        if pack is not None and not state.is_file():
+            raise FileNotFoundError(f"--pack: no leaderboard state {state}")
+        quiet = status or pack is not None
+        plan = load_plan(state, given, fresh and not quiet, save=not quiet)
     except (ValueError, FileNotFoundError) as exc:
         _fail(str(exc))
     cores = os.cpu_count() or 1
@@ -716,6 +740,14 @@ def leaderboard_cmd(
         rows = board.status()
         typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))
         typer.echo("\n" + training_left(rows, plan, board.workers))
+        return
+    if pack is not None:
+        from hympc_train.leaderboard_carry import pack as pack_files
+
+        try:
+            typer.echo(pack_files(board, pack, max_partial_mb).summary() + f" into {pack}")
+        except (ValueError, FileNotFoundError, FileExistsError) as exc:
+            _fail(str(exc))
         return
     typer.echo(f"leaderboard state: {state} (plan: {state.name}.plan.json)")
     try:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -59,8 +60,9 @@ def _episodes(run: Path) -> list[tuple[str, str]]:
 )
 def test_a_killed_training_run_resumes_to_the_uninterrupted_model(algo, native, evals, tmp_path):
     """The native case pickles the vector env mid-episode: drones, gates, predictors and the
-    MPC's warm starts, restored into the rebuilt env. With validation evaluations, their table
-    and best model end as the uninterrupted run's too."""
+    MPC's warm starts, restored into the rebuilt env; it resumes from a copy of the run folder
+    elsewhere, with only the files ``leaderboard --pack`` keeps (another machine). With
+    validation evaluations, their table and best model end as the uninterrupted run's too."""
     import torch
 
     whole = CliRunner().invoke(app, _args(algo, tmp_path / "whole", native, evals))
@@ -91,6 +93,16 @@ def test_a_killed_training_run_resumes_to_the_uninterrupted_model(algo, native, 
     assert proc.wait() == -signal.SIGKILL, "the run ended before it was killed"
     run = points[0].parents[1]
     assert (run / "resume" / "state.pkl").is_file() and not (run / "model.zip").exists()
+    if native:  # carried elsewhere as a pack carries it: no checkpoints/, tb/
+        from hympc_train.leaderboard_carry import packed_files
+
+        moved = tmp_path / "elsewhere" / run.name
+        for path in packed_files(run, keep_resume=True):
+            (moved / path.relative_to(run)).parent.mkdir(parents=True, exist_ok=True)
+            (moved / path.relative_to(run)).write_bytes(path.read_bytes())
+        assert not (moved / "checkpoints").exists() and (moved / "resume" / "state.pkl").is_file()
+        shutil.rmtree(run)
+        run = moved
 
     again = CliRunner().invoke(app, ["bench", "--resume", str(run)])
     assert again.exit_code == 0, again.output
