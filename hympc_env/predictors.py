@@ -193,6 +193,22 @@ class _ReplayMemory:
         if len(inputs):
             self.extend(np.asarray(inputs, dtype=np.float64), np.asarray(targets, dtype=np.float64))
 
+    def __getstate__(self) -> dict:
+        """Only the kept transitions: the arrays are allocated for ``2 capacity + 64`` rows
+        (9.6 MB per predictor at the default capacity), however few are kept, and an SB3 resume
+        point pickles one predictor per gate. Where the rows sit in the arrays is not part of
+        the state (every read is relative to ``_start``)."""
+        kept_in, kept_out = self.arrays()
+        return {"capacity": self.capacity, "inputs": kept_in, "targets": kept_out}
+
+    def __setstate__(self, state: dict) -> None:
+        if "inputs" not in state:  # pickled before __getstate__: the arrays as they were
+            self.__dict__.update(state)
+            return
+        self.__init__(state["capacity"])
+        n = len(state["inputs"])
+        self._in[:n], self._out[:n], self._len = state["inputs"], state["targets"], n
+
 
 _ZERO32 = np.float32(0.0)
 _ONE32 = np.float32(1.0)

@@ -17,12 +17,12 @@ What a pack leaves out, because no later step reads it:
 
 An unfinished step is packed as it is, so the restart continues it with its ``--resume`` (the
 result of an uninterrupted run), unless its folder would take more than ``max_partial_mb``
-(an SB3 run's resume point holds its 64 envs pickled, 16 MB on level 1 and 74 MB on the course,
-with SAC's replay buffer besides) or it is an SB3 run with no complete resume point: such a step
-is left out and its lines are dropped from the packed state, so the restart trains it again
-from its start in a new folder, to the same result (the runs are seeded). Stop the leaderboard
-before packing (a kill is what it is built to survive): a pack taken while it runs may catch a
-file being written.
+(an SB3 run's resume point holds its 64 envs pickled, 7 MB on level 1 and 30 MB on the
+course, ``benchmarks/resume_point_size.py``, with SAC's replay buffer besides) or it is an SB3
+run with no complete resume point. Such a step is left out and its lines are dropped from the
+packed state, so the restart trains it again from its start in a new folder, to the same
+result (the runs are seeded). Stop the leaderboard before packing (a kill is what it is built
+to survive): a pack taken while it runs may catch a file being written.
 
 ``--unpack`` copies every file of the pack to the same path under the working folder. A file
 that is already there with other content is an error naming it (the local leaderboard went on

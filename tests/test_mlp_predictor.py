@@ -103,6 +103,39 @@ def test_replay_memory_keeps_the_newest_in_order(capacity, batches):
         assert list(memory.rows(idx)[0][:, 7]) == reference[::-1]
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 12), st.lists(st.integers(1, 30), min_size=1, max_size=12), st.integers(0, 11))
+def test_a_pickled_replay_memory_holds_only_its_rows_and_goes_on_the_same(capacity, batches, cut):
+    """A resume point pickles one memory per gate: only the kept rows, not the arrays
+    allocated for 2 capacity + 64; the copy and the original then keep the same rows."""
+    import pickle
+
+    memory, value = _ReplayMemory(capacity), 0
+
+    def extend(m: _ReplayMemory, q: int, start: int) -> None:
+        rows = np.arange(start, start + q, dtype=np.float64)
+        m.extend(np.repeat(rows[:, None], 20, axis=1), np.repeat(rows[:, None], 10, axis=1))
+
+    cut = min(cut, len(batches))
+    for q in batches[:cut]:
+        extend(memory, q, value)
+        value += q
+    copy_ = pickle.loads(pickle.dumps(memory))
+    old = _ReplayMemory.__new__(_ReplayMemory)
+    old.__setstate__(dict(memory.__dict__))  # a pickle written before __getstate__
+    assert len(pickle.dumps(memory)) < 8 * 31 * len(memory) + 2000
+    for q in batches[cut:]:
+        for m in (memory, copy_, old):
+            extend(m, q, value)
+        value += q
+    for m in (copy_, old):
+        assert len(m) == len(memory) and all(
+            np.array_equal(a, b) for a, b in zip(m.arrays(), memory.arrays(), strict=True)
+        )
+        idx = np.arange(len(memory))[::-1]
+        assert np.array_equal(m.rows(idx)[1], memory.rows(idx)[1])
+
+
 @pytest.mark.parametrize("n", [1, 7, 64])
 @pytest.mark.parametrize("threads", [1, 2])
 def test_exact_rollout_is_the_numpy_rollout(n, threads):
