@@ -674,7 +674,7 @@ def leaderboard_cmd(
         None, help="Put a pack back into this folder (then run the same command to continue); run nothing."
     ),
     max_partial_mb: float = typer.Option(
-        50.0, help="--pack: an unfinished step larger than this is left out and trained again."
+        64.0, help="--pack: an unfinished step larger than this is left out and trained again."
     ),
     force: bool = typer.Option(False, help="--unpack: overwrite files here that differ from the pack's."),
 ) -> None:

@@ -97,7 +97,7 @@ def _relative(path: str, cwd: Path) -> Path:
     return p
 
 
-def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 50.0, cwd: Path | None = None) -> Packed:
+def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 64.0, cwd: Path | None = None) -> Packed:
     """Copy the leaderboard of ``board`` (its state file, what lies beside it, every step's run
     folder) into ``dest`` (see the module docstring). ``dest`` must be new, empty or an earlier
     pack: it is emptied first, so a file the leaderboard replaced does not linger."""
