@@ -738,6 +738,8 @@ def leaderboard_cmd(
         from hympc_train.leaderboard_status import method_markdown, status_markdown, training_left
 
         rows = board.status()
+        pid = board.running()
+        typer.echo(f"leaderboard {state}: " + (f"running (pid {pid})" if pid else "not running") + "\n")
         typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))
         typer.echo("\n" + training_left(rows, plan, board.workers))
         return
@@ -746,7 +748,7 @@ def leaderboard_cmd(
 
         try:
             typer.echo(pack_files(board, pack, max_partial_mb).summary() + f" into {pack}")
-        except (ValueError, FileNotFoundError, FileExistsError) as exc:
+        except (ValueError, RuntimeError, FileNotFoundError, FileExistsError) as exc:
             _fail(str(exc))
         return
     typer.echo(f"leaderboard state: {state} (plan: {state.name}.plan.json)")

@@ -650,9 +650,31 @@ class Leaderboard:
             )
         subprocess.run([sys.executable, str(script), *args], check=True, stdout=sys.stderr)
 
+    @property
+    def pid_file(self) -> Path:
+        """``<state>.pid``: the process running this leaderboard, while it runs."""
+        return self.state_path.with_name(self.state_path.name + ".pid")
+
+    def running(self) -> int | None:
+        """The pid of a live process running this leaderboard, or None."""
+        return running_pid(self.pid_file)
+
     def run(self) -> str:
-        self.train()
-        return self.evaluate()
+        """Train, then fly the validation and the board; one process per state at a time (a
+        second start on the same state is a ``RuntimeError`` naming the running one)."""
+        other = self.running()
+        if other is not None and other != os.getpid():
+            raise RuntimeError(
+                f"leaderboard {self.state_path} is already running (pid {other}); stop it first"
+            )
+        self.pid_file.parent.mkdir(parents=True, exist_ok=True)
+        self.pid_file.write_text(f"{os.getpid()}\n")
+        try:
+            self.train()
+            return self.evaluate()
+        finally:
+            if self.pid_file.is_file() and self.pid_file.read_text().split()[:1] == [str(os.getpid())]:
+                self.pid_file.unlink()
 
     def status(self) -> list[dict[str, Any]]:
         """Every step of the plan, how far it got and its wall times
@@ -660,6 +682,20 @@ class Leaderboard:
         from hympc_train.leaderboard_status import status_rows
 
         return status_rows(self)
+
+
+def running_pid(pid_file: Path) -> int | None:
+    """The pid in ``pid_file`` if that process is alive and runs hympc (its command line says
+    so, where ``/proc`` tells), else None (no file, a stale one after a kill, a reused pid)."""
+    try:
+        pid = int(Path(pid_file).read_text().split()[0])
+        os.kill(pid, 0)
+    except (OSError, ValueError, IndexError):
+        return None
+    cmdline = Path(f"/proc/{pid}/cmdline")
+    if cmdline.is_file() and b"hympc" not in cmdline.read_bytes():
+        return None
+    return pid
 
 
 def load_plan(

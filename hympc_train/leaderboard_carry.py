@@ -21,8 +21,9 @@ result of an uninterrupted run), unless its folder would take more than ``max_pa
 course, ``benchmarks/resume_point_size.py``, with SAC's replay buffer besides) or it is an SB3
 run with no complete resume point. Such a step is left out and its lines are dropped from the
 packed state, so the restart trains it again from its start in a new folder, to the same
-result (the runs are seeded). Stop the leaderboard before packing (a kill is what it is built
-to survive): a pack taken while it runs may catch a file being written.
+result (the runs are seeded). The leaderboard must be stopped first (a kill is what it is
+built to survive; a pack taken while it runs could catch a file being written): ``pack`` is an
+error while ``<state>.pid`` names a live process.
 
 ``--unpack`` copies every file of the pack to the same path under the working folder. A file
 that is already there with other content is an error naming it (the local leaderboard went on
@@ -106,6 +107,10 @@ def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 64.0, cwd: Path
     state_path = board.state_path if board.state_path.is_absolute() else cwd / board.state_path
     if not state_path.is_file():
         raise FileNotFoundError(f"pack: no leaderboard state {board.state_path}")
+    if board.running() is not None:
+        raise RuntimeError(
+            f"pack: leaderboard {board.state_path} is running (pid {board.running()}); stop it first"
+        )
     if dest.exists():
         if not dest.is_dir() or (any(dest.iterdir()) and not (dest / MANIFEST).is_file()):
             raise FileExistsError(f"pack: {dest} exists and is not a pack ({MANIFEST} missing)")

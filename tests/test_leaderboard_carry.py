@@ -5,6 +5,7 @@ packed on one machine, unpacked in an empty folder, continues there; with the fa
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -134,3 +135,28 @@ def test_the_command_packs_and_unpacks(half_done, monkeypatch):
     assert (tmp_path / "runs" / "s.state").is_file()
     result = runner.invoke(app, ["leaderboard", "--state", "runs/none.state", "--pack", "p2"])
     assert result.exit_code != 0 and "no leaderboard state runs/none.state" in result.output
+
+
+def test_a_running_leaderboard_is_neither_packed_nor_started_twice(half_done):
+    import subprocess
+
+    tmp_path, board = half_done
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)", "hympc-train"])
+    try:
+        board.pid_file.write_text(f"{other.pid}\n")
+        deadline = time.monotonic() + 20
+        while board.running() is None and time.monotonic() < deadline:
+            time.sleep(0.05)  # until the child has exec'ed (its command line is hympc's)
+        assert board.running() == other.pid
+        with pytest.raises(RuntimeError, match=rf"is running \(pid {other.pid}\); stop it first"):
+            pack(board, tmp_path / "pack")
+        with pytest.raises(RuntimeError, match=rf"already running \(pid {other.pid}\)"):
+            board.run()
+    finally:
+        other.kill()
+        other.wait()
+    assert board.running() is None  # a stale file after a kill
+    pack(board, tmp_path / "pack")
+    assert not (tmp_path / "pack" / "runs" / "s.state.pid").exists()
+    board.pid_file.write_text("12 not a pid of hympc\n")
+    assert board.running() is None
