@@ -739,7 +739,8 @@ def leaderboard_cmd(
 
         rows = board.status()
         pid = board.running()
-        typer.echo(f"leaderboard {state}: " + (f"running (pid {pid})" if pid else "not running") + "\n")
+        running = f"running (pid {pid})" if pid else f"not running (no live process in {board.pid_file})"
+        typer.echo(f"leaderboard {state}: {running}\n")
         typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))
         typer.echo("\n" + training_left(rows, plan, board.workers))
         return
