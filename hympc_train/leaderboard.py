@@ -296,6 +296,8 @@ def run_command(
     """Run ``hympc-train argv``, its output to ``log`` (None: to stderr), its run folder
     recorded under ``key`` as soon as it is printed; returns the folder. A failing command is
     a ``RuntimeError`` naming the step and its log."""
+    from hympc_env.machine import describe
+
     # -P: the child imports the driver's hympc (PYTHONPATH, child_env), not one in its folder
     program = os.environ.get(PROGRAM_ENV, "").split() or [sys.executable, "-P", "-m", "hympc_train"]
     cmd = [*program, *argv]
@@ -303,7 +305,7 @@ def run_command(
     folder = None
     started, clock = time.strftime("%Y-%m-%dT%H:%M:%S"), time.perf_counter()
     try:
-        out.write(f"$ hympc-train {' '.join(argv)}   # started {started}\n")
+        out.write(f"$ hympc-train {' '.join(argv)}   # started {started}\n# machine: {describe()}\n")
         out.flush()
         proc = subprocess.Popen(
             cmd,

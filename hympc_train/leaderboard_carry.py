@@ -38,6 +38,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hympc_env.machine import describe
 from hympc_train.leaderboard import Leaderboard, State, Step, jobs
 
 MANIFEST = "PACK.json"
@@ -168,6 +169,7 @@ def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 64.0, cwd: Path
     (dest / state_rel).write_text("".join(f"{line}\n" for line in kept))
     manifest = {
         "packed": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        "machine": describe(),
         "state": str(state_rel),
         "steps": out.steps,
         "train_again": out.again,

@@ -101,6 +101,7 @@ def test_jobs_run_side_by_side_and_a_killed_step_continues_with_its_resume(fake,
     )
     assert state.get("curve1_0") == state.get("distill1_0")  # the curve is the distillation's
     assert "# exit 3 after" in (fake / "logs" / "ppo1_1.log").read_text()
+    assert "\n# machine: " in (fake / "logs" / "ppo1_1.log").read_text()  # where it ran (hympc_env.machine)
     again = {key: did for key, _, did in lb.run_jobs(todo, state_path, fake / "logs", 1, 1, "local", None)}
     assert all(" done " in d for did in again.values() for d in did)  # a third start does nothing
 

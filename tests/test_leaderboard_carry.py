@@ -72,6 +72,7 @@ def test_a_packed_leaderboard_continues_in_an_empty_folder(half_done, monkeypatc
     assert "ppo1_2" not in (tmp_path / "pack/runs/s.state").read_text()  # it trains again
     manifest = json.loads((tmp_path / "pack" / MANIFEST).read_text())
     assert set(manifest["files"]) == packed - {MANIFEST}
+    assert ", numpy SIMD " in manifest["machine"]
 
     there = tmp_path / "there"
     there.mkdir()

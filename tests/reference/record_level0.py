@@ -32,24 +32,11 @@ import gymnasium as gym
 import numpy as np
 
 import hympc_env  # noqa: F401  (registers the ids)
+from hympc_env.machine import simd_level
 
 HERE = Path(__file__).parent
 REFERENCES = {"avx512_skx": "level0_episodes.npz", "x86_v3": "level0_episodes_x86_v3.npz"}
 """numpy's SIMD level -> the reference recorded on such a machine."""
-
-
-def simd_level() -> str | None:
-    """``"avx512_skx"`` where numpy uses SVML (AVX-512), ``"x86_v3"`` on AVX2 machines
-    without AVX-512, None elsewhere (no reference recorded)."""
-    try:
-        from numpy._core._multiarray_umath import __cpu_features__ as features
-    except ImportError:  # numpy < 2
-        from numpy.core._multiarray_umath import __cpu_features__ as features
-    if features.get("AVX512_SKX"):
-        return "avx512_skx"
-    if features.get("AVX2") and features.get("FMA3"):
-        return "x86_v3"
-    return None
 
 
 def reference_file() -> Path | None:
