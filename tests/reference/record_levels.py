@@ -6,7 +6,11 @@ actions (oracle, mlp, privileged, standard MPC) and with the planning API, and n
 envs of 4 (shared mlp predictor and oracle) flown with random actions across autoresets.
 numpy's transcendental functions round differently with and without AVX-512, so the file is
 per kind of machine (``record_level0.reference_file``'s kinds): ``levels_episodes_<kind>.npz``.
-Rerun only when a change is *meant* to alter a level (which bumps its id):
+``levels_episodes_x86_v3.npz`` was recorded on an AMD EPYC with AVX2 before issue 21's
+refactor (it certifies that the refactor changed no float there);
+``levels_episodes_avx512_skx.npz`` on an Intel Xeon with AVX-512 at commit 5a5866c (no flight
+has changed since be0a653; it guards later changes on such machines, where the test was
+skipped before). Rerun only when a change is *meant* to alter a level (which bumps its id):
 
     python tests/reference/record_levels.py
 """
