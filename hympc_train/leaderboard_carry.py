@@ -12,8 +12,10 @@ What a pack leaves out, because no later step reads it:
 
 * ``checkpoints/`` (SB3's model every ``bench.checkpoint_every`` steps: 100 zips per run) and
   ``tb/`` (TensorBoard; ``evaluations.csv`` and ``monitor/`` hold the curves);
-* the resume point (``resume/``) of a complete run, and the half-written ``.resume.tmp`` and
-  ``.resume.old`` of any run.
+* the half-written ``.resume.tmp`` and ``.resume.old`` of any run;
+* in a complete step's folder (:data:`SKIPPED_WHEN_COMPLETE`): its resume point, the networks
+  of its learning curve's points and the SB3 model of each validation evaluation (the curves'
+  tables and the best model stay).
 
 An unfinished step is packed as it is, so the restart continues it with its ``--resume`` (the
 result of an uninterrupted run), unless its folder would take more than ``max_partial_mb``
@@ -32,6 +34,7 @@ after the pack was taken), unless ``force``.
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import shutil
 import time
@@ -46,6 +49,10 @@ MANIFEST = "PACK.json"
 which ``pack`` may empty and write again)."""
 SKIPPED_DIRS = ("checkpoints", "tb", ".resume.tmp", ".resume.old")
 RESUME_DIR = "resume"
+SKIPPED_WHEN_COMPLETE = ("resume/*", "curve/*/policy.pt", "curve/gate_predictor.pt", "evals/*/model.zip")
+"""Files of a complete step that no later step reads: its resume point, the networks of its
+learning curve's points and their predictor copy (``validation_curve.csv`` holds the curve),
+the SB3 model of each validation evaluation (``evaluations.csv`` and ``best_model.zip``)."""
 
 
 @dataclass
@@ -75,13 +82,16 @@ def _steps(board: Leaderboard) -> dict[str, Step]:
 
 
 def packed_files(folder: Path, keep_resume: bool) -> list[Path]:
-    """The files of a run folder a pack keeps."""
+    """The files of a run folder a pack keeps (``keep_resume``: the folder's step is unfinished,
+    so its resume point and everything it wrote so far go in)."""
     out = []
     for path in sorted(folder.rglob("*")):
-        parts = path.relative_to(folder).parts
-        if not path.is_file() or any(p in SKIPPED_DIRS for p in parts[:-1]):
+        rel = path.relative_to(folder)
+        if not path.is_file() or any(p in SKIPPED_DIRS for p in rel.parts[:-1]):
             continue
-        if parts[0] == RESUME_DIR and not keep_resume:
+        if not keep_resume and any(
+            fnmatch.fnmatch(rel.as_posix(), pattern) for pattern in SKIPPED_WHEN_COMPLETE
+        ):
             continue
         out.append(path)
     return out
@@ -173,7 +183,8 @@ def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 64.0, cwd: Path
         "state": str(state_rel),
         "steps": out.steps,
         "train_again": out.again,
-        "left_out": ["checkpoints/", "tb/", "resume/ of complete runs"],
+        "left_out": [f"{d}/" for d in SKIPPED_DIRS]
+        + [f"{p} of complete steps" for p in SKIPPED_WHEN_COMPLETE],
         "files": sorted([str(state_rel), *(str(rel) for rel in copies.values())]),
     }
     (dest / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")

@@ -40,6 +40,8 @@ def half_done(tmp_path, monkeypatch):
             "tb/ppo_1/events",
             "evaluations.csv",
             "monitor/vec.monitor.csv",
+            "evals/00100000/model.zip",
+            "evals/00100000/eval_summary_agent.json",
         ):
             (folder / name).parent.mkdir(parents=True, exist_ok=True)
             (folder / name).write_text(key)
@@ -48,6 +50,10 @@ def half_done(tmp_path, monkeypatch):
         (Path(state.get(key)) / "resume" / "state.pkl").write_bytes(b"x" * 1000)
     (Path(state.get("ppo1_1")) / ".resume.tmp").mkdir()
     (Path(state.get("ppo1_1")) / ".resume.tmp" / "model.zip").write_text("half written")
+    curve = Path(state.get("curve1_0"))  # the distillation's folder, with its curve's points
+    for name in ("curve/k00020/policy.pt", "curve/k00020/distill_summary.json", "curve/gate_predictor.pt"):
+        (curve / name).parent.mkdir(parents=True, exist_ok=True)
+        (curve / name).write_text(name)
     return tmp_path, board
 
 
@@ -68,6 +74,14 @@ def test_a_packed_leaderboard_continues_in_an_empty_folder(half_done, monkeypatc
     assert f"{ppo['ppo1_0']}/evaluations.csv" in packed
     assert not any(f.startswith(ppo["ppo1_0"] + "/resume") for f in packed)  # a complete run's is dropped
     assert not any(f.startswith(ppo["ppo1_2"]) for f in packed)
+    assert f"{ppo['ppo1_0']}/evals/00100000/eval_summary_agent.json" in packed
+    assert f"{ppo['ppo1_0']}/evals/00100000/model.zip" not in packed  # a complete run's eval models
+    assert f"{ppo['ppo1_1']}/evals/00100000/model.zip" in packed  # an unfinished run keeps all
+    curve = state.get("curve1_0")
+    assert f"{curve}/curve/k00020/distill_summary.json" in packed and f"{curve}/policy.pt" in packed
+    assert (
+        f"{curve}/curve/k00020/policy.pt" not in packed and f"{curve}/curve/gate_predictor.pt" not in packed
+    )
     assert {"runs/s.state.plan.json", "runs/s.state.logs/ppo1_1.log", MANIFEST} <= packed
     assert "ppo1_2" not in (tmp_path / "pack/runs/s.state").read_text()  # it trains again
     manifest = json.loads((tmp_path / "pack" / MANIFEST).read_text())
