@@ -161,9 +161,18 @@ def _search_samples(folder: Path) -> tuple[int, int]:
 
 
 def _checkpoint_steps(folder: Path) -> int | None:
-    """The steps of an SB3 run's last checkpoint, None before its first."""
+    """The steps of an SB3 run's last checkpoint, or of its resume point where the
+    checkpoints are not there (a run carried by ``leaderboard --pack``), None before either."""
     steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
-    return max(steps) if steps else None
+    if steps:
+        return max(steps)
+    point = folder / "resume" / "state.pkl"
+    if not point.is_file():
+        return None
+    import pickle
+
+    with point.open("rb") as f:  # the run's own file (the envs inside stay bytes)
+        return int(pickle.load(f)["num_timesteps"])
 
 
 def _option(step: Step, name: str) -> int:

@@ -4,6 +4,7 @@ packed on one machine, unpacked in an empty folder, continues there; with the fa
 
 import json
 import os
+import pickle
 import sys
 import time
 from pathlib import Path
@@ -47,7 +48,7 @@ def half_done(tmp_path, monkeypatch):
             (folder / name).write_text(key)
     for key in ("ppo1_0", "ppo1_1"):
         (Path(state.get(key)) / "resume").mkdir()
-        (Path(state.get(key)) / "resume" / "state.pkl").write_bytes(b"x" * 1000)
+        (Path(state.get(key)) / "resume" / "state.pkl").write_bytes(pickle.dumps({"num_timesteps": 40960}))
     (Path(state.get("ppo1_1")) / ".resume.tmp").mkdir()
     (Path(state.get("ppo1_1")) / ".resume.tmp" / "model.zip").write_text("half written")
     curve = Path(state.get("curve1_0"))  # the distillation's folder, with its curve's points
@@ -95,6 +96,8 @@ def test_a_packed_leaderboard_continues_in_an_empty_folder(half_done, monkeypatc
     assert unpack(tmp_path / "pack") == 0  # again: nothing to write
     moved = lb.Leaderboard(lb.load_plan(Path("runs/s.state")), Path("runs/s.state"), workers=1, threads=1)
     moved.echo = lambda _: None
+    progress = {row["step"]: row["progress"] for row in moved.status()}
+    assert progress["ppo1_1"] == "40960 steps (checkpoint)"  # from its resume point: no checkpoints/
     moved.train()
     calls = (there / "calls.txt").read_text().splitlines()
     assert calls[0] == f"bench --resume {ppo['ppo1_1']}"  # continued from its resume point
