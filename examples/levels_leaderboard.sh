@@ -15,7 +15,8 @@
 #       --gaussian-episodes 0 --curve-points 2        # a quick try (4 min)
 #
 # Restartable: run the same command again (the options may be left out: the plan is kept next
-# to the state file) and it continues where it was killed.
+# to the state file) and it continues where it was killed. On machines that do not keep runs/,
+# `hympc-train leaderboard --pack DIR` / `--unpack DIR` carry it (scripts/leaderboard_session.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 exec hympc-train leaderboard "$@"
