@@ -43,12 +43,12 @@ from pathlib import Path
 
 from hympc_env.machine import describe
 from hympc_train.leaderboard import Leaderboard, State, Step, jobs
+from hympc_train.sb3_resume import has_resume_point
 
 MANIFEST = "PACK.json"
 """The pack's own file: what it holds and what it left out (and the mark of a pack folder,
 which ``pack`` may empty and write again)."""
 SKIPPED_DIRS = ("checkpoints", "tb", ".resume.tmp", ".resume.old")
-RESUME_DIR = "resume"
 SKIPPED_WHEN_COMPLETE = ("resume/*", "curve/*/policy.pt", "curve/gate_predictor.pt", "evals/*/model.zip")
 """Files of a complete step that no later step reads: its resume point, the networks of its
 learning curve's points and their predictor copy (``validation_curve.csv`` holds the curve),
@@ -118,10 +118,9 @@ def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 64.0, cwd: Path
     state_path = board.state_path if board.state_path.is_absolute() else cwd / board.state_path
     if not state_path.is_file():
         raise FileNotFoundError(f"pack: no leaderboard state {board.state_path}")
-    if board.running() is not None:
-        raise RuntimeError(
-            f"pack: leaderboard {board.state_path} is running (pid {board.running()}); stop it first"
-        )
+    pid = board.running()
+    if pid is not None:
+        raise RuntimeError(f"pack: leaderboard {board.state_path} is running (pid {pid}); stop it first")
     if dest.exists():
         if not dest.is_dir() or (any(dest.iterdir()) and not (dest / MANIFEST).is_file()):
             raise FileExistsError(f"pack: {dest} exists and is not a pack ({MANIFEST} missing)")
@@ -147,7 +146,7 @@ def pack(board: Leaderboard, dest: Path, max_partial_mb: float = 64.0, cwd: Path
         if not complete:
             size = sum(p.stat().st_size for p in files)
             sb3 = any(steps[k].resume[:1] == ("bench",) for k in keys)
-            if sb3 and not (src / RESUME_DIR / "state.pkl").is_file():
+            if sb3 and not has_resume_point(src):
                 out.again.update({k: "no resume point yet" for k in keys})
                 continue
             if size > max_partial_mb * 1e6:

@@ -166,12 +166,15 @@ def _checkpoint_steps(folder: Path) -> int | None:
     steps = [int(f.name.split("_")[1]) for f in (folder / "checkpoints").glob("*_steps.zip")]
     if steps:
         return max(steps)
-    point = folder / "resume" / "state.pkl"
-    if not point.is_file():
-        return None
     import pickle
 
-    with point.open("rb") as f:  # the run's own file (the envs inside stay bytes)
+    from hympc_train.sb3_resume import RESUME_DIR, has_resume_point
+
+    if not has_resume_point(folder):
+        return None
+    with (folder / RESUME_DIR / "state.pkl").open(
+        "rb"
+    ) as f:  # the run's own file (the envs inside stay bytes)
         return int(pickle.load(f)["num_timesteps"])
 
 
