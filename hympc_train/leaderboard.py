@@ -645,12 +645,15 @@ class Leaderboard:
         return board
 
     def _script(self, name: str, *args: str) -> None:
+        """Run ``scripts/<name>`` of this checkout with the hympc of this process first on its
+        path, as the jobs' commands are (:func:`python_env`): a script's own folder is on its
+        path, the checkout's root is not, and hympc need not be installed."""
         script = Path(__file__).resolve().parent.parent / "scripts" / name
         if not script.is_file():
             raise FileNotFoundError(
                 f"{script}: the leaderboard needs the repository's scripts/ (run from a checkout)"
             )
-        subprocess.run([sys.executable, str(script), *args], check=True, stdout=sys.stderr)
+        subprocess.run([sys.executable, str(script), *args], check=True, stdout=sys.stderr, env=python_env())
 
     @property
     def pid_file(self) -> Path:

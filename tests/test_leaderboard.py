@@ -3,6 +3,7 @@ the worker pool, a restart after a kill, and the whole board, with a fake ``hymp
 (tests/fake_hympc_train.py) in place of the real commands."""
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -367,3 +368,16 @@ def test_the_training_left_is_each_unfinished_run_at_its_methods_median_less_wha
     done = [{**r, "done": True, "recorded_min": 1.0} for r in rows]
     done += [{"step": k, "done": True, "recorded_min": 1.0} for k in ("distill2_0", "ppo2_1", "sac2_0")]
     assert lbs.training_left(done, plan, workers=2) == "Training left: none (every training run is complete)."
+
+
+def test_the_scripts_run_with_the_hympc_of_the_leaderboard(tmp_path, monkeypatch):
+    # A script's own folder is on its path, the checkout's root is not: without the
+    # leaderboard's PYTHONPATH, select_runs.py fails at the very end where hympc is not
+    # installed (it happened with an install of another checkout, 2026-12-18).
+    calls = []
+    monkeypatch.setattr(lb.subprocess, "run", lambda argv, **kw: calls.append((argv, kw)))
+    board = lb.Leaderboard(lb.load_plan(tmp_path / "s.state", {"levels": (1,)}), tmp_path / "s.state")
+    board._script("select_runs.py", "a", "b", "c")
+    (argv, kw), root = calls[0], str(Path(lb.__file__).resolve().parent.parent)
+    assert argv[1:] == [str(Path(root) / "scripts" / "select_runs.py"), "a", "b", "c"]
+    assert kw["env"]["PYTHONPATH"].split(os.pathsep)[0] == root and kw["check"]
