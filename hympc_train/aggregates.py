@@ -16,8 +16,8 @@ Methods may have different numbers of runs, never different levels.
   method, with a fixed generator (the same table every time). A method of one run (a
   :class:`OneRun`: the fixed methods, which have no training seed) has no runs to resample;
   its draws take each level's success from its evaluation episodes instead (the Jeffreys
-  posterior of the rate; SPEC section 11: a fixed method's interval is over its episodes), so
-  every row has an interval.
+  posterior of the rate, on the grid of rates its episodes can give; SPEC section 11: a fixed
+  method's interval is over its episodes), so every row has an interval.
 
 ``rliable`` itself is not a dependency: it pulls pandas, statsmodels, arch and seaborn into a
 project that needs these few estimators; ``tests/test_aggregates.py`` checks them against
@@ -82,9 +82,19 @@ class OneRun:
     (``low``: random actions' success, ``high``: the decider's, both held fixed, as the
     normalised score's Wilson interval of section 10 holds them). Each bootstrap draw takes
     every level's success from its Jeffreys posterior, ``Beta(k + 1/2, n - k + 1/2)`` for ``k``
-    successes in ``n`` episodes: its central 95 % is the Jeffreys interval, close to the
-    Wilson interval of the per-level rows, and unlike resampling the episodes (a binomial
-    draw around the observed rate) it does not collapse to a point at 0 or 100 %."""
+    successes in ``n`` episodes, rounded to a whole number of successes: its central 95 % is
+    the Jeffreys interval to within half an episode, close to the Wilson interval of the
+    per-level rows, and unlike resampling the episodes (a binomial draw around the observed
+    rate) it does not collapse to a point at 0 or 100 %.
+
+    The rounding keeps the draws on the rates that ``n`` episodes can give, as the point
+    estimates are: a draw equals an equal score of another method as often as the posterior
+    puts it within half an episode (a tie, counted a half by
+    :func:`probability_of_improvement` as in the point estimate), and a rate of 0 or 100 % is
+    drawn as itself about two times in three. Without it no draw reaches 0 or 100 %: a method
+    at 100 % had an upper bound below its own score, and one tied at 0 % with runs at 0 %
+    drew P = 0 every time against a point estimate of 1/2, an interval that left out the
+    point (the leaderboard's dry run of 2026-12-18)."""
 
     success: np.ndarray
     """(levels,) success rates in [0, 1]."""
@@ -120,9 +130,11 @@ class OneRun:
         return ((self.success - self.low) / (self.high - self.low))[None, :]
 
     def draw(self, rng: np.random.Generator) -> Scores:
-        """(1, levels) normalised scores of successes drawn from their Jeffreys posteriors."""
-        k = np.round(self.success * self.episodes)
-        success = rng.beta(k + 0.5, self.episodes - k + 0.5)
+        """(1, levels) normalised scores of successes drawn from their Jeffreys posteriors and
+        rounded to whole numbers of successes."""
+        n = self.episodes
+        k = np.round(self.success * n)
+        success = np.round(rng.beta(k + 0.5, n - k + 0.5) * n) / n
         return ((success - self.low) / (self.high - self.low))[None, :]
 
 

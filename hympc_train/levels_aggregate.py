@@ -18,7 +18,7 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   training seed, or a single training run, whose spread over training seeds is then not
   measured) has its interval over its evaluation episodes instead: per level the
   Wilson interval, across levels each level's success drawn from its episodes (the rate's
-  Jeffreys posterior)
+  Jeffreys posterior, rounded to whole successes)
   (:class:`~hympc_train.aggregates.OneRun`), random's and the decider's held fixed;
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
   their bands, and the matrix of P(row > column) between every pair of methods;
@@ -236,6 +236,8 @@ def plot(rows: list[dict[str, Any]], path: Path, seed: int = 0) -> Path | None:
     for offset, name, colour in ((0.18, "iqm", "tab:blue"), (-0.18, "mean", "tab:orange")):
         value = np.array([r[name] for r in table])
         err = np.array([[r[name] - r[f"{name}_lo"], r[f"{name}_hi"] - r[name]] for r in table]).T
+        # matplotlib refuses a negative bar: a bound a float's rounding past the point is drawn at it
+        err = np.maximum(err, 0.0)
         axes[0].barh(
             y + offset, value, height=0.34, xerr=err, color=colour, alpha=0.8, capsize=2, label=name.upper()
         )

@@ -92,6 +92,28 @@ def test_a_method_of_one_run_is_resampled_over_its_episodes():
     assert 0.0 <= p_lo < probability_of_improvement(runs, one.scores) < p_hi <= 1.0
 
 
+def test_one_runs_draws_keep_the_point_estimate_inside_the_interval_at_0_and_100_percent():
+    # the leaderboard's dry run of 2026-12-18 (1 episode per method): the planner at 100 % had
+    # an upper bound below its score, and P(hympc-nn > standard-mpc) of three runs at 0 % against
+    # standard MPC at 0 % was 0.50 [0.00, 0.00]; the draws are now on the episodes' grid
+    for n in (1, 20, 100):
+        full = OneRun(success=[1.0, 1.0], episodes=[n, n], low=[0.0, 0.2], high=[1.0, 0.9])
+        for statistic in (mean_score, iqm):
+            lo, hi = stratified_interval(statistic, full)
+            assert lo < hi == statistic(full.scores)  # not a point, and its top is the score
+        draws = np.array([full.draw(np.random.default_rng(k))[0] for k in range(2000)])
+        assert np.all(np.isin(np.round(draws[:, 0] * n, 9), np.arange(n + 1)))  # whole successes
+        assert 0.6 < np.mean(draws[:, 0] == 1.0) < 0.9  # 100 % drawn as itself about 2 in 3
+    zero = OneRun(success=[0.0, 0.0], episodes=[100, 100], low=[0.0, 0.0], high=[1.0, 1.0])
+    runs_at_zero = np.zeros((3, 2))
+    p = probability_of_improvement(runs_at_zero, zero.scores)
+    lo, hi = stratified_interval(probability_of_improvement, runs_at_zero, zero)
+    assert p == 0.5 and lo < 0.5 and hi == 0.5  # ties in the draws as in the point estimate
+    for a, b in ((zero, runs_at_zero), (zero, zero)):
+        lo, hi = stratified_interval(probability_of_improvement, a, b)
+        assert lo <= probability_of_improvement(np.zeros((1, 2)), np.zeros((1, 2))) <= hi
+
+
 @pytest.mark.parametrize(
     "fields, match",
     [

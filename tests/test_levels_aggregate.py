@@ -244,3 +244,29 @@ def test_the_improvement_table_has_every_trained_method_against_every_other(tmp_
     }
     assert level1_pairs[("ppo", "standard-mpc")]["p"] == pytest.approx(2 / 3)
     assert level1_pairs[("ppo", "decider")]["p"] == 0.0  # the decider scores 1 there, no run reaches it
+
+
+def test_a_board_at_0_and_100_percent_has_every_point_inside_its_interval_and_plots(tmp_path):
+    # the leaderboard's dry run of 2026-12-18: one episode per method, the planner and the
+    # decider at 100 %, standard MPC and hympc-nn's runs at 0 %; its plot raised matplotlib's
+    # "'xerr' must not contain negative values" (the planner's upper bound below its score)
+    board = {
+        "random": (0.0, 0.0),
+        "decider": (1.0, 1.0),
+        "planner": (1.0, 1.0),
+        "standard-mpc": (0.0, 0.0),
+        "hympc-nn@0": (0.0, 0.0),
+        "hympc-nn@1": (0.0, 0.0),
+        "ppo@0": (1.0, 0.0),
+        "ppo@1": (1.0, 1.0),
+    }
+    rows = _rows(board)
+    table, _, _ = agg.aggregate(rows)
+    for r in table:
+        for name in ("iqm", "mean"):
+            assert r[f"{name}_lo"] <= r[name] <= r[f"{name}_hi"], (r["method"], name)
+        if "p_over_baseline" in r:
+            assert r["p_lo"] <= r["p_over_baseline"] <= r["p_hi"], r["method"]
+    for r in agg.improvements(rows):
+        assert r["lo"] <= r["p"] <= r["hi"], (r["row"], r["column"])
+    assert (tmp_path / "levels_aggregate.png") in agg.write(rows, tmp_path)
