@@ -168,6 +168,13 @@ class Job:
     steps: tuple[Step, ...]
 
 
+DONE_EVAL = "levels_summary.json"
+"""The file that says a levels evaluation is complete: ``eval`` writes it after every table
+and plot (``levels.md`` comes before the aggregate and its plots, so an eval that failed in
+them left a ``levels.md`` that a restart took for a complete board; the leaderboard's dry run
+of 2026-12-18)."""
+
+
 def _level_config(n: int) -> str:
     return f"levels/level{n}"
 
@@ -558,7 +565,8 @@ class Leaderboard:
         ]
 
     def eval_steps(self) -> tuple[Step, Step]:
-        """The validation flights of every run and the board (levels experiments)."""
+        """The validation flights of every run and the board (levels experiments), complete
+        when their summary is written (:data:`DONE_EVAL`)."""
         p = self.plan
         levels = "[" + ", ".join(str(n) for n in p.levels) + "]"
         common = (
@@ -574,7 +582,7 @@ class Leaderboard:
         resume = ("eval", "--experiment", "levels", "--resume")
         validation = Step(
             "validation",
-            "levels.md",
+            DONE_EVAL,
             (
                 "eval",
                 "--experiment",
@@ -596,7 +604,7 @@ class Leaderboard:
         flown += ["hympc-gaussian"] if p.gaussian_episodes > 0 else []
         board = Step(
             "levels",
-            "levels.md",
+            DONE_EVAL,
             (
                 "eval",
                 "--experiment",

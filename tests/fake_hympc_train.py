@@ -1,8 +1,9 @@
 """A fake ``hympc-train`` for tests/test_leaderboard.py: each command makes a run folder under
 ``runs/<command>/`` (``curve`` uses its ``--distill`` folder), prints it as the real one does
 and writes the file that says it is complete (``FAKE_STOP=<key>`` exits 3 before that file for
-the command whose argv contains it, as a kill would leave it; ``FAKE_SLEEP=<s>`` sleeps first,
-its pid in ``pids.txt``). Every call is appended to ``calls.txt``."""
+the command whose argv contains it, as a kill would leave it; ``FAKE_STOP_LATE=<key>`` exits 3
+after an eval's tables, before its summary, as an eval failing in its plots would; ``FAKE_SLEEP=<s>``
+sleeps first, its pid in ``pids.txt``). Every call is appended to ``calls.txt``."""
 
 import csv
 import json
@@ -14,7 +15,7 @@ DONE = {
     "distill": "policy.pt",
     "curve": "curve_summary.json",
     "bench": "model.zip",
-    "eval": "levels.md",
+    "eval": "levels_summary.json",
 }
 
 
@@ -78,6 +79,10 @@ def main(argv):
                     writer.writerow(
                         [n, ids[n], m, 20 if validation else 100, s, max(0, s - 0.1), min(1, s + 0.1)]
                     )
+        (folder / "levels.md").write_text("| level | method |\n")
+        late = os.environ.get("FAKE_STOP_LATE")
+        if late and late in " ".join(first) and resume is None:
+            sys.exit(3)
     (folder / DONE[command]).write_text("done")
 
 

@@ -129,6 +129,20 @@ def test_the_whole_leaderboard_validates_selects_and_flies_the_board(fake):
     assert "SwingingGateUnknown-v1" in artefacts and "sac@0:" in artefacts
 
 
+def test_a_board_that_failed_after_its_tables_is_continued_not_taken_as_done(fake, monkeypatch):
+    plan = lb.load_plan(fake / "s.state", {"levels": (1,), "runs_hympc": 1, "runs_ppo": 1, "runs_sac": 0})
+    board = lb.Leaderboard(plan, fake / "s.state", workers=1, threads=1, eval_workers=1, echo=lambda _: None)
+    monkeypatch.setenv("FAKE_STOP_LATE", "--methods random")  # the board fails in its plots
+    with pytest.raises(RuntimeError, match="leaderboard step levels failed"):
+        board.run()
+    folder = lb.State(fake / "s.state").get("levels")
+    assert (fake / folder / "levels.md").is_file() and not (fake / folder / lb.DONE_EVAL).exists()
+    monkeypatch.delenv("FAKE_STOP_LATE")
+    assert board.run() == folder
+    assert f"eval --experiment levels --resume {folder}" in _calls(fake)
+    assert (fake / folder / lb.DONE_EVAL).is_file()
+
+
 def test_the_command_names_bad_options(tmp_path):
     from typer.testing import CliRunner
 
