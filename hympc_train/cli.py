@@ -735,14 +735,19 @@ def leaderboard_cmd(
         echo=typer.echo,
     )
     if status:
-        from hympc_train.leaderboard_status import method_markdown, status_markdown, training_left
+        from hympc_train.leaderboard_status import (
+            flights_left,
+            method_markdown,
+            status_markdown,
+            training_left,
+        )
 
         rows = board.status()
         pid = board.running()
         running = f"running (pid {pid})" if pid else f"not running (no live process in {board.pid_file})"
         typer.echo(f"leaderboard {state}: {running}\n")
         typer.echo(status_markdown(rows) + "\n\n" + method_markdown(rows, plan))
-        typer.echo("\n" + training_left(rows, plan, board.workers))
+        typer.echo("\n" + training_left(rows, plan, board.workers) + "\n" + flights_left(rows, plan))
         return
     if pack is not None:
         from hympc_train.leaderboard_carry import pack as pack_files

@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from hympc_train.config import BenchConfig
+from hympc_train.levels_aggregate import FIXED
 
 RUN_FOLDER = "run folder: "
 QUIET = ("--set", "run.progress=false")
@@ -597,9 +598,7 @@ class Leaderboard:
             resume,
         )
         flown = (
-            []
-            if p.fixed_boards
-            else ["random", "best-constant", "standard-mpc", "planner", "decider", "privileged"]
+            [] if p.fixed_boards else list(FIXED)  # the methods without a training seed
         )
         flown += ["hympc-gaussian"] if p.gaussian_episodes > 0 else []
         board = Step(

@@ -295,6 +295,35 @@ def training_left(rows: list[dict[str, Any]], plan: Plan, workers: int) -> str:
     return text + ")."
 
 
+def flights_left(rows: list[dict[str, Any]], plan: Plan) -> str:
+    """What the final phase flies after the training, from :meth:`Leaderboard.status`'s rows
+    (its ``validation`` and ``levels`` steps): the validation flights of every run and the
+    board's episodes, counted, not timed (no earlier step measures their cost)."""
+    from hympc_train.levels_aggregate import FIXED
+
+    done = {r["step"]: bool(r.get("done")) for r in rows}
+    levels = len(plan.levels)
+    runs = plan.runs_hympc + plan.runs_ppo + plan.runs_sac
+    fixed = 0 if plan.fixed_boards else len(FIXED)
+    validation = runs * plan.val_episodes * levels
+    board = (fixed + runs) * plan.episodes * levels + plan.gaussian_episodes * levels
+    parts = [
+        f"the validation flights, {runs} runs x {plan.val_episodes} episodes on {levels} levels "
+        f"({validation} episodes{', flown' if done.get('validation') else ''})",
+        f"the board, {f'{fixed} fixed methods and ' if fixed else ''}{runs} trained runs x "
+        f"{plan.episodes} episodes and hyMPC-Gaussian x {plan.gaussian_episodes} on {levels} levels "
+        f"({board} episodes{', flown' if done.get('levels') else ''})",
+    ]
+    text = "Then the final phase, counted, not timed: " + "; ".join(parts)
+    if fixed:
+        text += (
+            f", and the best constant's choice on {plan.train_episodes} training episodes per "
+            "constant; the planner, the decider, the privileged reference and hyMPC-Gaussian "
+            "plan at every decision, and their episodes cost the most"
+        )
+    return text + "."
+
+
 def method_markdown(rows: list[dict[str, Any]], plan: Plan) -> str:
     """The runs of every level and trained method: how many are complete, the budget of each,
     its recorded wall time (:func:`recorded_wall`; hyMPC: search + distillation + validation

@@ -384,6 +384,20 @@ def test_the_training_left_is_each_unfinished_run_at_its_methods_median_less_wha
     assert lbs.training_left(done, plan, workers=2) == "Training left: none (every training run is complete)."
 
 
+def test_the_final_phase_is_counted_in_episodes(tmp_path):
+    plan = lb.Plan(levels=(1, 2), runs_hympc=1, runs_ppo=2, runs_sac=1, val_episodes=20, episodes=100)
+    text = lbs.flights_left([], plan)
+    assert "4 runs x 20 episodes on 2 levels (160 episodes)" in text  # 4 x 20 x 2
+    # 6 fixed methods and 4 runs x 100 x 2 levels, hyMPC-Gaussian 20 x 2
+    assert "6 fixed methods and 4 trained runs x 100 episodes" in text and "(2040 episodes)" in text
+    assert "best constant's choice on 20 training episodes" in text and "flown" not in text
+    (tmp_path / "levels.csv").write_text("level\n")
+    fixed = lb.Plan(levels=(1, 2), runs_hympc=1, runs_ppo=2, runs_sac=1, fixed_boards=(str(tmp_path),))
+    rows = [{"step": "validation", "done": True}, {"step": "levels", "done": False}]
+    text = lbs.flights_left(rows, fixed)
+    assert "(160 episodes, flown)" in text and "(840 episodes)" in text and "fixed methods" not in text
+
+
 def test_the_scripts_run_with_the_hympc_of_the_leaderboard(tmp_path, monkeypatch):
     # A script's own folder is on its path, the checkout's root is not: without the
     # leaderboard's PYTHONPATH, select_runs.py fails at the very end where hympc is not
