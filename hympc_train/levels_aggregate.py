@@ -20,6 +20,10 @@ single trained run) and writes ``levels_aggregate.csv`` and ``levels_aggregate.m
   Wilson interval, across levels each level's success drawn from its episodes (the rate's
   Jeffreys posterior, rounded to whole successes)
   (:class:`~hympc_train.aggregates.OneRun`), random's and the decider's held fixed;
+* ``levels_verdicts.md`` / ``.csv`` (:mod:`hympc_train.levels_verdicts`): what the
+  probabilities of improvement allow, each trained method above, below or not told apart
+  from standard MPC, the other trained methods, the planner and the decider, per level and
+  across levels;
 * ``levels_aggregate.png``: IQM and mean with their intervals, performance profiles with
   their bands, and the matrix of P(row > column) between every pair of methods;
 * ``levels_learning_curves.png``: per level, each SB3 method's validation success (the
@@ -46,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from hympc_train import levels_verdicts
 from hympc_train.aggregates import (
     OneRun,
     iqm,
@@ -417,10 +422,9 @@ def _fmt(value: float, lo: float | None = None, hi: float | None = None, pct: bo
     return text + (" %" if pct else "")
 
 
-def _improvement_table(rows: list[dict[str, Any]], seed: int, caption: str) -> list[str]:
-    """The markdown lines of :func:`improvements` on ``rows``: a row per trained method, a
-    column per aggregated method (none without a trained method)."""
-    pairs = improvements(rows, seed)
+def _improvement_table(rows: list[dict[str, Any]], pairs: list[dict[str, Any]], caption: str) -> list[str]:
+    """The markdown lines of ``pairs`` (:func:`improvements` on ``rows``): a row per trained
+    method, a column per aggregated method (none without a trained method)."""
     if not pairs:
         return []
     columns = ranked(score_matrices(rows)[0])
@@ -480,13 +484,16 @@ def write(
         lines.append(f"| {r['method']} | {r['runs']} | {iqm_text} | {mean_text} | {p} |")
     if left_out and levels:
         lines += ["", f"Left out of the aggregate (not flown on the same levels): {', '.join(left_out)}."]
+    level_numbers = sorted({r["level"] for r in levels_rows})
+    pairs = improvements(rows, seed)
+    pairs_per_level = {n: improvements([r for r in rows if r["level"] == n], seed) for n in level_numbers}
     lines += _improvement_table(
         rows,
-        seed,
+        pairs,
         "Probability of improvement P(row > column) over runs x levels, 95 % stratified-bootstrap "
         "intervals (over episodes for a method of one run; 0.5: no difference):",
     )
-    for level in sorted({r["level"] for r in levels_rows}):
+    for level in level_numbers:
         lines += [
             "",
             f"## Level {level}",
@@ -502,7 +509,7 @@ def write(
             lines.append(f"| {r['method']} | {r['runs']} | {mean} | {spread} | {score} |")
         lines += _improvement_table(
             [r for r in rows if r["level"] == level],
-            seed,
+            pairs_per_level[level],
             f"P(row > column) on level {level}: the probability that a random run of the row scores "
             "above a random run of the column (95 % bootstrap intervals, runs resampled; over episodes "
             "for a method of one run):",
@@ -516,6 +523,7 @@ def write(
         ]
     md_path = run_dir / "levels_aggregate.md"
     md_path.write_text("\n".join(lines) + "\n")
+    verdicts = levels_verdicts.write(pairs, pairs_per_level, levels, FIXED, run_dir)
     figures = [plot(rows, run_dir / "levels_aggregate.png", seed)]
     if level_artifacts:
         figures.append(
@@ -526,7 +534,7 @@ def write(
                 evaluation_tables(level_artifacts, "validation_curve.csv"),
             )
         )
-    return [csv_path, md_path] + [f for f in figures if f is not None]
+    return [csv_path, md_path, *verdicts] + [f for f in figures if f is not None]
 
 
 __all__ = [

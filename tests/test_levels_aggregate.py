@@ -91,7 +91,13 @@ def test_a_method_missing_a_level_or_a_run_is_left_out_and_named(tmp_path):
     assert levels == [1]  # ppo's three runs are on level 1 only
     files = agg.write(rows, tmp_path)
     text = (tmp_path / "levels_aggregate.md").read_text()
-    assert [f.name for f in files] == ["levels_aggregate.csv", "levels_aggregate.md", "levels_aggregate.png"]
+    assert [f.name for f in files] == [
+        "levels_aggregate.csv",
+        "levels_aggregate.md",
+        "levels_verdicts.md",
+        "levels_verdicts.csv",
+        "levels_aggregate.png",
+    ]
     assert "Across levels [1]" in text and "| ppo | 3 |" in text and "## Level 2" in text
     csv_text = (tmp_path / "levels_aggregate.csv").read_text().splitlines()
     assert csv_text[0].startswith("level,method") and any(line.startswith("all,ppo") for line in csv_text)
