@@ -23,18 +23,21 @@ this checkout and ``runs/`` at the same paths (a shared file system), as the epi
 Then, in this process: every run flown on validation seeds (``eval.seed = 300000``) by the levels
 experiment, the run of each level and method to ship chosen on them (:mod:`run_selection`,
 ``selected``), and the board: the levels experiment on the evaluation seeds with every run as
-``<method>@<run>``, aggregated over runs and levels. With ``fixed_boards`` (levels runs that
-already flew the fixed methods on the same evaluation seeds with the same code) the board flies
-only hyMPC-Gaussian and the trained runs and is merged with them into ``board``.
+``<method>@<run>``, aggregated over runs and levels into ``board`` (``<state>_board/``:
+``levels.md`` with every method's and run's row, ``levels_aggregate.md``, ``levels_verdicts.md``
+and their plots). With ``fixed_boards`` (levels runs that already flew the fixed methods on the
+same evaluation seeds with the same code) the board flies only hyMPC-Gaussian and the trained
+runs and ``board`` merges them with the fixed boards' rows.
 
 Restartable: every step's run folder is appended to the state file (``<key> <folder>`` lines)
-as soon as its command prints it. On a restart a complete step (its output file exists) is
-skipped, an interrupted search, SB3 run or levels evaluation continues with its own
-``--resume`` (the result is that of an uninterrupted run), an interrupted distillation (seconds)
-starts again, an interrupted curve flies its missing points. The plan is saved next to the
-state file on the first start; a restart takes it from there, and a different plan is an error
-(``fresh`` starts again from nothing). How the jobs run (``workers``, ``threads``,
-``backend``) may change between restarts: the results do not depend on it.
+as soon as its command prints it. On a restart a complete step (its output file exists; a
+levels evaluation's ``levels_summary.json``, written last) is skipped, an interrupted search,
+SB3 run or levels evaluation continues with its own ``--resume`` (the result is that of an
+uninterrupted run), an interrupted distillation (seconds) starts again, an interrupted curve
+flies its missing points. The plan is saved next to the state file on the first start; a
+restart takes it from there, and a different plan is an error (``fresh`` starts again from
+nothing). How the jobs run (``workers``, ``threads``, ``backend``) may change between
+restarts: the results do not depend on it.
 """
 
 from __future__ import annotations
@@ -521,7 +524,8 @@ class Leaderboard:
 
     @property
     def board_dir(self) -> str:
-        """With ``fixed_boards``: the merged board."""
+        """The board over runs and levels (``scripts/aggregate_levels.py`` of the board's
+        flights, merged with ``fixed_boards`` if there are some)."""
         return self._beside("_board")
 
     def train(self) -> None:
@@ -631,24 +635,24 @@ class Leaderboard:
         folder, _ = run_step(validation, state, None, python_env(), cwd)
         self._script("select_runs.py", folder, self.artifacts_file, self.selected_file)
         board, _ = run_step(board_step, state, None, python_env(), cwd)
-        if p.fixed_boards:  # the older boards' single-run rows of the trained methods are dropped
-            self._script(
-                "aggregate_levels.py",
-                self.board_dir,
-                *p.fixed_boards,
-                board,
-                "--artifacts",
-                self.artifacts_file,
-                "--drop",
-                "hympc-nn,ppo,sac",
-            )
-            self.echo(
-                f"leaderboard: {board}/levels.md (trained rows); "
-                f"with the fixed methods: {self.board_dir}/levels.md, "
-                f"over runs: {self.board_dir}/levels_aggregate.md"
-            )
-        else:
-            self.echo(f"leaderboard: {board}/levels.md, over runs: {board}/levels_aggregate.md")
+        # the board over runs in one place whether or not the fixed methods came from earlier
+        # boards (whose single-run rows of the trained methods are dropped): ship_pretrained.py
+        # --board and an outside agent's merge (docs/BENCHMARK.md) read it
+        drop = ("--drop", "hympc-nn,ppo,sac") if p.fixed_boards else ()
+        self._script(
+            "aggregate_levels.py",
+            self.board_dir,
+            *p.fixed_boards,
+            board,
+            "--artifacts",
+            self.artifacts_file,
+            *drop,
+        )
+        self.echo(
+            f"leaderboard: {self.board_dir}/levels.md (every method's and run's row), "
+            f"over runs: {self.board_dir}/levels_aggregate.md and levels_verdicts.md; "
+            f"the board's flights: {board}"
+        )
         return board
 
     def _script(self, name: str, *args: str) -> None:

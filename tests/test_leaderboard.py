@@ -124,6 +124,9 @@ def test_the_whole_leaderboard_validates_selects_and_flies_the_board(fake):
     chosen = {(c["level"], c["method"]): c["key"] for c in json.loads((fake / "s_selected.json").read_text())}
     assert chosen[(1, "ppo")] == "ppo@1"  # the fake gives later runs more validation success
     assert (fake / board / "levels.md").is_file() and lines[-1].startswith("leaderboard: ")
+    assert f"{fake / 's_board'}/levels.md (every" in lines[-1]
+    for name in ("levels.md", "levels.csv", "levels_aggregate.md", "levels_verdicts.md"):  # no fixed boards
+        assert (fake / "s_board" / name).is_file(), name
     assert not (fake / "s.state.pid").exists()  # written while it ran, removed at its end
     artefacts = (fake / "s_artifacts.yaml").read_text()
     assert "SwingingGateUnknown-v1" in artefacts and "sac@0:" in artefacts
