@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from hympc_train.leaderboard import RUN_FOLDER, Leaderboard, Plan, State, Step, jobs
+from hympc_train.levels_aggregate import FIXED
 
 
 def status_rows(board: Leaderboard) -> list[dict[str, Any]]:
@@ -172,9 +173,8 @@ def _checkpoint_steps(folder: Path) -> int | None:
 
     if not has_resume_point(folder):
         return None
-    with (folder / RESUME_DIR / "state.pkl").open(
-        "rb"
-    ) as f:  # the run's own file (the envs inside stay bytes)
+    point = folder / RESUME_DIR / "state.pkl"
+    with point.open("rb") as f:  # the run's own file (the envs inside stay bytes)
         return int(pickle.load(f)["num_timesteps"])
 
 
@@ -299,8 +299,6 @@ def flights_left(rows: list[dict[str, Any]], plan: Plan) -> str:
     """What the final phase flies after the training, from :meth:`Leaderboard.status`'s rows
     (its ``validation`` and ``levels`` steps): the validation flights of every run and the
     board's episodes, counted, not timed (no earlier step measures their cost)."""
-    from hympc_train.levels_aggregate import FIXED
-
     done = {r["step"]: bool(r.get("done")) for r in rows}
     levels = len(plan.levels)
     runs = plan.runs_hympc + plan.runs_ppo + plan.runs_sac
