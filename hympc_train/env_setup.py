@@ -83,14 +83,17 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
 
 
 def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str | None:
-    """The given pre-trained gate predictor (checked to exist), or one trained in ``run_dir``;
-    None for a cold predictor (it starts every episode untrained)."""
+    """The given pre-trained gate predictor (checked to exist: for ``n_gates`` > 1 its file of
+    every gate, ``name.g<i>.pt``), or one trained in ``run_dir``; None for a cold predictor
+    (it starts every episode untrained)."""
     if cfg.env.cold_predictor:
         return None
     if gate_predictor == "pretrained":  # the id's shipped predictor (a run on the registered task)
         return gate_predictor
     if gate_predictor is not None:
-        if not Path(gate_predictor).exists():
-            raise FileNotFoundError(f"gate predictor checkpoint not found: {gate_predictor}")
+        n = cfg.env.n_gates  # a course's predictor is one file per gate (predictor_file)
+        missing = [f for i in range(n) if not Path(f := predictor_file(gate_predictor, i, n)).exists()]
+        if missing:
+            raise FileNotFoundError(f"gate predictor checkpoint not found: {', '.join(missing)}")
         return gate_predictor
     return prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})

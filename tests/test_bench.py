@@ -163,6 +163,27 @@ def test_a_run_on_the_registered_task_evaluates_with_the_shipped_predictor(tmp_p
         gate_predictor_path(cfg, tmp_path, str(tmp_path / "missing.pt"))
 
 
+def test_a_course_predictor_is_found_by_its_per_gate_files(tmp_path):
+    """A course's predictor is one file per gate (``gate_predictor.g<i>.pt``): the path that
+    names them all is found when every gate's file is there, and a missing gate is named. The
+    validation of the course's runs 1-4 (each with the predictor it watched itself) failed with
+    "checkpoint not found: .../gate_predictor.pt" before."""
+    from hympc_env.predictors import predictor_file
+    from hympc_train.config import load_config
+    from hympc_train.env_setup import gate_predictor_path
+
+    cfg = load_config(HERE.parent / "configs" / "levels" / "level3.yaml")
+    n = cfg.env.n_gates
+    assert n > 1
+    path = tmp_path / "gate_predictor.pt"
+    for i in range(n - 1):
+        Path(predictor_file(path, i, n)).write_bytes(b"")
+    with pytest.raises(FileNotFoundError, match=rf"gate_predictor\.g{n - 1}\.pt"):
+        gate_predictor_path(cfg, tmp_path, str(path))
+    Path(predictor_file(path, n - 1, n)).write_bytes(b"")
+    assert gate_predictor_path(cfg, tmp_path, str(path)) == str(path)
+
+
 def test_a_subprocess_run_trains_without_resume_points(ppo_run):
     """Subprocess envs live in other processes: the run trains and checkpoints, and takes no
     resume points (hympc_train/sb3_resume.py; tests/test_bench_resume.py resumes in-process runs)."""
