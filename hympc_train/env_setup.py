@@ -74,12 +74,19 @@ def prepare_gate_predictor(cfg: TrainConfig, run_dir: Path, overrides: dict | No
         print(f"gate predictor: the shipped one of {env_id.split(':')[-1]}, as gym.make loads it")
         return "pretrained"
     path = run_dir / PREDICTOR_FILE
-    if not Path(predictor_file(path, 0, cfg.env.n_gates)).exists():
+    if missing_predictor_files(path, cfg.env.n_gates):
         env = gym.make(env_id, **{**env_kwargs, "predictor_path": None})
         env.unwrapped.watch_gates(cfg.search.predictor_pretrain_s, seed=cfg.seed)
         env.unwrapped.save_predictor(str(path))
         env.close()
     return str(path)
+
+
+def missing_predictor_files(path: str | Path, n_gates: int) -> list[str]:
+    """The files of the predictor saved at ``path`` that are not there: ``path`` itself for one
+    gate, else each gate's ``name.g<i>.pt`` (:func:`hympc_env.predictors.predictor_file`)."""
+    files = (predictor_file(path, i, n_gates) for i in range(n_gates))
+    return [f for f in files if not Path(f).exists()]
 
 
 def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | None) -> str | None:
@@ -91,9 +98,7 @@ def gate_predictor_path(cfg: TrainConfig, run_dir: Path, gate_predictor: str | N
     if gate_predictor == "pretrained":  # the id's shipped predictor (a run on the registered task)
         return gate_predictor
     if gate_predictor is not None:
-        n = cfg.env.n_gates  # a course's predictor is one file per gate (predictor_file)
-        missing = [f for i in range(n) if not Path(f := predictor_file(gate_predictor, i, n)).exists()]
-        if missing:
+        if missing := missing_predictor_files(gate_predictor, cfg.env.n_gates):
             raise FileNotFoundError(f"gate predictor checkpoint not found: {', '.join(missing)}")
         return gate_predictor
     return prepare_gate_predictor(cfg, run_dir, {"predictor": "mlp"})
