@@ -28,7 +28,8 @@ def _run(folder: Path, argv: list[str], files: dict[str, str]) -> Path:
     return folder
 
 
-def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path, monkeypatch):
+def _ship(tmp_path, monkeypatch) -> tuple[Path, Path, Path, Path]:
+    """Ship a hyMPC-NN and a PPO run chosen on validation seeds into ``tmp_path/pretrained``."""
     search = _run(tmp_path / "runs/search/s1", ["search", "--budget", "3000"], {})
     distill = _run(tmp_path / "runs/distill/d1", ["distill", "--data", str(search)], {"policy.pt": "net"})
     bench = _run(
@@ -38,12 +39,15 @@ def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path,
     board = tmp_path / "board"
     board.mkdir()
     with (board / "levels.csv").open("w", newline="") as f:
-        writer = csv.DictWriter(f, ["level", "env_id", "method", "success_rate"])
+        writer = csv.DictWriter(
+            f, ["level", "env_id", "method", "success_rate", "success_lo", "success_hi", "episodes", "score"]
+        )
         writer.writeheader()
         for method, s in [("hympc-nn@1", 0.7), ("ppo@2", 0.4), ("ppo@0", 0.9)]:
             writer.writerow(
-                {"level": 1, "env_id": "SwingingGateAgile-v1", "method": method, "success_rate": s}
-            )
+                {"level": 1, "env_id": "SwingingGateAgile-v1", "method": method, "success_rate": s,
+                 "success_lo": s - 0.1, "success_hi": s + 0.05, "episodes": 100, "score": s / 2}
+            )  # fmt: skip
     selected = tmp_path / "selected.json"
     common = {"env_id": "SwingingGateAgile-v1", "episodes": 20, "validation_run": "runs/eval/v"}
     choices = [
@@ -58,6 +62,11 @@ def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path,
         sys, "argv", ["ship", "--selected", str(selected), "--board", str(board), "--into", str(into)]
     )
     _script().main()
+    return into, search, distill, bench
+
+
+def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path, monkeypatch):
+    into, search, distill, bench = _ship(tmp_path, monkeypatch)
     policy = json.loads((into / "SwingingGateAgile-v1" / "policy.pt.json").read_text())
     ppo = json.loads((into / "SwingingGateAgile-v1" / "ppo.zip.json").read_text())
     assert (into / "SwingingGateAgile-v1" / "ppo.zip").read_text() == "zip"
@@ -71,3 +80,44 @@ def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path,
     assert (
         policy["budget"] == {"search_run": str(search), "search_samples": 3000} and policy["kind"] == "policy"
     )
+
+
+def _table_script():
+    path = HERE.parent / "scripts" / "shipped_table.py"
+    spec = importlib.util.spec_from_file_location("shipped_table", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_shipped_table_reads_the_manifests(tmp_path, monkeypatch):
+    into, search, distill, bench = _ship(tmp_path, monkeypatch)
+    table = _table_script()
+    rows = table.rows(root=into)
+    assert [(r["id"], r["method"]) for r in rows] == [
+        ("SwingingGateAgile-v1", "hyMPC-NN"),
+        ("SwingingGateAgile-v1", "PPO"),
+    ]
+    nn, ppo = rows
+    assert nn["run"] == str(distill) and nn["budget"] == "3000 search samples"
+    assert ppo["budget"] == "1,000,000 steps x 64 envs"
+    # the chosen run's board row (ppo@2 at 40 % [30, 45] on 100 episodes), not ppo@0's 90 %
+    assert ppo["success"] == "40 % [30, 45] (100 ep.)" and ppo["score"] == "0.20"
+    assert ppo["chosen"] == "ppo@2, of 2 runs (30, 60 % on 20 validation ep.)"
+    text = table.markdown(rows)
+    assert text.count("\n") == 3 and "`SwingingGateAgile-v1` | PPO" in text
+
+
+def test_the_shipped_table_of_the_package():
+    rows = _table_script().rows(["SwingingGate-v0"])
+    assert rows == [
+        {
+            "id": "SwingingGate-v0",
+            "method": "hyMPC-NN",
+            "run": rows[0]["run"],
+            "budget": "-",
+            "chosen": "-",
+            "success": "100 % (20 ep.)",
+            "score": "-",
+        }
+    ]
