@@ -4,8 +4,10 @@ microseconds; the tests of the env itself and a few end-to-end ones fly the real
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 from typer.testing import CliRunner
@@ -15,6 +17,16 @@ from hympc_train.cli import app
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
 STUB = ["--set", "env_id=stub_env:StubGate-v0"]
+
+
+def load_script(name: str) -> ModuleType:
+    """The module of ``scripts/<name>.py`` (the scripts are not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 """``--set`` arguments that fly the stub env instead of the real one."""
 
 # Spawned workers get this process's sys.path (tests/ included); Ray actors and subprocesses

@@ -1,21 +1,14 @@
 """scripts/board_table.py: a board's aggregate as one table, a row per method."""
 
-import importlib.util
-from pathlib import Path
-
 import pytest
+from conftest import load_script
 from test_levels_aggregate import BOARD, _rows
 
 from hympc_train import levels_aggregate as agg
 
-HERE = Path(__file__).resolve().parent
-
 
 def _script():
-    spec = importlib.util.spec_from_file_location("board_table", HERE.parent / "scripts" / "board_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("board_table")
 
 
 def _cells(line: str) -> list[str]:

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import load_script
 
 from hympc_train import levels_aggregate as agg
 from hympc_train.levels_experiment import add_normalised_scores
@@ -131,7 +132,6 @@ def test_learning_curves_are_the_median_and_quartiles_over_runs_at_shared_steps(
 
 def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_path):
     import csv
-    import importlib.util
 
     from hympc_train.levels_experiment import _write_csv
 
@@ -146,12 +146,7 @@ def test_the_script_merges_runs_and_scores_an_added_agent_against_the_board(tmp_
     ]
     _write_csv(added, mine / "levels.csv")  # flown alone: no references, no score in its file
     assert "score" not in next(csv.DictReader((mine / "levels.csv").open()))
-    spec = importlib.util.spec_from_file_location(
-        "aggregate_levels",
-        agg.__file__.replace("hympc_train/levels_aggregate.py", "scripts/aggregate_levels.py"),
-    )
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script("aggregate_levels")
     script.main([str(tmp_path / "out"), str(board), str(mine)])
     text = (tmp_path / "out" / "levels_aggregate.md").read_text()
     assert "| mine | 2 |" in text and "Across levels [1, 2]" in text

@@ -2,21 +2,15 @@
 shipped with their board rows, budgets and how they were chosen."""
 
 import csv
-import importlib.util
 import json
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+from conftest import load_script
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location(
-        "ship_pretrained", HERE.parent / "scripts" / "ship_pretrained.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("ship_pretrained")
 
 
 def _run(folder: Path, argv: list[str], files: dict[str, str]) -> Path:
@@ -83,11 +77,7 @@ def test_the_chosen_runs_ship_with_their_board_rows_budgets_and_choice(tmp_path,
 
 
 def _table_script():
-    path = HERE.parent / "scripts" / "shipped_table.py"
-    spec = importlib.util.spec_from_file_location("shipped_table", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("shipped_table")
 
 
 def test_the_shipped_table_reads_the_manifests(tmp_path, monkeypatch):

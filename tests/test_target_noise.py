@@ -1,24 +1,17 @@
 """scripts/target_noise.py: a distillation's targets against their step-to-step noise."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
-from conftest import SMOKE, STUB, run_dir_of
+from conftest import SMOKE, STUB, load_script, run_dir_of
 from typer.testing import CliRunner
 
 from hympc_train.cli import app
 from hympc_train.dataset import load_dataset, target_spread
 
-HERE = Path(__file__).resolve().parent
-
 
 def _script():
-    spec = importlib.util.spec_from_file_location("target_noise", HERE.parent / "scripts" / "target_noise.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("target_noise")
 
 
 def test_row_of_a_distillation_and_errors(search_run, tmp_path, capsys):
