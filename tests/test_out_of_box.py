@@ -28,14 +28,23 @@ SHIPPED = sorted(p for p in pretrained.PRETRAINED_DIR.glob("*/*") if p.suffix in
 
 
 def test_levels_0_to_4_ship_what_they_have_been_trained_for():
-    # the networks and PPO agents were trained on the worlds levels 0-4 had before issue 23's
-    # recalibration: the ids of those worlds ship them; the recalibrated versions (levels 2,
-    # 3 and 4 v1) get theirs when the leaderboard retrains on them
+    # the networks and PPO agents of the worlds before issue 23's recalibration stay with
+    # their ids; every v1 level id ships the leaderboard's chosen hyMPC-NN, PPO and SAC runs
     trained = {lv.env_id for lv in hympc_env.LEVELS if not lv.previous_worlds}
     trained |= {old.env_id for lv in hympc_env.LEVELS for old in lv.previous_worlds}
     assert trained | {"SwingingGates-v1"} <= set(pretrained.available("policy"))
-    recalibrated = {"SwingingGateUnknown-v1", "SwingingGateCourse-v1", "SwingingGateWindy-v1"}
-    assert not recalibrated & set(pretrained.available("policy"))
+    leaderboard = {lv.env_id for lv in hympc_env.LEVELS[1:]}
+    assert leaderboard == {
+        "SwingingGateAgile-v1",
+        "SwingingGateUnknown-v1",
+        "SwingingGateCourse-v1",
+        "SwingingGateWindy-v1",
+    }
+    for kind, file in (("policy", "policy.pt"), ("ppo", "ppo.zip"), ("sac", "sac.zip")):
+        assert leaderboard <= set(pretrained.available(kind))
+        for env_id in leaderboard:  # its own file, not its previous version's
+            assert pretrained.find(env_id, kind) == pretrained.PRETRAINED_DIR / env_id / file
+            assert pretrained.manifest(pretrained.find(env_id, kind))["chosen"]["validation_episodes"] == 20
     watched = {lv.env_id for lv in hympc_env.LEVELS if lv.task_kwargs.get("predictor_path") == "pretrained"}
     assert watched == {
         "SwingingGate-v1",
@@ -48,7 +57,7 @@ def test_levels_0_to_4_ship_what_they_have_been_trained_for():
     assert {"SwingingGateAgile-v1", "SwingingGateUnknown-v0", "SwingingGateWindy-v0"} <= set(
         pretrained.available("ppo")
     )
-    assert not {"SwingingGateCourse-v0", "SwingingGateCourse-v1"} & set(pretrained.available("ppo"))
+    assert "SwingingGateCourse-v0" not in set(pretrained.available("ppo"))
     assert len(list(pretrained.PRETRAINED_DIR.glob("*/gate_predictor.pt"))) == 4  # levels 0, 1, 2, 4
     assert len(list(pretrained.PRETRAINED_DIR.glob("SwingingGates-v1/gate_predictor.g*.pt"))) == 3
     assert len(list(pretrained.PRETRAINED_DIR.glob("SwingingGateCourse-v1/gate_predictor.g*.pt"))) == 5
