@@ -248,12 +248,25 @@ def test_levels_experiment_writes_tables_with_intervals_and_plots(tmp_path):
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--methods", "random,ppo", "--set", "experiments.levels=[3]"], "needs a trained artefact"),
+        # every level ships a PPO agent: an artefacts file that lists none for the course
+        (
+            [
+                "--methods",
+                "random,ppo",
+                "--set",
+                "experiments.levels=[3]",
+                "--set",
+                "experiments.levels_artifacts={tmp}/none.yaml",
+            ],
+            "needs a trained artefact",
+        ),
         (["--set", "experiments.levels=[7]"], "unknown level"),
         (["--set", "experiments.levels_artifacts=missing.yaml"], "not found"),
     ],
 )
 def test_levels_experiment_errors_before_any_run(tmp_path, extra, message):
+    (tmp_path / "none.yaml").write_text("SwingingGateCourse-v1: {}\n")
+    extra = [e.replace("{tmp}", str(tmp_path)) for e in extra]
     args = ["eval", "--experiment", "levels", "--config", str(SMOKE), "--set", f"run.root={tmp_path}", *extra]
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2
@@ -308,12 +321,17 @@ def test_without_an_artefacts_file_the_shipped_ones_fly():
     from hympc_train.levels_experiment import load_artifacts
 
     shipped = load_artifacts(None)
-    assert sorted(shipped) == [
+    leaderboard = [
         "SwingingGateAgile-v1",
-        "SwingingGateCourse-v0",
-        "SwingingGateUnknown-v0",
-        "SwingingGateWindy-v0",
+        "SwingingGateCourse-v1",
+        "SwingingGateUnknown-v1",
+        "SwingingGateWindy-v1",
     ]
-    assert sorted(shipped.pop("SwingingGateCourse-v0")) == ["hympc-nn"]  # no PPO on the course
-    for methods in shipped.values():
-        assert sorted(methods) == ["hympc-nn", "ppo"] and all(Path(p).is_file() for p in methods.values())
+    before = ["SwingingGateCourse-v0", "SwingingGateUnknown-v0", "SwingingGateWindy-v0"]
+    assert sorted(shipped) == sorted(leaderboard + before)
+    assert sorted(shipped.pop("SwingingGateCourse-v0")) == ["hympc-nn"]  # no PPO on the old course
+    for env_id in leaderboard:  # the leaderboard's chosen runs
+        assert sorted(shipped[env_id]) == ["hympc-nn", "ppo", "sac"]
+    for env_id in before[1:]:
+        assert sorted(shipped[env_id]) == ["hympc-nn", "ppo"]
+    assert all(Path(p).is_file() for methods in shipped.values() for p in methods.values())
