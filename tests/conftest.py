@@ -17,6 +17,7 @@ from hympc_train.cli import app
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "smoke.yaml"
 STUB = ["--set", "env_id=stub_env:StubGate-v0"]
+"""``--set`` arguments that fly the stub env instead of the real one."""
 
 
 def load_script(name: str) -> ModuleType:
@@ -26,8 +27,6 @@ def load_script(name: str) -> ModuleType:
     spec.loader.exec_module(module)
     return module
 
-
-"""``--set`` arguments that fly the stub env instead of the real one."""
 
 # Spawned workers get this process's sys.path (tests/ included); Ray actors and subprocesses
 # get PYTHONPATH, so that they can import the stub too.

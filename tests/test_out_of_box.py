@@ -43,8 +43,9 @@ def test_levels_0_to_4_ship_what_they_have_been_trained_for():
     for kind, file in (("policy", "policy.pt"), ("ppo", "ppo.zip"), ("sac", "sac.zip")):
         assert leaderboard <= set(pretrained.available(kind))
         for env_id in leaderboard:  # its own file, not its previous version's
-            assert pretrained.find(env_id, kind) == pretrained.PRETRAINED_DIR / env_id / file
-            assert pretrained.manifest(pretrained.find(env_id, kind))["chosen"]["validation_episodes"] == 20
+            path = pretrained.find(env_id, kind)
+            assert path == pretrained.PRETRAINED_DIR / env_id / file
+            assert pretrained.manifest(path)["chosen"]["validation_episodes"] == 20
     watched = {lv.env_id for lv in hympc_env.LEVELS if lv.task_kwargs.get("predictor_path") == "pretrained"}
     assert watched == {
         "SwingingGate-v1",
