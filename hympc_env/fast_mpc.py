@@ -24,15 +24,12 @@ for speed; ``tests/test_fast_mpc.py`` checks it and its Jacobians against the Ca
 
 from __future__ import annotations
 
-import contextlib
-import sys
 import time
-from collections.abc import Iterator
-from pathlib import Path
 
 import numba as nb
 import numpy as np
 
+from hympc_env.kernel_cache import compile_like, ensure_compiled, max_threads, run_parallel
 from hympc_env.mpc_problem import NON_FINITE, MPCConfig, MPCSolution, StepSolver, finite_rows
 
 NX, NU = 10, 4
@@ -915,34 +912,35 @@ def solve_batch(
     """
     if kernel not in ("auto", "scalar", "lanes"):
         raise ValueError(f"kernel must be 'auto', 'scalar' or 'lanes', got {kernel!r}")
-    reference = np.ascontiguousarray(reference, dtype=np.float64)
-    weight = np.ascontiguousarray(weight, dtype=np.float64)
+    ensure_compiled()
+    reference = _array(reference, dtype=np.float64)
+    weight = _array(weight, dtype=np.float64)
     batch, horizon = reference.shape[:2]
     inputs = np.array(np.broadcast_to(inputs_guess, (batch, horizon, NU)), dtype=np.float64)
-    inputs = np.clip(inputs, u_low, u_high)
+    inputs = _array(np.clip(inputs, u_low, u_high))
     states = np.empty((batch, horizon + 1, NX))
-    wts = np.ascontiguousarray(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64)
-    order = np.arange(batch) if order is None else np.asarray(order, dtype=np.int64)
+    wts = _array(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64)
+    order = np.arange(batch) if order is None else _array(order, np.int64)
     if pool is None or options is None:
         pool = np.empty((0, horizon, NU))
         options = np.full((batch, 0), -1, dtype=np.int64)
-    pool = np.clip(np.ascontiguousarray(pool, dtype=np.float64), u_low, u_high)
-    options = np.ascontiguousarray(options, dtype=np.int64).reshape(batch, -1)
+    pool = _array(np.clip(_array(pool), u_low, u_high))
+    options = _array(options, dtype=np.int64).reshape(batch, -1)
     costs = np.empty(batch)
     iters = np.zeros(batch, dtype=np.int64)
     conv = np.zeros(batch, dtype=np.bool_)
     n_chains = max(1, min(int(n_chains), batch))
-    threads = max(1, min(int(threads), n_chains, nb.config.NUMBA_NUM_THREADS))
+    threads = max(1, min(int(threads), n_chains, max_threads()))
     common = (
-        np.asarray(x0, dtype=np.float64),
+        _array(x0),
         reference,
         weight,
-        np.asarray(target, dtype=np.float64),
+        _array(target),
         wts,
-        np.asarray(q_input, dtype=np.float64),
-        np.asarray(u_hover, dtype=np.float64),
-        np.asarray(u_low, dtype=np.float64),
-        np.asarray(u_high, dtype=np.float64),
+        _array(q_input),
+        _array(u_hover),
+        _array(u_low),
+        _array(u_high),
         _external_acceleration(gravity, extra_acceleration),
         float(dt),
         inputs,
@@ -954,29 +952,22 @@ def solve_batch(
         from hympc_env import ilqr_lanes
 
         x0s, target_s, u_high_s, a_ext_s = (
-            np.ascontiguousarray(np.broadcast_to(common[i], (batch, common[i].shape[0])))
-            for i in (0, 3, 8, 9)
+            _array(np.broadcast_to(common[i], (batch, common[i].shape[0]))) for i in (0, 3, 8, 9)
         )
         args = (x0s, reference, weight, target_s, wts, *common[5:8], u_high_s, a_ext_s, *common[10:13], *tail)
         chains = ilqr_lanes.chain_blocks(order, n_chains)
         threads = max(1, min(threads, chains.shape[0]))
         if threads == 1:
-            with _first_call(ilqr_lanes._solve_chains_serial):
-                ilqr_lanes._solve_chains_serial(args, chains)
+            ilqr_lanes._solve_chains_serial(args, chains)
         else:
-            nb.set_num_threads(threads)
-            with _first_call(ilqr_lanes._solve_chains_parallel):
-                ilqr_lanes._solve_chains_parallel(args, chains)
+            run_parallel(ilqr_lanes._solve_chains_parallel, threads, args, chains, threads)
         return states, inputs, costs, iters, conv
     if threads == 1:  # no parallel region: idle worker threads would spin on the other core
         per_chain = (batch + n_chains - 1) // n_chains
-        with _first_call(_solve_chain):
-            for c in range(n_chains):
-                _solve_chain(*common, c * per_chain, min(batch, (c + 1) * per_chain), *tail)
+        for c in range(n_chains):
+            _solve_chain(*common, c * per_chain, min(batch, (c + 1) * per_chain), *tail)
     else:
-        nb.set_num_threads(threads)
-        with _first_call(_solve_chains):
-            _solve_chains(*common, n_chains, *tail)
+        run_parallel(_solve_chains, threads, *common, n_chains, *tail)
     return states, inputs, costs, iters, conv
 
 
@@ -1078,35 +1069,38 @@ def solve_problems(
     """
     if kernel not in ("auto", "scalar", "lanes"):
         raise ValueError(f"kernel must be 'auto', 'scalar' or 'lanes', got {kernel!r}")
-    x0 = np.ascontiguousarray(x0, dtype=np.float64)
-    reference = np.ascontiguousarray(reference, dtype=np.float64)
-    weight = np.ascontiguousarray(weight, dtype=np.float64)
+    ensure_compiled()
+    x0 = _array(x0, dtype=np.float64)
+    reference = _array(reference, dtype=np.float64)
+    weight = _array(weight, dtype=np.float64)
     batch, horizon = reference.shape[:2]
-    u_high = np.ascontiguousarray(np.broadcast_to(u_high, (batch, NU)), dtype=np.float64)
-    inputs = np.clip(
-        np.array(inputs_guess, dtype=np.float64).reshape(batch, horizon, NU), u_low, u_high[:, None, :]
+    u_high = _array(np.broadcast_to(u_high, (batch, NU)), dtype=np.float64)
+    inputs = _array(
+        np.clip(
+            np.array(inputs_guess, dtype=np.float64).reshape(batch, horizon, NU), u_low, u_high[:, None, :]
+        )
     )
     states = np.empty((batch, horizon + 1, NX))
     if pool is None or options is None:
         pool = np.empty((0, horizon, NU))
         options = np.full((batch, 0), -1, dtype=np.int64)
-    pool = np.ascontiguousarray(pool, dtype=np.float64)
-    options = np.ascontiguousarray(options, dtype=np.int64).reshape(batch, -1)
+    pool = _array(pool, dtype=np.float64)
+    options = _array(options, dtype=np.int64).reshape(batch, -1)
     costs = np.empty(batch)
     iters = np.zeros(batch, dtype=np.int64)
     conv = np.zeros(batch, dtype=np.bool_)
-    threads = max(1, min(int(threads), batch, nb.config.NUMBA_NUM_THREADS))
+    threads = max(1, min(int(threads), batch, max_threads()))
     args = (
         x0,
         reference,
         weight,
-        np.ascontiguousarray(target, dtype=np.float64).reshape(batch, NX),
-        np.ascontiguousarray(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64),
-        np.asarray(q_input, dtype=np.float64),
-        np.asarray(u_hover, dtype=np.float64),
-        np.asarray(u_low, dtype=np.float64),
+        _array(target, dtype=np.float64).reshape(batch, NX),
+        _array(np.broadcast_to(terminal_weight, (batch, NX)), dtype=np.float64),
+        _array(q_input),
+        _array(u_hover),
+        _array(u_low),
         u_high,
-        np.ascontiguousarray(np.broadcast_to(external_acceleration, (batch, 3)), dtype=np.float64),
+        _array(np.broadcast_to(external_acceleration, (batch, 3)), dtype=np.float64),
         float(dt),
         inputs,
         states,
@@ -1123,19 +1117,13 @@ def solve_problems(
 
         blocks = max(1, min(threads, -(-batch // ilqr_lanes.LW)))
         if blocks == 1:
-            with _first_call(ilqr_lanes._solve_blocks_serial):
-                ilqr_lanes._solve_blocks_serial(args)
+            ilqr_lanes._solve_blocks_serial(args)
         else:
-            nb.set_num_threads(blocks)
-            with _first_call(ilqr_lanes._solve_blocks_parallel):
-                ilqr_lanes._solve_blocks_parallel(args, blocks)
+            run_parallel(ilqr_lanes._solve_blocks_parallel, blocks, args, blocks)
     elif threads == 1:  # no parallel region: idle worker threads would spin on the other core
-        with _first_call(_solve_problems_serial):
-            _solve_problems_serial(args)
+        _solve_problems_serial(args)
     else:
-        nb.set_num_threads(threads)
-        with _first_call(_solve_problems_parallel):
-            _solve_problems_parallel(args)
+        run_parallel(_solve_problems_parallel, threads, args)
     return states, inputs, costs, iters, conv
 
 
@@ -1144,38 +1132,17 @@ LANES_FROM = 3
 costs about two scalar solves)."""
 
 
-_CALLED: set[str] = set()
-
-
-@contextlib.contextmanager
-def _first_call(kernel) -> Iterator[None]:
-    """Say on stderr that the first call of ``kernel`` compiles it (when numba's cache has no
-    entry for it yet: a fresh install), and how long that took."""
-    if kernel.__name__ in _CALLED:
-        yield
-        return
-    _CALLED.add(kernel.__name__)
-    cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
-    index = Path(getattr(cache_file, "_index_path", "")) if cache_file is not None else None
-    cold = index is not None and not index.exists()
-    if cold:
-        print(
-            f"hympc: compiling the iLQR kernels with numba (once per install, about 30-60 s; "
-            f"cached in {index.parent})",
-            file=sys.stderr,
-            flush=True,
-        )
-    start = time.perf_counter()
-    yield
-    took = time.perf_counter() - start
-    if cold or took > 5.0:
-        print(f"hympc: iLQR kernel {kernel.__name__} ready in {took:.0f} s", file=sys.stderr, flush=True)
+def _array(a, dtype=np.float64) -> np.ndarray:
+    """``a`` as the kernels take every array: C-contiguous, aligned and writable (copied when
+    it is not, e.g. a broadcast view), so that every call has the argument types that
+    :func:`warm_up` compiled and nothing compiles again."""
+    return np.require(a, dtype, ("C", "A", "W"))
 
 
 def _external_acceleration(gravity: float, extra: np.ndarray | None) -> np.ndarray:
     """Gravity ``[0, 0, -g]`` plus an optional extra acceleration (m/s^2)."""
     a_ext = np.array([0.0, 0.0, -float(gravity)])
-    return a_ext if extra is None else a_ext + np.asarray(extra, dtype=np.float64).reshape(3)
+    return a_ext if extra is None else a_ext + _array(extra).reshape(3)
 
 
 class ILQRSolver(StepSolver):
@@ -1205,10 +1172,10 @@ class ILQRSolver(StepSolver):
         self.max_iter = mcfg.max_iter if max_iter is None else max_iter
         self.tol = mcfg.tol if tol is None else tol
         if threads is None:
-            threads = mcfg.threads if mcfg.threads is not None else nb.config.NUMBA_NUM_THREADS
+            threads = mcfg.threads if mcfg.threads is not None else max_threads()
         self.threads = max(1, int(threads))
         self.chains = mcfg.plan_chains
-        self.q_input = np.asarray(mcfg.q_input, dtype=np.float64)
+        self.q_input = _array(mcfg.q_input)
 
     def solve_many(
         self,
@@ -1234,7 +1201,7 @@ class ILQRSolver(StepSolver):
         override the solver's iteration limit and relative tolerance; ``extra_acceleration``
         (3,) and ``thrust_max`` the model (None: the SPEC's).
         Returns a list of :class:`~hympc_env.mpc_problem.MPCSolution` in the original order."""
-        x0 = np.asarray(x0, dtype=np.float64)
+        x0 = _array(x0)
         batch = np.shape(reference)[0]
         inputs_guess = (guess if guess is not None else self.initial_guess(x0))[1]
         if not finite_rows(1, x0, reference, weight, target, terminal_weight)[0]:
@@ -1357,11 +1324,12 @@ def _solutions(states, inputs, cost, iters, conv, per_solve: float) -> list:
 
 def rk4_jacobians(x: np.ndarray, u: np.ndarray, gravity: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Jacobians (A, B) of one RK4 step (exposed for tests)."""
+    ensure_compiled()
     A = np.empty((NX, NX))
     B = np.empty((NX, NU))
     _rk4_jac(
-        np.asarray(x, dtype=np.float64),
-        np.asarray(u, dtype=np.float64),
+        _array(x),
+        _array(u),
         _external_acceleration(gravity, None),
         float(dt),
         A,
@@ -1374,10 +1342,11 @@ def rk4_step(
     x: np.ndarray, u: np.ndarray, gravity: float, dt: float, extra_acceleration: np.ndarray | None = None
 ) -> np.ndarray:
     """One RK4 step of this module's model (exposed for tests)."""
+    ensure_compiled()
     out = np.empty(NX)
     _rk4(
-        np.asarray(x, dtype=np.float64),
-        np.asarray(u, dtype=np.float64),
+        _array(x),
+        _array(u),
         _external_acceleration(gravity, extra_acceleration),
         float(dt),
         out,
@@ -1388,3 +1357,38 @@ def rk4_step(
         np.empty(NX),
     )
     return out
+
+
+KERNELS = (_solve_chain, _solve_chains, _solve_problems_serial, _solve_problems_parallel, _rk4, _rk4_jac)
+"""The kernels called from Python (:func:`hympc_env.kernel_cache.ensure_compiled`)."""
+
+
+def warm_up() -> None:
+    """Compile every kernel of :data:`KERNELS` (or load it from the cache): the serial ones by
+    running them once on tiny problems (2 steps, 1 iteration, a warm-start pool) through
+    :func:`solve_problems` and :func:`solve_batch`, with the argument types of the real calls;
+    the parallel ones for the same types without running them (no thread pool before a fork)."""
+    horizon, n = 2, 2
+    x0 = np.zeros(NX)
+    x0[2], x0[6] = 1.0, 1.0
+    u_hover = np.array([9.81, 0.0, 0.0, 0.0])
+    u_low, u_high = np.array([2.0, -6.0, -6.0, -6.0]), np.array([20.0, 6.0, 6.0, 6.0])
+    bounds = (np.full(NU, 0.1), u_hover, u_low)
+    reference = np.broadcast_to(x0, (n, horizon, NX)).copy()
+    weight = np.ones((n, horizon, NX))
+    guess = np.broadcast_to(u_hover, (n, horizon, NU)).copy()
+    pool, options = guess[:1].copy(), np.zeros((n, 1), dtype=np.int64)
+    solve_problems(
+        np.tile(x0, (n, 1)), reference, weight, np.tile(x0, (n, 1)), np.ones((n, NX)), guess, *bounds,
+        np.tile(u_high, (n, 1)), np.array([0.0, 0.0, -9.81]), 0.02, max_iter=1, pool=pool, options=options,
+        kernel="scalar",
+    )  # fmt: skip
+    solve_batch(
+        x0, reference, weight, x0, np.ones((n, NX)), guess, *bounds, u_high, 9.81, 0.02, n_chains=2,
+        max_iter=1, pool=pool, options=options, kernel="scalar",
+    )  # fmt: skip
+    compile_like(_solve_problems_parallel, _solve_problems_serial.signatures[0])
+    chain = _solve_chain.signatures[0]  # (*common, start, stop, *tail)
+    compile_like(_solve_chains, (*chain[:14], chain[14], *chain[16:]))
+    rk4_step(x0, u_hover, 9.81, 0.02)
+    rk4_jacobians(x0, u_hover, 9.81, 0.02)

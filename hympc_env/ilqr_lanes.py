@@ -21,16 +21,21 @@ flags; vector statements run on all lanes and commit only where the lane's mask 
 ``max_iter``) is written back and refilled with the next problem of its block's queue at the
 next iteration, so lanes do not idle while the slowest problem of a block finishes.
 
-Blocks run on numba threads (``prange``), each over its own queue (problem ``b`` goes to
-block ``b % blocks``).
+Blocks run on numba threads (``prange``) and take the step's problems from one shared queue
+(:func:`hympc_env.atomics.fetch_add`): a block whose thread another process holds off the
+cores does not keep problems that a running block could solve. Which lane, block or thread
+solves a problem does not change its floats.
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from numba import types
 
 from hympc_env import fast_mpc
+from hympc_env.atomics import fetch_add
+from hympc_env.kernel_cache import compile_like
 from hympc_env.simd import (
     WIDTH,
     mand,
@@ -567,8 +572,21 @@ def _store(b, p, U, X, U_out, X_out):
 
 @nb.njit(cache=True)
 def _next(queues, heads, r):
-    """The next problem of row ``r`` of ``queues``, -1 when it has none left."""
-    return queues[r, heads[r]] if heads[r] < queues.shape[1] else -1
+    """The next problem of row ``r`` of ``queues``, -1 when it has none left (a look: the
+    head does not move; another thread may take it first)."""
+    head = fetch_add(heads, r, 0)
+    return queues[r, head] if head < queues.shape[1] else -1
+
+
+@nb.njit(cache=True)
+def _take(queues, heads, r):
+    """Take the next problem of row ``r`` of ``queues`` (its head moves atomically, so that
+    threads sharing ``heads`` take every problem once): ``(problem, position)``, problem -1
+    when the row has none left."""
+    head = fetch_add(heads, r, 1)
+    if head < queues.shape[1]:
+        return queues[r, head], head
+    return -1, head
 
 
 @nb.njit(cache=True)
@@ -580,15 +598,17 @@ def _any(flags):
 
 
 @nb.njit(cache=True)
-def _solve_queue(queues, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, U_io, X_out, max_iter, tol,
-                 costs, iters, conv, pool, options):  # fmt: skip
+def _solve_queue(queues, heads, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt, U_io, X_out,
+                 max_iter, tol, costs, iters, conv, pool, options):  # fmt: skip
     """Solve the problems of ``queues`` (indices into the batch, ``-1``-padded rows) on one
-    block of LW lanes; the other arguments are :func:`hympc_env.fast_mpc._solve_problem`'s.
+    block of LW lanes; ``heads`` (one int64 per row) is where each row's next problem is, and
+    the other arguments are :func:`hympc_env.fast_mpc._solve_problem`'s.
 
-    One row: the lanes take its problems in turn as they free up (the step's problems). LW
-    rows: lane ``p`` solves row ``p`` in order as a chain, each problem also trying its
-    predecessor's solution when that one converged (:func:`hympc_env.fast_mpc._solve_chain`,
-    the planning API's candidates)."""
+    One row: the lanes take its problems in turn as they free up (the step's problems); blocks
+    on other threads that share ``heads`` take from the same row, so that no thread waits
+    for another's share. LW rows: lane ``p`` solves row ``p`` in order as a chain, each
+    problem also trying its predecessor's solution when that one converged
+    (:func:`hympc_env.fast_mpc._solve_chain`, the planning API's candidates)."""
     horizon = refs.shape[1]
     x0 = np.zeros((NX, LW))
     ref = np.zeros((horizon, NX, LW))
@@ -650,16 +670,16 @@ def _solve_queue(queues, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt,
     from_prev = np.zeros(LW, np.bool_)
     n_opt = options.shape[1]
     chained = queues.shape[0] > 1
-    heads = np.zeros(queues.shape[0], np.int64)
     while True:
         # 1. refill empty lanes: ``_solve_problem``'s choice of a start, ``_solve_one``'s first roll-out
         for p in range(LW):
             fresh[p] = False
             r = p if chained else 0
             if not busy[p] and _next(queues, heads, r) >= 0:
-                b = queues[r, heads[r]]
-                prev_of[p] = queues[r, heads[r] - 1] if chained and heads[r] > 0 else -1
-                heads[r] += 1
+                b, position = _take(queues, heads, r)
+                if b < 0:  # another block took it
+                    continue
+                prev_of[p] = queues[r, position - 1] if chained and position > 0 else -1
                 _load(b, p, x0s, refs, Ws, xts, wts, uhis, a_exts, U_io, x0, ref, W, xt, wt, uhi, a_ext, U)
                 lane_of[p] = b
                 fresh[p] = True
@@ -875,31 +895,40 @@ def _solve_queue(queues, x0s, refs, Ws, xts, wts, qu, uh, ulo, uhis, a_exts, dt,
 
 @nb.njit(cache=True, parallel=True)
 def _solve_blocks_parallel(args, blocks):
-    """:func:`_solve_queue` on ``blocks`` blocks in threads; problem ``b`` in block ``b % blocks``."""
-    n = args[0].shape[0]
-    for blk in nb.prange(blocks):
-        _solve_queue(np.arange(blk, n, blocks).reshape(1, -1), *args)
+    """:func:`_solve_queue` on ``blocks`` blocks in threads, all taking from one queue of
+    every problem: a lane that frees up takes the next problem not yet taken by any block, so
+    a thread that another process holds off the cores delays only the problems it has."""
+    queue = np.arange(args[0].shape[0]).reshape(1, -1)
+    heads = np.zeros(1, np.int64)
+    for _ in nb.prange(blocks):
+        _solve_queue(queue, heads, *args)
 
 
 @nb.njit(cache=True)
 def _solve_blocks_serial(args):
     """:func:`_solve_queue` over every problem in one block."""
-    _solve_queue(np.arange(args[0].shape[0]).reshape(1, -1), *args)
+    _solve_queue(np.arange(args[0].shape[0]).reshape(1, -1), np.zeros(1, np.int64), *args)
 
 
 @nb.njit(cache=True, parallel=True)
-def _solve_chains_parallel(args, chains):
-    """Chains in lanes: ``chains`` (blocks, LW, Q) of problem indices, ``-1``-padded; block
-    ``i`` on a thread, lane ``p`` solving chain ``chains[i, p]`` in order."""
-    for blk in nb.prange(chains.shape[0]):
-        _solve_queue(chains[blk], *args)
+def _solve_chains_parallel(args, chains, workers):
+    """Chains in lanes: ``chains`` (blocks, LW, Q) of problem indices, ``-1``-padded, lane
+    ``p`` of block ``i`` solving chain ``chains[i, p]`` in order; ``workers`` threads take the
+    blocks one after the other from a shared counter (none waits for another's share)."""
+    taken = np.zeros(1, np.int64)
+    for _ in nb.prange(workers):
+        while True:
+            blk = fetch_add(taken, 0, 1)
+            if blk >= chains.shape[0]:
+                break
+            _solve_queue(chains[blk], np.zeros(LW, np.int64), *args)
 
 
 @nb.njit(cache=True)
 def _solve_chains_serial(args, chains):
     """:func:`_solve_chains_parallel` on one thread."""
     for blk in range(chains.shape[0]):
-        _solve_queue(chains[blk], *args)
+        _solve_queue(chains[blk], np.zeros(LW, np.int64), *args)
 
 
 def chain_blocks(order: np.ndarray, n_chains: int) -> np.ndarray:
@@ -913,3 +942,34 @@ def chain_blocks(order: np.ndarray, n_chains: int) -> np.ndarray:
         part = order[c * per_chain : min(n, (c + 1) * per_chain)]
         out[c // LW, c % LW, : part.size] = part
     return out
+
+
+KERNELS = (_solve_blocks_serial, _solve_blocks_parallel, _solve_chains_serial, _solve_chains_parallel)
+"""The kernels called from Python (:func:`hympc_env.kernel_cache.ensure_compiled`)."""
+
+
+def warm_up() -> None:
+    """Compile every kernel of :data:`KERNELS`: the serial ones by running them once on tiny
+    problems (2 steps, 1 iteration) with the argument types of the real calls, the parallel
+    ones for the same types without running them (no thread pool before a fork)."""
+    horizon, n = 2, 2 * LW
+    x0 = np.zeros(NX)
+    x0[2], x0[6] = 1.0, 1.0
+    u_hover = np.array([9.81, 0.0, 0.0, 0.0])
+    u_low, u_high = np.array([2.0, -6.0, -6.0, -6.0]), np.array([20.0, 6.0, 6.0, 6.0])
+    bounds = (np.full(NU, 0.1), u_hover, u_low)
+    reference = np.broadcast_to(x0, (n, horizon, NX)).copy()
+    weight = np.ones((n, horizon, NX))
+    guess = np.broadcast_to(u_hover, (n, horizon, NU)).copy()
+    pool, options = guess[:1].copy(), np.zeros((n, 1), dtype=np.int64)
+    fast_mpc.solve_problems(
+        np.tile(x0, (n, 1)), reference, weight, np.tile(x0, (n, 1)), np.ones((n, NX)), guess, *bounds,
+        np.tile(u_high, (n, 1)), np.array([0.0, 0.0, -9.81]), 0.02, max_iter=1, pool=pool, options=options,
+        kernel="lanes",
+    )  # fmt: skip
+    fast_mpc.solve_batch(
+        x0, reference, weight, x0, np.ones((n, NX)), guess, *bounds, u_high, 9.81, 0.02, n_chains=n,
+        max_iter=1, pool=pool, options=options, kernel="lanes",
+    )  # fmt: skip
+    compile_like(_solve_blocks_parallel, (*_solve_blocks_serial.signatures[0], types.int64))
+    compile_like(_solve_chains_parallel, (*_solve_chains_serial.signatures[0], types.int64))

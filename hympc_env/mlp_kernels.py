@@ -24,6 +24,8 @@ import math
 import numba as nb
 import numpy as np
 
+from hympc_env.kernel_cache import compile_like, max_threads, run_parallel
+
 
 @nb.njit(cache=True, nogil=True, inline="always")
 def _elu(z: float) -> float:
@@ -89,11 +91,10 @@ def bias_elu(h: np.ndarray, b: np.ndarray, threads: int | None = 1) -> np.ndarra
         h += b
         h[...] = _numpy_elu(h)
         return h
-    threads = nb.config.NUMBA_NUM_THREADS if threads is None else int(threads)
-    threads = min(threads, nb.config.NUMBA_NUM_THREADS, h.shape[0] // (PARALLEL_ROWS // 2) or 1)
+    threads = max_threads() if threads is None else int(threads)
+    threads = min(threads, max_threads(), h.shape[0] // (PARALLEL_ROWS // 2) or 1)
     if threads > 1 and h.shape[0] >= PARALLEL_ROWS:
-        nb.set_num_threads(threads)
-        _bias_elu_parallel(h, b, threads)
+        run_parallel(_bias_elu_parallel, threads, h, b, threads)
     else:
         _bias_elu_serial(h, b)
     return h
@@ -113,3 +114,17 @@ def welford_rows(count: int, mean: np.ndarray, m2: np.ndarray, rows: np.ndarray)
 
 
 __all__ = ["PARALLEL_ROWS", "bias_elu", "compiled_elu_matches_numpy", "welford_rows"]
+
+
+KERNELS = (_bias_elu_serial, _bias_elu_parallel, welford_rows)
+"""The kernels called from Python (:func:`hympc_env.kernel_cache.ensure_compiled`)."""
+
+
+def warm_up() -> None:
+    """Compile every kernel of :data:`KERNELS`: the serial ones by running them once on a small
+    array, the parallel one for the same types without running it (no thread pool before a fork)."""
+    compiled_elu_matches_numpy()
+    rows = np.zeros((PARALLEL_ROWS, 4))
+    bias_elu(rows, np.zeros(4), 1)
+    compile_like(_bias_elu_parallel, (*_bias_elu_serial.signatures[0], nb.types.int64))
+    welford_rows(0, np.zeros(4), np.zeros(4), rows)

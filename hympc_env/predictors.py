@@ -18,12 +18,14 @@ the others see the poses the controller sees (with the level's sensing noise).
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
 from hympc_env.gate_models import GateModel
+from hympc_env.grad_mode import in_own_grad_mode
 from hympc_env.mlp_kernels import bias_elu, welford_rows
 from hympc_env.validation import first_line
 
@@ -261,6 +263,7 @@ class MLPPredictor:
 
     knows_truth = False
 
+    @in_own_grad_mode
     def __init__(
         self,
         dt: float,
@@ -307,6 +310,16 @@ class MLPPredictor:
         self._current: np.ndarray | None = None
         self.updates = 0
         self._sync_numpy()
+
+    @in_own_grad_mode
+    def __deepcopy__(self, memo: dict) -> MLPPredictor:
+        """A deep copy whose tensors are ordinary ones even when copied under
+        ``torch.inference_mode()`` (an inference-mode copy could not learn)."""
+        new = object.__new__(type(self))
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            setattr(new, key, copy.deepcopy(value, memo))
+        return new
 
     @classmethod
     def from_config(cls, cfg, index: int = 0) -> MLPPredictor:
@@ -361,6 +374,7 @@ class MLPPredictor:
 
         return torch
 
+    @in_own_grad_mode
     def learn_batch(self, inputs: np.ndarray, targets: np.ndarray) -> None:
         """Learn Q new transitions at once (inputs (Q, 20), targets (Q, 10), in order): each
         of the ``updates_per_step`` gradient steps uses the Q newest plus ``replay`` drawn
@@ -471,6 +485,7 @@ class MLPPredictor:
             return np.asarray([]), np.asarray([])
         return self._memory.arrays()
 
+    @in_own_grad_mode
     def load_state_dict(self, state: dict) -> None:
         if abs(float(state["dt"]) - self.dt) > 1e-12:
             raise ValueError(f"predictor was trained with dt={state['dt']}, env uses dt={self.dt}")
@@ -510,10 +525,13 @@ class SharedMLP:
     order of the envs, so a vector env of N reproduces itself, not N single envs.
     """
 
-    def __init__(self, predictor: MLPPredictor, n_envs: int, threads: int | None = None) -> None:
+    def __init__(self, predictor: MLPPredictor, n_envs: int, threads: int | None = 1) -> None:
         self.predictor = predictor
         self.threads = threads
-        """numba threads of the roll-out's compiled ELU (None: all; results do not depend on it)."""
+        """numba threads of the roll-out's compiled ELU (None: all; results do not depend on
+        it). One by default: a roll-out of 50 steps is a hundred short parallel regions, which
+        gained nothing measurable on an idle machine and each wait for a descheduled thread
+        on a busy one (``benchmarks/throughput.py --neighbours``)."""
         self._inputs: list[np.ndarray] = []
         self._targets: list[np.ndarray] = []
         self.views = [SharedMLPView(self) for _ in range(n_envs)]

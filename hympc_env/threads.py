@@ -7,14 +7,19 @@ busy-wait for a while after each call (OpenBLAS about 0.1 s) on the cores the ne
 wants: measured on a 2-core machine, the native vector env of 64 ran about as fast as one env
 until the pools were pinned (``benchmarks/throughput.py`` prints both in one run).
 
-So inside every call of the env (``reset``, ``step``, ``plan``, ``watch_gates``, and the vector
-env's), the env decides (:class:`~hympc_env.EnvConfig`):
+So inside every call of the env (its construction, ``reset``, ``step``, ``plan``,
+``watch_gates``, and the vector env's: :func:`env_call`), the env decides
+(:class:`~hympc_env.EnvConfig`):
 
 - ``mpc_threads`` numba threads for the batched MPC solves (default all cores): the one
   place where a step has enough independent work for every core;
 - ``step_threads`` threads for numpy's BLAS and for torch (default 1): their work here is
   small (64-row products, a 2 x 256 network) and runs as fast on one thread, and with one
   thread they leave no spinning workers behind.
+
+One torch thread also keeps the env working in a child forked from a process whose torch had
+used its OpenMP pool (an ``AsyncVectorEnv`` with ``fork``): that pool does not survive the
+fork, and torch with one thread never enters it.
 
 On return, the BLAS and torch settings are put back as they were, so the caller's own code
 (an RL learner's torch, say) runs with whatever the process chose; nested calls (a vector env
@@ -30,6 +35,8 @@ import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, TypeVar
+
+from hympc_env.grad_mode import own_grad_mode
 
 _lock = threading.Lock()
 _depth = 0
@@ -92,15 +99,16 @@ def limited(threads: int | None) -> Iterator[None]:
                 _saved_torch = None
 
 
-def in_step_threads(method: F) -> F:
-    """Decorate an env method: it runs :func:`limited` to ``self.cfg.step_threads``."""
+def env_call(method: F) -> F:
+    """Decorate an env method: it runs with :func:`limited` to ``self.cfg.step_threads`` and
+    in the env's own torch grad mode (:func:`hympc_env.grad_mode.own_grad_mode`)."""
 
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
-        with limited(self.cfg.step_threads):
+        with limited(self.cfg.step_threads), own_grad_mode():
             return method(self, *args, **kwargs)
 
     return wrapper  # type: ignore[return-value]
 
 
-__all__ = ["in_step_threads", "limited"]
+__all__ = ["env_call", "limited"]

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from types import SimpleNamespace
 
 import gymnasium as gym
 import numpy as np
@@ -161,23 +160,6 @@ def test_configs_are_named_or_given_as_paths():
 def test_version():
     result = runner.invoke(app, ["--version"])
     assert result.exit_code == 0 and result.output.strip() == f"hympc {hympc_env.__version__}"
-
-
-def test_first_compile_is_announced(tmp_path, capsys):
-    from hympc_env.fast_mpc import _first_call
-
-    def kernel():
-        pass
-
-    kernel.__name__ = "kernel_never_compiled"
-    kernel._cache = SimpleNamespace(_cache_file=SimpleNamespace(_index_path=str(tmp_path / "k.nbi")))
-    with _first_call(kernel):
-        pass
-    err = capsys.readouterr().err
-    assert "compiling the iLQR kernels with numba" in err and str(tmp_path) in err
-    with _first_call(kernel):  # the second call in a process says nothing
-        pass
-    assert capsys.readouterr().err == ""
 
 
 def test_video_of_a_flight(tmp_path):

@@ -15,13 +15,14 @@ from hympc_env.config import ConfigError, EnvConfig, make_config
 from hympc_env.disturbances import Wind, noisy_poses
 from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.gate_models import Gate, make_gate_model, point_in_opening
+from hympc_env.kernel_cache import ensure_compiled
 from hympc_env.mpc_cost import CostTerms, hybrid_cost_terms, standard_cost_terms
 from hympc_env.mpc_problem import MPCSolution, StepSolver
 from hympc_env.predictors import GatePredictor, MLPPredictor, OraclePredictor, predictor_file
 from hympc_env.quadrotor import QuadrotorSimulator, hover_state
 from hympc_env.registry import PREDICTORS, SOLVERS, learns
 from hympc_env.rewards import TrajectoryRewardParams, trajectory_reward
-from hympc_env.threads import in_step_threads
+from hympc_env.threads import env_call
 from hympc_env.timing import WallTime
 from hympc_env.traversal import find_crossings
 
@@ -275,6 +276,20 @@ class SwingingGateEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
         self.render_mode = render_mode
         self.cfg = make_config(config, **kwargs)
+        ensure_compiled()  # every numba kernel now, once per process (hympc_env.kernel_cache)
+        self._build(env_id, mpc, slot, predictors, bank)
+
+    @env_call
+    def _build(
+        self,
+        env_id: str | None,
+        mpc: StepSolver | None,
+        slot: int,
+        predictors: list[GatePredictor] | None,
+        bank: PredictorBank | None,
+    ) -> None:
+        """Everything of the constructor after the config: in the env's threads and grad mode
+        (the predictors' networks are made here)."""
         self._shared_predictor_file = False
         self._shipped_predictor = self.cfg.predictor_path == "pretrained"
         if self.cfg.predictor_path == "pretrained" and not learns(self.cfg.predictor):
@@ -358,7 +373,7 @@ class SwingingGateEnv(gym.Env):
                 ) from None
         return predictor
 
-    @in_step_threads
+    @env_call
     def copy_flight_state(self, other: SwingingGateEnv) -> None:
         """Put this env at ``other``'s flight state: drone, gates, time, next gate, current plan.
 
@@ -386,7 +401,7 @@ class SwingingGateEnv(gym.Env):
         self.bank.forget(self)
         self._reset_predictors_at_current_gates()
 
-    @in_step_threads
+    @env_call
     def use_predictors(self, predictors: list[GatePredictor]) -> None:
         """Fly with these gate predictors (one per gate), e.g. a vector env's views of its
         shared ones; a learning one returns on a seeded reset to its state now, others are
@@ -407,14 +422,14 @@ class SwingingGateEnv(gym.Env):
         """Whether the current episode has ended (terminated; :meth:`reset` to fly again)."""
         return self._terminated
 
-    @in_step_threads
+    @env_call
     def reset_predictors(self) -> None:
         """Return learned predictors to their state at construction (initial or loaded)."""
         for predictor, initial in zip(self.predictors, self._predictor_initial, strict=True):
             if initial is not None:
                 predictor.load_state_dict(copy.deepcopy(initial))
 
-    @in_step_threads
+    @env_call
     def watch_gates(self, seconds: float, seed: int, swing_s: float = 5.0) -> int:
         """Let the predictors watch the gates swing before any flight (online learning only).
 
@@ -482,7 +497,7 @@ class SwingingGateEnv(gym.Env):
         return step * np.arange(n + 1)
 
     # --- Gymnasium API -------------------------------------------------------------------------------
-    @in_step_threads
+    @env_call
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -557,7 +572,7 @@ class SwingingGateEnv(gym.Env):
         self._done = False
         return self._observation(), self._info_base()
 
-    @in_step_threads
+    @env_call
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._drone is None:
             raise RuntimeError("call reset() before step()")
@@ -803,7 +818,7 @@ class SwingingGateEnv(gym.Env):
             return standard_cost_terms(self.cfg, prediction, batch=lambdas.size)
         return hybrid_cost_terms(self.cfg, lambdas, passing_times_s, self.gate_now(), prediction)
 
-    @in_step_threads
+    @env_call
     def plan(self, lambdas: Any, passing_times_s: Any, score_on: np.ndarray | None = None) -> PlanResult:
         """Solve the MPC for B decisions from the current state without advancing time.
 

@@ -21,7 +21,7 @@ from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, actions_to_decisions, make_solver
 from hympc_env.predictors import MLPPredictor, SharedMLP
 from hympc_env.registry import PREDICTORS, resolve
-from hympc_env.threads import in_step_threads
+from hympc_env.threads import env_call
 
 
 class SwingingGateVectorEnv(gym.vector.VectorEnv):
@@ -99,13 +99,19 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.render_mode = render_mode
-        cfg = make_config(config, **self._default_kwargs(kwargs))
+        self.cfg = make_config(config, **self._default_kwargs(kwargs))
+        self._build(env_id, share_predictor)
+
+    @env_call
+    def _build(self, env_id: str | None, share_predictor: bool) -> None:
+        """The envs, their solver and shared predictors (in the env's threads and grad mode)."""
+        cfg, render_mode = self.cfg, self.render_mode
         self.mpc = make_solver(cfg, problems=self.num_envs)
         first = self.env_class(render_mode=render_mode, config=cfg, env_id=env_id, mpc=self.mpc, slot=0)
         self.shared: list[SharedMLP] = []
         mlps = all(isinstance(p, MLPPredictor) for p in first.predictors)
         if share_predictor and mlps and not first.cfg.cold_predictor:
-            self.shared = [SharedMLP(p, self.num_envs, cfg.mpc_threads) for p in first.predictors]
+            self.shared = [SharedMLP(p, self.num_envs) for p in first.predictors]
             first.use_predictors([s.views[0] for s in self.shared])
         self._shared_initial = [copy.deepcopy(s.predictor.state_dict()) for s in self.shared]
         batch = PREDICTORS.get(first.cfg.predictor).batch
@@ -139,7 +145,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         return kwargs
 
     # --- Gymnasium API -------------------------------------------------------------------------
-    @in_step_threads
+    @env_call
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -170,7 +176,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._was_reset = True
         return np.stack(observations), merge_infos(self.num_envs, items)
 
-    @in_step_threads
+    @env_call
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One control step of every env; returns arrays (N, ...) and the infos' dict."""
         if not self._was_reset:
@@ -228,7 +234,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         return out
 
     # --- per-env episodes (hympc-train eval flies its seeds through these) ------------------------
-    @in_step_threads
+    @env_call
     def reset_env(self, index: int, seed: int | None = None, options: dict[str, Any] | None = None):
         """Reset env ``index`` alone now (``(obs, info)`` of the single env); the others keep
         flying. For callers that give every episode its own seed (evaluation)."""
@@ -238,7 +244,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._was_reset = True
         return obs, info
 
-    @in_step_threads
+    @env_call
     def step_envs(self, indices: Any, actions: Any) -> list[tuple]:
         """Step only the envs ``indices`` with ``actions`` (len, 2), without autoreset:
         ``(obs, reward, terminated, truncated, info)`` of each, as the single env's ``step``

@@ -31,6 +31,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
+import hympc_env.kernel_cache  # noqa: F401  (caches the kernels below in the user's cache)
 from hympc_env.gate_models.base import HangingGate
 from hympc_env.validation import ranged
 
@@ -254,3 +255,12 @@ def _rollout_angles(th, om, w2, kappa, b, dt, substeps, thetas, rates):
             th = th + (h / 6.0) * (k1t + 2 * k2t + 2 * k3t + k4t)
             om = om + (h / 6.0) * (k1o + 2 * k2o + 2 * k3o + k4o)
         thetas[k + 1], rates[k + 1] = th, om
+
+
+KERNELS = (_rollout_angles,)
+"""The kernels called from Python (:func:`hympc_env.kernel_cache.ensure_compiled`)."""
+
+
+def warm_up() -> None:
+    """Run :func:`_rollout_angles` once (the argument types of :meth:`PlanarGate.rollout_states`)."""
+    _rollout_angles(0.1, 0.0, 4.9, 0.0, 0.05, 0.02, 4, np.empty(2), np.empty(2))

@@ -31,6 +31,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
+import hympc_env.kernel_cache  # noqa: F401  (caches the kernels below in the user's cache)
 from hympc_env.gate_models.base import HangingGate
 from hympc_env.validation import ranged
 
@@ -167,3 +168,13 @@ def _rollout(s0, w2, b, dt, substeps, out):
             for i in range(3):
                 s[3 + i] -= radial * s[i]
         out[k + 1] = s
+
+
+KERNELS = (_rollout,)
+"""The kernels called from Python (:func:`hympc_env.kernel_cache.ensure_compiled`)."""
+
+
+def warm_up() -> None:
+    """Run :func:`_rollout` once (the argument types of :meth:`SphericalGate.rollout_states`)."""
+    state = np.array([0.0, 0.0, -1.0, 0.1, 0.0, 0.0])
+    _rollout(state, 4.9, 0.05, 0.02, 4, np.empty((2, 6)))
