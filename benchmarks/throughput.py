@@ -25,6 +25,14 @@ the batched MPC solve and in the shared mlp predictor (its roll-outs and its lea
 
     python benchmarks/throughput.py                       # about 10 minutes on 2 cores
     python benchmarks/throughput.py --n 2,4 --native 16,64 --steps 200 --predictors oracle
+
+**Under load** (``--neighbours K``, a comma-separated list): K busy processes run beside the
+measurement (``--neighbour-kind python``: ``while True: pass``, one core each; ``torch``: a
+learner-like loop of 256 x 256 matrix products on two torch threads), and each native size
+is measured with the env's defaults and with ``mpc_threads=1`` in turn, in fresh processes,
+``--repeats`` times each, alternating; the table prints both medians and their ratio:
+
+    python benchmarks/throughput.py --neighbours 0,1,2 --native 64 --predictors mlp
 """
 
 from __future__ import annotations
@@ -106,7 +114,9 @@ def _timed(obj, name: str, totals: dict[str, float], key: str) -> None:
     setattr(obj, name, wrapper)
 
 
-def native_rate(n: int, predictor: str, rollout: str, steps: int, warmup: int, seed: int) -> dict:
+def native_rate(
+    n: int, predictor: str, rollout: str, steps: int, warmup: int, seed: int, mpc_threads: int | None = None
+) -> dict:
     """Steps/s (summed over the ``n`` envs) of the native vector env over ``steps`` vector
     steps, and the shares of its wall time in the batched MPC solve and in the shared mlp
     predictor (roll-outs and learning; the rest: per-env Python, simulation, infos)."""
@@ -118,6 +128,7 @@ def native_rate(n: int, predictor: str, rollout: str, steps: int, warmup: int, s
         vectorization_mode="vector_entry_point",
         predictor=predictor,
         predictor_rollout=rollout,
+        **({} if mpc_threads is None else {"mpc_threads": mpc_threads}),
     )
     totals = {"mpc": 0.0, "rollout": 0.0, "learning": 0.0}
     _timed(envs.mpc, "_solve_problems", totals, "mpc")
@@ -146,7 +157,13 @@ def measure(spec: dict) -> dict:
         return single_rate(predictor, spec["steps"], spec["warmup"], spec["seed"])
     if kind == "native":
         return native_rate(
-            spec["n"], predictor, spec["rollout"], spec["native_steps"], spec["native_warmup"], spec["seed"]
+            spec["n"],
+            predictor,
+            spec["rollout"],
+            spec["native_steps"],
+            spec["native_warmup"],
+            spec["seed"],
+            spec.get("mpc_threads"),
         )
     return vector_rate(kind, spec["n"], predictor, spec["steps"], spec["warmup"], spec["seed"])
 
@@ -166,6 +183,49 @@ def run_in_process(spec: dict, pinned: bool) -> dict:
     if out.returncode != 0:
         raise RuntimeError(f"measuring {spec} failed:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+NEIGHBOURS = {
+    "python": "while True: pass",
+    "torch": (
+        "import torch\ntorch.set_num_threads(2)\na = torch.randn(256, 256)\n"
+        "while True:\n    for _ in range(50):\n        a @ a"
+    ),
+}
+"""The busy processes of ``--neighbours``: a spinning interpreter, or a learner-like torch loop."""
+
+
+def under_load(args: argparse.Namespace, common: dict) -> None:
+    """The ``--neighbours`` table: native sizes with the defaults and with ``mpc_threads=1``,
+    each K busy neighbours beside them (see the module's docstring)."""
+    counts = [int(k) for k in args.neighbours.split(",") if k]
+    natives = [int(x) for x in args.native.split(",") if x]
+    print(
+        f"{args.native_steps} vector steps after {args.native_warmup}, {args.repeats} fresh processes per "
+        f"cell (median), alternating; neighbours: {args.neighbour_kind} ({NEIGHBOURS[args.neighbour_kind]!r})"
+    )
+    columns = ("neighbours", "predictor", "native", "default", "mpc_threads=1", "ratio")
+    print(" ".join(f"{c:>{w}}" for c, w in zip(columns, (10, 10, 6, 9, 14, 6), strict=True)))
+    for k in counts:
+        busy = [subprocess.Popen([sys.executable, "-c", NEIGHBOURS[args.neighbour_kind]]) for _ in range(k)]
+        try:
+            time.sleep(1.0 if k else 0.0)
+            for predictor in args.predictors.split(","):
+                for n in natives:
+                    spec = {**common, "kind": "native", "n": n, "predictor": predictor}
+                    rates: dict[str, list[float]] = {"default": [], "one": []}
+                    for _ in range(args.repeats):
+                        rates["default"].append(run_in_process(spec, False)["rate"])
+                        rates["one"].append(run_in_process({**spec, "mpc_threads": 1}, False)["rate"])
+                    default, one = (float(np.median(rates[key])) for key in ("default", "one"))
+                    print(
+                        f"{k:>10} {predictor:<10} {n:>6} {default:9.0f} {one:14.0f} {default / one:6.2f}",
+                        flush=True,
+                    )
+        finally:
+            for process in busy:
+                process.kill()
+                process.wait()
 
 
 def _label(spec: dict) -> str:
@@ -190,6 +250,9 @@ def main() -> None:
     )
     parser.add_argument("--environments", default="default,pinned", help="default, pinned or both")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--neighbours", default="", help="comma-separated numbers of busy processes beside")
+    parser.add_argument("--neighbour-kind", default="python", choices=sorted(NEIGHBOURS))
+    parser.add_argument("--repeats", type=int, default=3, help="fresh processes per cell (--neighbours)")
     parser.add_argument("--measure", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.measure:
@@ -216,6 +279,9 @@ def main() -> None:
         f"machine: {platform.machine()}, cpu_count={os.cpu_count()}, python {platform.python_version()}, "
         f"numpy {np.__version__}, gymnasium {gym.__version__}"
     )
+    if args.neighbours:
+        under_load(args, common)
+        return
     print(
         f"{args.steps} measured steps per env after {args.warmup} ({args.native_steps} vector steps "
         f"after {args.native_warmup} for native); random actions, autoreset; each row's environments "

@@ -10,6 +10,7 @@ or range raise :class:`ConfigError` naming the field.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import typing
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ from typing import Any, Literal
 from hympc_env.registry import PREDICTORS, SOLVERS
 from hympc_env.validation import (  # noqa: F401  (first_line, check_type: re-exported)
     ConfigError,
+    UnknownArgumentError,
     check_fields,
     check_type,
     coerce_value,
@@ -327,10 +329,14 @@ def make_config(base: EnvConfig | None = None, **kwargs: Any) -> EnvConfig:
     keywords = gate_keywords()
     unknown = sorted(set(kwargs) - set(_FIELDS) - set(keywords))
     if unknown:
-        raise ConfigError(
-            f"unknown environment argument(s) {unknown}; valid names are the fields of "
-            "hympc_env.EnvConfig (e.g. thrust_factor, predictor, gate_arm_length_m) and the gate "
-            "models' parameters (gate_<model>_<name>, e.g. gate_spring_per_s2)"
+        others = f" (and {', '.join(repr(u) for u in unknown[1:])})" if unknown[1:] else ""
+        valid = sorted([*_FIELDS, *keywords])
+        close = difflib.get_close_matches(unknown[0], valid, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise UnknownArgumentError(
+            f"the environment got an unexpected keyword argument {unknown[0]!r}{others}{hint}; valid names "
+            f"are the fields of hympc_env.EnvConfig and the gate models' parameters: {', '.join(valid)}",
+            key=unknown[0],
         )
     values = dataclasses.asdict(base) if base is not None else {}
     values.update({k: coerce_value(_HINTS[k], v) for k, v in kwargs.items() if k in _FIELDS})

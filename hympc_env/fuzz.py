@@ -44,7 +44,7 @@ EVERY_CALL_KEYS = (
 )
 """Info keys every env has after every reset and step (an env just reset too)."""
 
-STEP_KEYS = ("mpc_ok", "mpc_status", "mpc_iterations", "lambda", "t_p_s", "crash", "crossed_gate")
+STEP_KEYS = ("mpc_ok", "mpc_iterations", "lambda", "t_p_s", "crash", "crossed_gate")
 """Info keys every env that stepped (was not reset by autoreset in this call) has."""
 
 

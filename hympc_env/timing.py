@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
 
-class WallTime(float):
-    """A duration in seconds measured by the wall clock.
+
+class WallTime(np.float64):
+    """A duration in seconds measured by the wall clock (a ``numpy.float64``: it has a dtype,
+    as every info value, and batches into float64 arrays).
 
     Wall times differ between two otherwise identical runs, so they are not part of the
     environment's state: any two ``WallTime`` values compare equal, which keeps

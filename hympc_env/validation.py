@@ -32,6 +32,13 @@ class ConfigError(ValueError):
         self.reason = message if reason is None else reason
 
 
+class UnknownArgumentError(ConfigError, TypeError):
+    """Keyword arguments that no configuration field has: a :class:`ConfigError` that is also
+    a ``TypeError`` worded as Python words it ("got an unexpected keyword argument 'x'"), as
+    any function reports an unknown keyword. Libraries that try a keyword and drop it when the
+    env does not take it (torchrl's ``GymEnv`` passes ``frameskip``) recognise it so."""
+
+
 def first_line(exc: BaseException) -> str:
     """The first line of an exception's message (its type's name if it has none)."""
     return (str(exc).strip().splitlines() or [type(exc).__name__])[0]

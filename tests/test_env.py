@@ -125,10 +125,10 @@ def test_bad_actions_and_kwargs():
     with pytest.raises(ValueError, match="shape"):
         env.step(np.zeros(3, np.float32))
     _, _, _, _, info = env.step(np.array([3.0, -2.0], np.float32))
-    assert info["action_clipped"] is True
+    assert info["action_clipped"] == np.True_
     assert info["lambda"] == 1.0 and info["t_p_s"] == 0.0
     _, _, _, _, info = env.step(np.array([0.5, 0.5], np.float32))
-    assert info["action_clipped"] is False
+    assert info["action_clipped"] == np.False_
     with pytest.raises(ConfigError, match="thrust_factr"):
         gym.make("SwingingGate-v0", thrust_factr=0.8)
     with pytest.raises(ConfigError, match="predictor"):
@@ -205,7 +205,7 @@ def test_mpc_failure_falls_back_and_is_reported(monkeypatch):
 
     monkeypatch.setattr(core.mpc, "_solve_problems", failing_solve)
     _, _, terminated, _, info = env.step(np.zeros(2, np.float32))
-    assert info["mpc_ok"] is False and info["mpc_failures"] == 1
+    assert info["mpc_ok"] == np.False_ and info["mpc_failures"] == 1
     assert np.all(np.isfinite(core._drone))
     np.testing.assert_allclose(core._plan[1][0], planned[1])  # the shifted previous plan
     assert not terminated

@@ -108,5 +108,5 @@ def test_its_parameter_out_of_range_is_a_one_line_error(bobbing, tmp_path):
 
 
 def test_without_its_registry_line_the_keyword_is_unknown():
-    with pytest.raises(ConfigError, match="unknown environment argument.*gate_bobbing_rise_m"):
+    with pytest.raises(ConfigError, match="unexpected keyword argument.*gate_bobbing_rise_m"):
         gym.make("hympc_env:SwingingGate-v0", gate_bobbing_rise_m=0.3)

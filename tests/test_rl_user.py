@@ -108,7 +108,7 @@ def _fly(env, seed: int, action) -> tuple[dict, dict]:
         _, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             return first, info
-        assert info["is_success"] is False
+        assert info["is_success"].dtype == bool and not info["is_success"]
 
 
 @pytest.mark.parametrize("env_id", ["SwingingGate-v1", "SwingingGates-v1"])
@@ -118,9 +118,9 @@ def test_is_success_is_every_gate_within_the_radius_at_the_end(env_id):
     seen = set()
     for seed, action in [(0, np.array([-1.0, 0.0], np.float32)), (1, np.array([1.0, -0.9], np.float32))]:
         first, last = _fly(env, seed, action)
-        assert first["is_success"] is False
+        assert first["is_success"].dtype == bool and not first["is_success"]
         assert last["is_success"] == bool(np.all(np.asarray(last["gate_errors_m"]) < radius))
-        seen.add(last["is_success"])
+        seen.add(bool(last["is_success"]))
     assert True in seen  # a flight that passes is among them
 
 

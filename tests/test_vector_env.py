@@ -83,7 +83,8 @@ def test_spaces_dtypes_and_infos_as_arrays():
     for key in ("lambda", "t_p_s", "mpc_ok", "mpc_iterations", "crossed_gate", "gates_passed"):
         assert info[key].shape == (n,) and info[f"_{key}"].all(), key
     assert info["gate_errors_m"].shape == (n, 1)  # per env, per gate
-    assert info["reward_terms"]["time"].shape == (n,)
+    assert info["reward_terms/time"].shape == (n,) and info["_reward_terms/time"].all()
+    assert all(v.dtype != object for k, v in info.items() if k != "final_obs")  # flat: numbers only
     np.testing.assert_allclose(rewards, -0.01)  # nothing crossed on the first step
     envs.close()
 
@@ -290,6 +291,9 @@ def _assert_same_infos(mine, theirs, path=""):
             _assert_same_infos(mine[key], value, f"{path}{key}.")
             continue
         assert type(mine[key]) is type(value), f"{path}{key}"
+        if value.dtype == object and mine[key].dtype != object:  # numpy scalars: typed, not objects
+            assert all(v is None or isinstance(v, np.generic) for v in value), f"{path}{key}"
+            value = np.array([0 if v is None else v for v in value], dtype=mine[key].dtype)
         assert mine[key].dtype == value.dtype and mine[key].shape == value.shape, f"{path}{key}"
         if value.dtype == object:
             for a, b in zip(mine[key], value, strict=True):
@@ -318,7 +322,9 @@ def test_infos_are_gymnasiums_add_info_arrays(mode, monkeypatch):
         return mine
 
     monkeypatch.setattr("hympc_env.envs.vector.merge_infos", both)
-    envs = gym.make_vec("SwingingGate-v0", num_envs=3, predictor="oracle", autoreset_mode=mode)
+    envs = gym.make_vec(
+        "SwingingGate-v0", num_envs=3, predictor="oracle", autoreset_mode=mode, flat_infos=False
+    )
     envs.reset(seed=5)
     rng = np.random.default_rng(5)
     ended = 0

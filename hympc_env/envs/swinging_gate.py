@@ -954,24 +954,25 @@ class SwingingGateEnv(gym.Env):
         reward = float(sum(terms_r.values()))
         info = self._info_base()
         info.update(
-            crossed_gate=crossed_gate,
-            mpc_ok=solution.ok,
-            mpc_status=solution.status,
+            crossed_gate=np.int64(crossed_gate),
+            mpc_ok=np.bool_(solution.ok),
+            mpc_status=np.str_(solution.status),
             mpc_solve_time_s=WallTime(solution.solve_time_s),
-            mpc_iterations=solution.iterations,
-            action_clipped=clipped,
-            crash=bool(crash),
-            reward_terms=terms_r,
-            **{"lambda": lam, "t_p_s": t_p},
+            mpc_iterations=np.int64(solution.iterations),
+            action_clipped=np.bool_(clipped),
+            crash=np.bool_(crash),
+            reward_terms={name: np.float64(value) for name, value in terms_r.items()},
+            **{"lambda": np.float64(lam), "t_p_s": np.float64(t_p)},
         )
         if crossed_gate >= 0:
+            inside = point_in_opening(
+                crossing.point_m, gates_after[crossed_gate], cfg.gate_width_m, cfg.gate_height_m
+            )
             info.update(
-                traversal_error_m=error,
-                success=bool(success),
-                traversal_time_s=crossing_time,
-                crossed_inside_opening=point_in_opening(
-                    crossing.point_m, gates_after[crossed_gate], cfg.gate_width_m, cfg.gate_height_m
-                ),
+                traversal_error_m=np.float64(error),
+                success=np.bool_(success),
+                traversal_time_s=np.float64(crossing_time),
+                crossed_inside_opening=np.bool_(inside),
             )
         return self._observation(), reward, terminated, False, info
 
@@ -991,16 +992,16 @@ class SwingingGateEnv(gym.Env):
         return np.concatenate([gate - self._drone, self._drone]).astype(np.float32)
 
     def _info_base(self) -> dict[str, Any]:
-        return {
-            "time_s": self.time_s,
-            "gate_index": self.gate_index,
-            "gates_passed": int(self.gate_success.sum()),
-            "is_success": bool(self.gate_success.all()),
+        return {  # numpy scalars and arrays: every value has a dtype (torchrl, skrl read them so)
+            "time_s": np.float64(self.time_s),
+            "gate_index": np.int64(self.gate_index),
+            "gates_passed": np.int64(self.gate_success.sum()),
+            "is_success": np.bool_(self.gate_success.all()),
             "gate_errors_m": self.gate_errors_m.copy(),
             "gate_times_s": self.gate_times_s.copy(),
-            "mpc_failures": self.mpc_failures,
+            "mpc_failures": np.int64(self.mpc_failures),
             "wind_mps2": self.wind.acceleration.copy(),
-            "thrust_factor": self.thrust_factor,
+            "thrust_factor": np.float64(self.thrust_factor),
         }
 
     # --- rendering ---------------------------------------------------------------------------------

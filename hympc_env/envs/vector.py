@@ -16,7 +16,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from hympc_env.config import EnvConfig, make_config
-from hympc_env.envs.infos import merge_infos
+from hympc_env.envs.infos import flat_infos, merge_infos
 from hympc_env.envs.step import PredictorBank, step_envs
 from hympc_env.envs.swinging_gate import SwingingGateEnv, SwingingGatesEnv, actions_to_decisions, make_solver
 from hympc_env.predictors import MLPPredictor, SharedMLP
@@ -56,7 +56,11 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
 
     **Spaces, info, rendering.** The single env's spaces batched: actions (N, 2) in [-1, 1],
     observations (N, 20) float32. Infos are the single env's keys as arrays with Gymnasium's
-    ``_key`` masks (a key present for some envs only, e.g. ``traversal_error_m``, is masked).
+    ``_key`` masks (a key present for some envs only, e.g. ``traversal_error_m``, is masked),
+    numeric and boolean arrays only by default, as RL libraries that turn infos into tensors
+    need them (``flat_infos=True``: ``reward_terms/time`` ... instead of a nested dict, no
+    ``mpc_status`` strings); ``flat_infos=False`` gives every key as Gymnasium's
+    ``SyncVectorEnv`` would merge it.
     ``render()`` returns one frame per env; ``call``, ``get_attr`` and ``set_attr`` reach the
     single envs as in Gymnasium's ``SyncVectorEnv``. A NaN or infinite action raises
     ``ValueError`` naming the env.
@@ -80,6 +84,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         config: EnvConfig | None = None,
         env_id: str | None = None,
         share_predictor: bool = True,
+        flat_infos: bool = True,
         **kwargs: Any,
     ) -> None:
         if not isinstance(num_envs, int | np.integer) or num_envs < 1:
@@ -99,6 +104,8 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.render_mode = render_mode
+        self.flat_infos = bool(flat_infos)
+        """Infos of numeric and boolean arrays only (:func:`~hympc_env.envs.infos.flat_infos`)."""
         self.cfg = make_config(config, **self._default_kwargs(kwargs))
         self._build(env_id, share_predictor)
 
@@ -174,7 +181,7 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
         self._autoreset[:] = False
         self._elapsed[:] = 0
         self._was_reset = True
-        return np.stack(observations), merge_infos(self.num_envs, items)
+        return np.stack(observations), self._infos(items)
 
     @env_call
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -202,7 +209,12 @@ class SwingingGateVectorEnv(gym.vector.VectorEnv):
             obs[i], rewards[i], terminated[i], truncated[i] = o, r, te, tr
             items.append((int(i), info))
         self._autoreset = terminated | truncated
-        return obs, rewards, terminated, truncated, merge_infos(n, items)
+        return obs, rewards, terminated, truncated, self._infos(items)
+
+    def _infos(self, items: list[tuple[int, dict[str, Any]]]) -> dict[str, Any]:
+        """The envs' infos ``(env, info)`` as Gymnasium's dict of arrays (flat by default)."""
+        infos = merge_infos(self.num_envs, items)
+        return flat_infos(infos) if self.flat_infos else infos
 
     def _decisions(self, actions: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(lambda, t_p, clipped)`` (n,) of n actions, validated as the single env does."""
