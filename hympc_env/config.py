@@ -184,8 +184,10 @@ class EnvConfig:
     a candidate stopped early keeps its improved, feasible plan."""
     mpc_threads: int | None = ranged(None, "> 0")
     """numba threads the iLQR uses for a batch of planning candidates and for a vector env's
-    step problems (None: all cores). Parallel worker processes should use 1 each. Results do
-    not depend on it. See ``step_threads`` and :mod:`hympc_env.threads`."""
+    step problems (None: all cores for the candidates; for the step problems one or all, as
+    measured faster while the env runs, :mod:`hympc_env.thread_choice`). Parallel worker
+    processes should use 1 each. Results do not depend on it. See ``step_threads`` and
+    :mod:`hympc_env.threads`."""
     step_threads: int | None = ranged(1, "> 0")
     """Threads of numpy's BLAS and of torch inside every call of the env (reset, step, plan;
     set on entry, restored on return, so the process's own settings are untouched outside).

@@ -31,6 +31,7 @@ import numpy as np
 
 from hympc_env.kernel_cache import compile_like, ensure_compiled, max_threads, run_parallel
 from hympc_env.mpc_problem import NON_FINITE, MPCConfig, MPCSolution, StepSolver, finite_rows
+from hympc_env.thread_choice import ThreadChoice
 
 NX, NU = 10, 4
 
@@ -1174,6 +1175,9 @@ class ILQRSolver(StepSolver):
         if threads is None:
             threads = mcfg.threads if mcfg.threads is not None else max_threads()
         self.threads = max(1, int(threads))
+        self._step_threads = ThreadChoice((1, self.threads) if mcfg.threads is None else (self.threads,))
+        """The step problems' threads: with ``mpc_threads`` unset, one or all as measured faster
+        (:mod:`hympc_env.thread_choice`); set, exactly that many."""
         self.chains = mcfg.plan_chains
         self.q_input = _array(mcfg.q_input)
 
@@ -1286,6 +1290,7 @@ class ILQRSolver(StepSolver):
                 offset += entries.shape[0]
             option_rows.append(option)
         gravity = np.array([0.0, 0.0, -float(self.mcfg.gravity_mps2)])
+        threads = self._step_threads.pick()
         start = time.perf_counter()
         states, inputs, cost, iters, conv = solve_problems(
             batch.x0[live],
@@ -1300,13 +1305,15 @@ class ILQRSolver(StepSolver):
             uhis,
             gravity + batch.extra_acceleration[live],
             self.mcfg.dt_s,
-            threads=self.threads,
+            threads=threads,
             max_iter=self.max_iter,
             tol=self.tol,
             pool=np.concatenate(pool_parts) if pool_parts else None,
             options=np.stack(option_rows) if width else None,
         )
-        per_solve = (time.perf_counter() - start) * min(self.threads, live.size) / live.size
+        wall = time.perf_counter() - start
+        self._step_threads.record(wall, live.size)
+        per_solve = wall * min(threads, live.size) / live.size
         for row, solution in enumerate(_solutions(states, inputs, cost, iters, conv, per_solve)):
             out[live[row]] = solution
         return out

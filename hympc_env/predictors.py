@@ -27,6 +27,7 @@ import numpy as np
 from hympc_env.gate_models import GateModel
 from hympc_env.grad_mode import in_own_grad_mode
 from hympc_env.mlp_kernels import bias_elu, welford_rows
+from hympc_env.thread_choice import ThreadChoice
 from hympc_env.validation import first_line
 
 
@@ -525,13 +526,15 @@ class SharedMLP:
     order of the envs, so a vector env of N reproduces itself, not N single envs.
     """
 
-    def __init__(self, predictor: MLPPredictor, n_envs: int, threads: int | None = 1) -> None:
+    def __init__(self, predictor: MLPPredictor, n_envs: int, threads: int | None | str = "auto") -> None:
         self.predictor = predictor
         self.threads = threads
         """numba threads of the roll-out's compiled ELU (None: all; results do not depend on
-        it). One by default: a roll-out of 50 steps is a hundred short parallel regions, which
-        gained nothing measurable on an idle machine and each wait for a descheduled thread
-        on a busy one (``benchmarks/throughput.py --neighbours``)."""
+        it). ``"auto"`` (default) measures one thread against all of them as the envs fly
+        and uses the faster (:class:`~hympc_env.thread_choice.ThreadChoice`): a roll-out of
+        50 steps is a hundred short parallel regions, faster on two threads of an idle
+        machine, twice as slow when another process holds a core."""
+        self._choice = ThreadChoice((1, None)) if threads == "auto" else ThreadChoice((threads,))
         self._inputs: list[np.ndarray] = []
         self._targets: list[np.ndarray] = []
         self.views = [SharedMLPView(self) for _ in range(n_envs)]
@@ -552,7 +555,8 @@ class SharedMLP:
         self.flush()
         current = np.stack([v.current for v in views])
         previous = np.stack([v.current if v.previous is None else v.previous for v in views])
-        return self.predictor.predict_batch(previous, current, n_steps, self.threads)
+        with self._choice.timed(len(views) * n_steps) as threads:
+            return self.predictor.predict_batch(previous, current, n_steps, threads)
 
 
 class SharedMLPView:

@@ -12,7 +12,11 @@ So inside every call of the env (its construction, ``reset``, ``step``, ``plan``
 (:class:`~hympc_env.EnvConfig`):
 
 - ``mpc_threads`` numba threads for the batched MPC solves (default all cores): the one
-  place where a step has enough independent work for every core;
+  place where a step has enough independent work for every core. The threads take the
+  problems from one shared queue (:mod:`hympc_env.ilqr_lanes`), so a thread that another
+  process holds off its core delays only the problem it has; the shared mlp predictor's
+  roll-out measures one thread against all and uses the faster
+  (:mod:`hympc_env.thread_choice`);
 - ``step_threads`` threads for numpy's BLAS and for torch (default 1): their work here is
   small (64-row products, a 2 x 256 network) and runs as fast on one thread, and with one
   thread they leave no spinning workers behind.

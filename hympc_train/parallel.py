@@ -49,6 +49,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from hympc_env.kernel_cache import ensure_compiled
 from hympc_train.policies import PolicySpec, make_policy
 from hympc_train.rollout import EpisodeResult, run_episode
 
@@ -147,6 +148,7 @@ def _run_local(tasks: Iterable[tuple[EpisodeJob, int, int]], workers: int) -> It
         for job, episode, seed in tasks:
             yield _fly(job, episode, seed)
         return
+    ensure_compiled()  # once here, so that the workers load the kernels, not compile them each
     before = {process.pid for process in mp.active_children()}
     pool = mp.get_context("spawn").Pool(workers)
     processes = {process.pid for process in mp.active_children()} - before  # the pool's workers
