@@ -1370,12 +1370,11 @@ KERNELS = (_solve_chain, _solve_chains, _solve_problems_serial, _solve_problems_
 """The kernels called from Python (:func:`hympc_env.kernel_cache.ensure_compiled`)."""
 
 
-def warm_up() -> None:
-    """Compile every kernel of :data:`KERNELS` (or load it from the cache): the serial ones by
-    running them once on tiny problems (2 steps, 1 iteration, a warm-start pool) through
-    :func:`solve_problems` and :func:`solve_batch`, with the argument types of the real calls;
-    the parallel ones for the same types without running them (no thread pool before a fork)."""
-    horizon, n = 2, 2
+def solve_tiny(n: int, kernel: str) -> None:
+    """Solve ``n`` tiny problems (2 steps, 1 iteration, a warm-start pool) through
+    :func:`solve_problems` and as ``n`` chains through :func:`solve_batch`, on one thread with
+    ``kernel``: the warm-up of the kernels, with the argument types of the real calls."""
+    horizon = 2
     x0 = np.zeros(NX)
     x0[2], x0[6] = 1.0, 1.0
     u_hover = np.array([9.81, 0.0, 0.0, 0.0])
@@ -1388,14 +1387,25 @@ def warm_up() -> None:
     solve_problems(
         np.tile(x0, (n, 1)), reference, weight, np.tile(x0, (n, 1)), np.ones((n, NX)), guess, *bounds,
         np.tile(u_high, (n, 1)), np.array([0.0, 0.0, -9.81]), 0.02, max_iter=1, pool=pool, options=options,
-        kernel="scalar",
+        kernel=kernel,
     )  # fmt: skip
     solve_batch(
-        x0, reference, weight, x0, np.ones((n, NX)), guess, *bounds, u_high, 9.81, 0.02, n_chains=2,
-        max_iter=1, pool=pool, options=options, kernel="scalar",
+        x0, reference, weight, x0, np.ones((n, NX)), guess, *bounds, u_high, 9.81, 0.02, n_chains=n,
+        max_iter=1, pool=pool, options=options, kernel=kernel,
     )  # fmt: skip
+
+
+def warm_up() -> None:
+    """Compile every kernel of :data:`KERNELS` (or load it from the cache): the serial ones by
+    running them once (:func:`solve_tiny`), the parallel ones for the same argument types
+    without running them (no thread pool before a fork)."""
+    solve_tiny(2, "scalar")
     compile_like(_solve_problems_parallel, _solve_problems_serial.signatures[0])
     chain = _solve_chain.signatures[0]  # (*common, start, stop, *tail)
     compile_like(_solve_chains, (*chain[:14], chain[14], *chain[16:]))
+    x0, u_hover = (
+        np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+        np.array([9.81, 0.0, 0.0, 0.0]),
+    )
     rk4_step(x0, u_hover, 9.81, 0.02)
     rk4_jacobians(x0, u_hover, 9.81, 0.02)

@@ -949,27 +949,9 @@ KERNELS = (_solve_blocks_serial, _solve_blocks_parallel, _solve_chains_serial, _
 
 
 def warm_up() -> None:
-    """Compile every kernel of :data:`KERNELS`: the serial ones by running them once on tiny
-    problems (2 steps, 1 iteration) with the argument types of the real calls, the parallel
-    ones for the same types without running them (no thread pool before a fork)."""
-    horizon, n = 2, 2 * LW
-    x0 = np.zeros(NX)
-    x0[2], x0[6] = 1.0, 1.0
-    u_hover = np.array([9.81, 0.0, 0.0, 0.0])
-    u_low, u_high = np.array([2.0, -6.0, -6.0, -6.0]), np.array([20.0, 6.0, 6.0, 6.0])
-    bounds = (np.full(NU, 0.1), u_hover, u_low)
-    reference = np.broadcast_to(x0, (n, horizon, NX)).copy()
-    weight = np.ones((n, horizon, NX))
-    guess = np.broadcast_to(u_hover, (n, horizon, NU)).copy()
-    pool, options = guess[:1].copy(), np.zeros((n, 1), dtype=np.int64)
-    fast_mpc.solve_problems(
-        np.tile(x0, (n, 1)), reference, weight, np.tile(x0, (n, 1)), np.ones((n, NX)), guess, *bounds,
-        np.tile(u_high, (n, 1)), np.array([0.0, 0.0, -9.81]), 0.02, max_iter=1, pool=pool, options=options,
-        kernel="lanes",
-    )  # fmt: skip
-    fast_mpc.solve_batch(
-        x0, reference, weight, x0, np.ones((n, NX)), guess, *bounds, u_high, 9.81, 0.02, n_chains=n,
-        max_iter=1, pool=pool, options=options, kernel="lanes",
-    )  # fmt: skip
+    """Compile every kernel of :data:`KERNELS`: the serial ones by running them once on two
+    blocks of tiny problems (:func:`hympc_env.fast_mpc.solve_tiny`), the parallel ones for the
+    same argument types without running them (no thread pool before a fork)."""
+    fast_mpc.solve_tiny(2 * LW, "lanes")
     compile_like(_solve_blocks_parallel, (*_solve_blocks_serial.signatures[0], types.int64))
     compile_like(_solve_chains_parallel, (*_solve_chains_serial.signatures[0], types.int64))

@@ -53,7 +53,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hympc_env.kernel_cache import ensure_compiled
 from hympc_train.config import BenchConfig
 from hympc_train.levels_aggregate import FIXED
 
@@ -406,7 +405,6 @@ def run_jobs(
     from hympc_train.parallel import check_backend
 
     check_backend(backend)
-    ensure_compiled()  # once here, so that the jobs' processes load the kernels, not compile them each
     cwd = os.getcwd()
     tasks = [(job, str(state_path), str(log_dir), threads, cwd) for job in todo]
     if backend == "ray":

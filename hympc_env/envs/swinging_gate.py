@@ -163,6 +163,9 @@ class SwingingGateEnv(gym.Env):
 
     ## Info
 
+    Values are numpy scalars and arrays (each with a dtype, as torchrl and skrl read them);
+    ``reward_terms`` is a dict of them and ``mpc_status`` a ``numpy.str_``.
+
     Every step: ``crossed_gate`` (index of the gate crossed during this step, -1 if none),
     ``gate_index`` (next gate), ``gates_passed``, ``gate_errors_m`` and ``gate_times_s``
     (per gate; ``inf`` until crossed, so ``error < success_radius_m`` is the success test),
