@@ -183,29 +183,49 @@ def search(
 
 @app.command()
 def distill(
-    data: Path = typer.Option(..., help="Search run folder (or its data/ folder)."),
+    data: Path | None = typer.Option(None, help="Search run folder (or its data/ folder)."),
     config: Path | None = ConfigOpt,
     set_: list[str] | None = SetOpt,
+    resume: Path | None = typer.Option(
+        None, help="Continue a distillation run folder (its own config and data; the dagger recipe's rounds)."
+    ),
 ) -> None:
-    """Train MLP_theta: o -> lambda and MLP_rho: o -> t_p on a collected dataset."""
+    """Train MLP_theta: o -> lambda and MLP_rho: o -> t_p on a collected dataset, with the
+    recipe ``distill.recipe`` (``paper``: once on the search's data; ``dagger``: then round
+    after round on labels of the networks' own states)."""
     from hympc_train.dataset import load_dataset
-    from hympc_train.distill import distill_run
-    from hympc_train.runs import new_run_dir
+    from hympc_train.recipes import run_recipe
+    from hympc_train.runs import new_run_dir, write_meta
 
-    cfg = _load(config, set_)
+    if resume is not None:
+        source = resume / "data_source.txt"
+        if not (resume / "config.yaml").is_file() or not source.is_file():
+            _fail(f"--resume {resume}: not a distillation run folder (no config.yaml or data_source.txt)")
+        if config is not None or set_ or data is not None:
+            console.print(
+                "[yellow]--resume uses the run's own config.yaml and data; "
+                "--data/--config/--set are ignored[/yellow]"
+            )
+        cfg, data, run_dir = _load(resume / "config.yaml", None), Path(source.read_text().strip()), resume
+        write_meta(run_dir, "distill --resume")
+    elif data is None:
+        _fail("distill needs --data (a search run folder) or --resume (a distillation run folder)")
+    else:
+        cfg = _load(config, set_)
     try:
         arrays = load_dataset(data)
     except FileNotFoundError as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
-    run_dir = new_run_dir(cfg, "distill")
-    (run_dir / "data_source.txt").write_text(str(Path(data).resolve()) + "\n")
+    if resume is None:
+        run_dir = new_run_dir(cfg, "distill")
+        (run_dir / "data_source.txt").write_text(str(Path(data).resolve()) + "\n")
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
-    typer.echo(f"{arrays['lam'].shape[0]} samples from {data}")
-    result = distill_run(cfg, arrays, run_dir, cfg.run.progress)
-    typer.echo(f"checkpoint: {result.checkpoint_path}")
-    typer.echo(jsonio.dumps(result.to_dict()))
+    typer.echo(f"{arrays['lam'].shape[0]} samples from {data}; recipe {cfg.distill.recipe}")
+    summary = run_recipe(cfg, arrays, run_dir, cfg.run.progress)
+    typer.echo(f"checkpoint: {run_dir / 'policy.pt'}")
+    typer.echo(jsonio.dumps(summary))
 
 
 @app.command()

@@ -107,6 +107,49 @@ class DistillConfig(_Checked):
     ``"full"`` = all 20 entries."""
     min_delta: float = ranged(0.0, ">= 0")
     """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
+    recipe: str = "paper"
+    """How the networks are made (:data:`hympc_train.registry.RECIPES`): ``"paper"`` fits them
+    once on the search's data (Algorithm 2); ``"dagger"`` then flies them, labels the states
+    they visit with an expert and fits them again, round after round (the ``dagger`` section)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        from hympc_train.registry import RECIPES
+
+        if self.recipe not in RECIPES.names():
+            raise field_error(
+                "recipe", f"must be one of {', '.join(RECIPES.names())}, got {self.recipe!r}", "key"
+            )
+
+
+ExpertKind = Literal["search", "decider"]
+
+
+@dataclass(frozen=True)
+class DaggerConfig(_Checked):
+    """The ``dagger`` recipe (:mod:`hympc_train.recipes.dagger`): round 0 fits the networks on
+    the search's data; round k flies them on training episodes of its own seeds (the expert
+    flies a share ``beta ** k`` of the steps), labels every visited state with the expert,
+    adds the labels to the data and fits the networks again."""
+
+    rounds: int = ranged(3, ">= 0")
+    """Rounds after round 0 (0: the paper's networks)."""
+    labels_per_round: int = ranged(2000, ">= 1")
+    """States labelled by the expert in each round (whole episodes, the last one cut)."""
+    beta: float = ranged(0.5, "[0, 1]")
+    """Share of the steps of round 1 that the expert flies; round k: ``beta ** k``."""
+    expert: ExpertKind = "search"
+    """``"search"``: Algorithm 1 with its fitted mean as the label (the label-time budget below);
+    ``"decider"``: the privileged decider (lambda 0, the best t_p scored on the gate's true
+    future), a teacher that sees what the networks cannot (teacher-student)."""
+    expert_n_samples: int = ranged(10, ">= 1")
+    """Algorithm 1's lambdas per iteration when labelling (the flight's ``search.n_samples``: 5)."""
+    expert_max_iters: int = ranged(8, ">= 1")
+    """Algorithm 1's iteration limit when labelling (the flight's ``search.max_iters``: 5)."""
+    label_searches: int = ranged(1, ">= 1")
+    """m: each label is the mean of m independent searches' fitted means (noise / m)."""
+    workers: int = ranged(1, ">= 1")
+    """Worker processes over the labelled episodes (results do not depend on it)."""
 
 
 @dataclass(frozen=True)
@@ -413,6 +456,7 @@ class TrainConfig:
     a stub, ``tests/stub_env.py``). None: the level's id, or level 0's."""
     search: SearchConfig = field(default_factory=SearchConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
+    dagger: DaggerConfig = field(default_factory=DaggerConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
     experiments: ExperimentConfig = field(default_factory=ExperimentConfig)
     bench: BenchConfig = field(default_factory=BenchConfig)
@@ -444,6 +488,7 @@ _SECTIONS = {
     "env": EnvConfig,
     "search": SearchConfig,
     "distill": DistillConfig,
+    "dagger": DaggerConfig,
     "eval": EvalConfig,
     "experiments": ExperimentConfig,
     "bench": BenchConfig,

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 KEYS = ("obs", "lam", "t_p", "t", "episode", "seed", "success", "traversal_error_m")
-_CHUNK = re.compile(r"chunk_(\d{6})\.npz$")
+_CHUNK = re.compile(r"chunk_(\d{6,})\.npz$")
 
 
 class ChunkedDataset:
@@ -45,13 +45,14 @@ class ChunkedDataset:
         return out
 
     def append(self, episode: int, arrays: dict[str, np.ndarray]) -> Path:
-        """Write one episode's samples atomically."""
+        """Write one episode's samples atomically (:data:`KEYS`, and any other per-sample
+        arrays given, e.g. the dagger recipe's ``label_sigma``)."""
         missing = [k for k in KEYS if k not in arrays]
         if missing:
             raise ValueError(f"chunk for episode {episode} lacks {missing}")
         final = self.folder / f"chunk_{episode:06d}.npz"
         tmp = self.folder / f".chunk_{episode:06d}.tmp.npz"
-        np.savez(tmp, **{k: arrays[k] for k in KEYS})
+        np.savez(tmp, **arrays)
         os.replace(tmp, final)
         return final
 
@@ -70,12 +71,12 @@ def load_dataset(folder: str | Path) -> dict[str, np.ndarray]:
     paths = [p for _, p in ChunkedDataset(folder).chunks()]
     if not paths:
         raise FileNotFoundError(f"no chunk_*.npz files in {folder}; run `hympc-train search` first")
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in KEYS}
+    parts: dict[str, list[np.ndarray]] = {}
     for path in paths:
         with np.load(path) as data:
-            for key in KEYS:
-                parts[key].append(data[key])
-    return {k: np.concatenate(v) for k, v in parts.items()}
+            for key in data.files:
+                parts.setdefault(key, []).append(data[key])
+    return {k: np.concatenate(v) for k, v in parts.items() if len(v) == len(paths)}  # in every chunk
 
 
 def target_spread(data: dict[str, np.ndarray], prediction_horizon_s: float) -> dict[str, dict[str, float]]:

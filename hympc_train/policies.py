@@ -45,6 +45,12 @@ class PolicySpec:
     """Agent spec of the ``agent`` policy: ``model.zip``, ``module:callable`` or ``file.py:callable``."""
     constant: tuple[float, float] | None = None
     """``(lambda, t_p in s)`` of the ``constant`` policy."""
+    expert: str | None = None
+    """The ``dagger-mix`` policy's expert: ``"search"`` (Algorithm 1 with ``search``) or ``"decider"``."""
+    beta: float = 1.0
+    """The ``dagger-mix`` policy's share of steps flown by its expert."""
+    label_searches: int = 1
+    """The ``dagger-mix`` policy's searches per label (their fitted means averaged)."""
 
     def provided(self) -> set[str]:
         """What this spec gives a policy that needs something (``registry.PolicyEntry.needs``)."""

@@ -141,9 +141,47 @@ POLICIES: Registry[PolicyEntry] = Registry(
         PolicyEntry("random", "a uniform random action at every step", _P + "RandomPolicy"),
         PolicyEntry("constant", "eval.constant_decision at every step", _P + "ConstantPolicy", "constant"),
         PolicyEntry("agent", "an outside agent (--agent)", _P + "AgentPolicy", "agent", nameable=False),
+        PolicyEntry(
+            "dagger-mix",
+            "the dagger recipe's flights: networks or expert, labelled by the expert",
+            "hympc_train.recipes.dagger_policy:DaggerMixPolicy",
+            nameable=False,
+        ),
     ),
 )
 """Every policy. ``POLICIES.names(nameable=True)`` are the ones a config or ``--policy`` may name."""
+
+
+@dataclass(frozen=True)
+class RecipeEntry:
+    """A distillation recipe (``distill.recipe``): ``run(cfg, data, run_dir, progress)`` makes
+    the networks of ``run_dir`` from a search's ``data`` and returns the run's summary."""
+
+    name: str
+    summary: str
+    target: Any
+    """The function, or ``"module:function"``."""
+
+    def load(self) -> Any:
+        return resolve(self.target)
+
+
+RECIPES: Registry[RecipeEntry] = Registry(
+    "distillation recipe",
+    (
+        RecipeEntry(
+            "paper",
+            "Algorithm 2: fit the networks once on the search's data",
+            "hympc_train.recipes.paper:run",
+        ),
+        RecipeEntry(
+            "dagger",
+            "round k flies the networks, the expert labels their states, fit again (DAgger)",
+            "hympc_train.recipes.dagger:run",
+        ),
+    ),
+)
+"""The distillation recipes of ``hympc-train distill`` (one module each, :mod:`hympc_train.recipes`)."""
 
 ALGOS: Registry[AlgoEntry] = Registry(
     "SB3 algorithm",
@@ -242,9 +280,11 @@ __all__ = [
     "ALGOS",
     "EXPERIMENTS",
     "POLICIES",
+    "RECIPES",
     "AlgoEntry",
     "ExperimentEntry",
     "PolicyEntry",
+    "RecipeEntry",
     "Registry",
     "missing_requirement",
     "resolve",

@@ -199,7 +199,8 @@ def run_episode(
     reset_options: dict[str, Any] | None = None,
     frames: list[np.ndarray] | None = None,
 ) -> EpisodeResult:
-    """Fly one episode; optionally keep Algorithm 2's samples ``(o_t, lambda, t_p, t)``.
+    """Fly one episode; optionally keep Algorithm 2's samples ``(o_t, lambda, t_p, t)``: the
+    decision taken, or the ``label`` a policy returns in its info (the dagger recipe's expert).
 
     ``record_trace`` keeps the drone and gate states (world frame, m, m/s) and the decisions
     at every step; ``frames`` (a list) collects ``env.render()`` images before the first and
@@ -225,13 +226,17 @@ def run_episode(
     info: dict[str, Any] = {}
     while True:
         t0 = time.perf_counter()
-        lam, t_p, _ = policy.decide(core, obs)
+        lam, t_p, extra = policy.decide(core, obs)
         decision_s += time.perf_counter() - t0
-        if record_samples:
+        if record_samples:  # a policy that flies one decision may label the state with another
+            label = extra.get("label", (lam, t_p))
             rows["obs"].append(obs)
-            rows["lam"].append(lam)
-            rows["t_p"].append(t_p)
+            rows["lam"].append(label[0])
+            rows["t_p"].append(label[1])
             rows["t"].append(core.time_s)
+            for key in ("label_sigma", "expert_flew"):
+                if key in extra:
+                    rows.setdefault(key, []).append(extra[key])
         obs, reward, terminated, truncated, info = env.step(core.decision_to_action(lam, t_p))
         steps += 1
         episode_return += float(reward)
@@ -259,6 +264,7 @@ def run_episode(
             "seed": np.full(n, seed, dtype=np.int64),
             "success": np.full(n, result.success, dtype=bool),
             "traversal_error_m": np.full(n, float(result.gate_errors_m[0]), dtype=np.float64),
+            **{k: np.asarray(rows[k], dtype=np.float64) for k in ("label_sigma", "expert_flew") if k in rows},
         }
     if record_trace:
         result.trace = {k: np.asarray(v, dtype=np.float64) for k, v in trace.items()}
