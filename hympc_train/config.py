@@ -134,7 +134,7 @@ class DaggerConfig(_Checked):
 
     rounds: int = ranged(3, ">= 0")
     """Rounds after round 0 (0: the paper's networks)."""
-    labels_per_round: int = ranged(2000, ">= 1")
+    labels_per_round: int = ranged(1000, ">= 1")
     """States labelled by the expert in each round (whole episodes, the last one cut)."""
     beta: float = ranged(0.5, "[0, 1]")
     """Share of the steps of round 1 that the expert flies; round k: ``beta ** k``."""
@@ -142,9 +142,10 @@ class DaggerConfig(_Checked):
     """``"search"``: Algorithm 1 with its fitted mean as the label (the label-time budget below);
     ``"decider"``: the privileged decider (lambda 0, the best t_p scored on the gate's true
     future), a teacher that sees what the networks cannot (teacher-student)."""
-    expert_n_samples: int = ranged(10, ">= 1")
-    """Algorithm 1's lambdas per iteration when labelling (the flight's ``search.n_samples``: 5)."""
-    expert_max_iters: int = ranged(8, ">= 1")
+    expert_n_samples: int = ranged(8, ">= 1")
+    """Algorithm 1's lambdas per iteration when labelling (the flight's ``search.n_samples``: 5).
+    A label of 8 x 5 samples costs about 0.4 s on one core at level 1; 10 x 8, about 1.4 s."""
+    expert_max_iters: int = ranged(5, ">= 1")
     """Algorithm 1's iteration limit when labelling (the flight's ``search.max_iters``: 5)."""
     label_searches: int = ranged(1, ">= 1")
     """m: each label is the mean of m independent searches' fitted means (noise / m)."""
