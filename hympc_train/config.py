@@ -107,6 +107,9 @@ class DistillConfig(_Checked):
     ``"full"`` = all 20 entries."""
     min_delta: float = ranged(0.0, ">= 0")
     """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
+    ensemble: int = ranged(1, ">= 1")
+    """k: fit k pairs of networks (seeds ``seed``, ``seed + 1``, ...) on the same data; the
+    policy flies the mean of their decisions (one pair: the paper's networks)."""
     recipe: str = "paper"
     """How the networks are made (:data:`hympc_train.registry.RECIPES`): ``"paper"`` fits them
     once on the search's data (Algorithm 2); ``"dagger"`` then flies them, labels the states

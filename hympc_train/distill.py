@@ -47,7 +47,7 @@ import torch
 
 from hympc_train.config import INPUT_KINDS, DistillConfig, TrainConfig
 from hympc_train.dataset import target_spread
-from hympc_train.nn_policy import RELATIVE_DIM, make_checkpoint, save_checkpoint
+from hympc_train.nn_policy import RELATIVE_DIM, make_checkpoint, make_ensemble_checkpoint, save_checkpoint
 from hympc_train.plots import pyplot_agg, save_figure
 from hympc_train.progress import progress_bar
 from hympc_train.tb_log import EventLog
@@ -495,6 +495,34 @@ def train_policy_networks(
     )
 
 
+def fit_networks(
+    data: dict[str, np.ndarray],
+    cfg: DistillConfig,
+    seed: int,
+    out_dir: Path,
+    prediction_horizon_s: float = 1.0,
+    progress: bool = True,
+) -> DistillResult:
+    """:func:`train_policy_networks`, or with ``cfg.ensemble = k > 1`` k of them (seeds
+    ``seed + i``, folders ``out_dir/member_i``) and an ensemble ``policy.pt`` that flies the
+    mean of their decisions (:class:`hympc_train.nn_policy.NNEnsemble`); the result is the
+    first member's, with the ensemble's checkpoint and each member's best validation losses."""
+    if cfg.ensemble == 1:
+        return train_policy_networks(data, cfg, seed, out_dir, prediction_horizon_s, progress)
+    out_dir = Path(out_dir)
+    results = [
+        train_policy_networks(data, cfg, seed + i, out_dir / f"member_{i}", prediction_horizon_s, progress)
+        for i in range(cfg.ensemble)
+    ]
+    members = [f"member_{i}/{CHECKPOINT_NAME}" for i in range(cfg.ensemble)]
+    record = {
+        "seed": int(seed),
+        "member_losses": [{k: v["best_val"] for k, v in r.losses.items()} for r in results],
+    }
+    save_checkpoint(make_ensemble_checkpoint(members, record), out_dir / CHECKPOINT_NAME)
+    return dataclasses.replace(results[0], checkpoint_path=out_dir / CHECKPOINT_NAME)
+
+
 SUMMARY_NAME = "distill_summary.json"
 
 
@@ -505,7 +533,7 @@ def distill_run(
     its result also written to ``out_dir/distill_summary.json``."""
     from hympc_train import jsonio
 
-    result = train_policy_networks(
+    result = fit_networks(
         data,
         cfg.distill,
         seed=cfg.seed,

@@ -229,8 +229,68 @@ def _forward(layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.n
     return h @ w[0] + b[0]
 
 
-def load(path: str | Path) -> NNPolicy:
-    """Load a distilled policy checkpoint (see :meth:`NNPolicy.from_checkpoint`)."""
+class NNEnsemble:
+    """k distilled policies flown as one: ``(lambda, t_p)`` is the mean of their decisions
+    (each clipped as :meth:`NNPolicy.predict` clips it). ``policy.pt`` of an ensemble lists its
+    members' checkpoint files (``members``, relative to it); the interface is
+    :class:`NNPolicy`'s."""
+
+    def __init__(self, members: list[NNPolicy], path: Path) -> None:
+        if not members:
+            raise ValueError(f"{path}: an ensemble needs at least one member")
+        kinds = {(m.inputs, m.prediction_horizon_s, m.obs_dim) for m in members}
+        if len(kinds) > 1:
+            raise ValueError(f"{path}: ensemble members differ in inputs, T_p or obs_dim: {sorted(kinds)}")
+        self.path = Path(path)
+        self.members = members
+        first = members[0]
+        self.inputs, self.prediction_horizon_s = first.inputs, first.prediction_horizon_s
+        self.obs_dim, self.in_dim = first.obs_dim, first.in_dim
+        self.metadata = {**first.metadata, "ensemble": len(members)}
+
+    def predict(self, obs: np.ndarray) -> tuple[float, float]:
+        """The members' mean ``(lambda, t_p)`` for one observation."""
+        decisions = [m.predict(obs) for m in self.members]
+        return float(np.mean([d[0] for d in decisions])), float(np.mean([d[1] for d in decisions]))
+
+    __call__ = predict
+
+    def predict_batch(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The members' mean ``(lambda (N,), t_p (N,))``."""
+        decisions = [m.predict_batch(obs) for m in self.members]
+        return np.mean([d[0] for d in decisions], axis=0), np.mean([d[1] for d in decisions], axis=0)
+
+    def __repr__(self) -> str:
+        return f"NNEnsemble(path={str(self.path)!r}, members={len(self.members)})"
+
+
+ENSEMBLE_FORMAT = "hympc-nn-ensemble"
+
+
+def make_ensemble_checkpoint(member_files: list[str], metadata: dict[str, Any]) -> dict[str, Any]:
+    """An ensemble's ``policy.pt``: its members' files (relative paths) and a record."""
+    return {
+        "format": ENSEMBLE_FORMAT,
+        "format_version": CHECKPOINT_VERSION,
+        "members": list(member_files),
+        **metadata,
+    }
+
+
+def load(path: str | Path) -> NNPolicy | NNEnsemble:
+    """Load a distilled policy checkpoint (see :meth:`NNPolicy.from_checkpoint`), or an
+    ensemble's (:class:`NNEnsemble`)."""
+    import torch
+
+    path = Path(path)
+    if path.is_file() and zipfile.is_zipfile(path):
+        try:
+            head = torch.load(str(path), map_location="cpu", weights_only=True)
+        except Exception:  # let from_checkpoint say what is wrong
+            head = None
+        if isinstance(head, dict) and head.get("format") == ENSEMBLE_FORMAT:
+            members = [NNPolicy.from_checkpoint(path.parent / name) for name in head["members"]]
+            return NNEnsemble(members, path)
     return NNPolicy.from_checkpoint(path)
 
 

@@ -260,3 +260,21 @@ def test_full_inputs_and_no_validation(data, tmp_path):
         policy.predict(data["obs"][0][:10])
     lam, t_p = policy.predict(data["obs"][0])
     assert 0.0 <= lam <= 1.0 and 0.0 <= t_p <= 2.0
+
+
+def test_an_ensemble_flies_the_mean_of_its_members(data, tmp_path):
+    import dataclasses
+
+    from hympc_train.distill import fit_networks
+    from hympc_train.nn_policy import NNEnsemble
+
+    cfg = dataclasses.replace(FAST, ensemble=3, max_epochs=5, patience=5)
+    result = fit_networks(data, cfg, seed=2, out_dir=tmp_path, prediction_horizon_s=T_P, progress=False)
+    ensemble = load(result.checkpoint_path)
+    assert isinstance(ensemble, NNEnsemble) and len(ensemble.members) == 3
+    members = [load(tmp_path / f"member_{i}" / "policy.pt") for i in range(3)]
+    assert [m.metadata["seed"] for m in members] == [2, 3, 4]
+    obs = data["obs"][:7]
+    lam, t_p = ensemble.predict_batch(obs)
+    np.testing.assert_allclose(lam, np.mean([m.predict_batch(obs)[0] for m in members], axis=0))
+    assert ensemble.predict(obs[0]) == pytest.approx((lam[0], t_p[0]), abs=1e-6)

@@ -39,7 +39,7 @@ import numpy as np
 from hympc_train import jsonio
 from hympc_train.config import SearchConfig, TrainConfig
 from hympc_train.dataset import ChunkedDataset, load_dataset, target_spread
-from hympc_train.distill import CHECKPOINT_NAME, train_policy_networks
+from hympc_train.distill import CHECKPOINT_NAME, fit_networks
 from hympc_train.env_setup import env_id_for, prepare_gate_predictor
 from hympc_train.parallel import EpisodeJob, run_episodes
 from hympc_train.policies import PolicySpec
@@ -73,7 +73,7 @@ def _fit(cfg: TrainConfig, data: dict[str, np.ndarray], out: Path, progress: boo
     """The round's networks in ``out`` (kept when their checkpoint is there already)."""
     if (out / CHECKPOINT_NAME).is_file() and (out / "fit.json").is_file():
         return jsonio.strict_loads((out / "fit.json").read_text())
-    result = train_policy_networks(
+    result = fit_networks(
         data, cfg.distill, seed=cfg.seed, out_dir=out, prediction_horizon_s=cfg.env.prediction_horizon_s,
         progress=progress,
     )  # fmt: skip
