@@ -144,7 +144,8 @@ class DaggerConfig(_Checked):
     expert: ExpertKind = "search"
     """``"search"``: Algorithm 1 with its fitted mean as the label (the label-time budget below);
     ``"decider"``: the privileged decider (lambda 0, the best t_p scored on the gate's true
-    future), a teacher that sees what the networks cannot (teacher-student)."""
+    future), a teacher that sees what the networks cannot (teacher-student); its round 0 is
+    its own flights, not the search's data."""
     expert_n_samples: int = ranged(8, ">= 1")
     """Algorithm 1's lambdas per iteration when labelling (the flight's ``search.n_samples``: 5).
     A label of 8 x 5 samples costs about 0.4 s on one core at level 1; 10 x 8, about 1.4 s."""

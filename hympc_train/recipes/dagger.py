@@ -1,6 +1,8 @@
 """The ``dagger`` recipe: labels on the networks' own states (DAgger, Ross et al. 2011).
 
-Round 0 fits the networks on the search's samples, as the paper does. Round k (1..R) flies
+Round 0 fits the networks on the search's samples, as the paper does (with the ``decider``
+as the expert, whose labels would contradict the search's, on ``labels_per_round`` states of
+the expert's own flights instead: behaviour cloning of the teacher). Round k (1..R) flies
 the networks of round k - 1 on training episodes of its own seeds, the expert flying a share
 ``beta ** k`` of the steps (:class:`~hympc_train.recipes.dagger_policy.DaggerMixPolicy`);
 the expert labels every state visited (``labels_per_round`` of them, whole episodes, the
@@ -90,9 +92,10 @@ def _fit(cfg: TrainConfig, data: dict[str, np.ndarray], out: Path, progress: boo
 
 
 def label_round(
-    cfg: TrainConfig, k: int, student: Path, out: Path, predictor_path: str | None, progress: bool
+    cfg: TrainConfig, k: int, student: Path | None, out: Path, predictor_path: str | None, progress: bool
 ) -> dict[str, Any]:
-    """Round ``k``'s labels in ``out/labels`` (continued after the last complete episode)."""
+    """Round ``k``'s labels in ``out/labels`` (continued after the last complete episode); no
+    ``student``: the expert flies every step."""
     dataset = ChunkedDataset(out / "labels")
     counts = dataset.counts()
     have, budget = sum(counts.values()), cfg.dagger.labels_per_round
@@ -101,7 +104,7 @@ def label_round(
     spec = PolicySpec(
         "dagger-mix",
         search=expert_search(cfg),
-        checkpoint=str(student),
+        checkpoint=None if student is None else str(student),
         expert=cfg.dagger.expert,
         beta=round_beta(cfg, k),
         label_searches=cfg.dagger.label_searches,
@@ -145,15 +148,16 @@ def run(cfg: TrainConfig, data: dict[str, np.ndarray], run_dir: Path, progress: 
     """Rounds 0..R of the recipe in ``run_dir`` (see the module's docstring); its summary."""
     started = time.perf_counter()
     predictor_path = prepare_gate_predictor(cfg, run_dir)
-    parts = [{key: np.asarray(data[key]) for key in KEYS}]
-    rounds = [
-        {
-            "round": 0,
-            "beta": 1.0,
-            "labels": int(len(data["lam"])),
-            **_fit(cfg, parts[0], run_dir / "round_0", progress),
+    if cfg.dagger.expert == "search":
+        parts = [{key: np.asarray(data[key]) for key in KEYS}]
+        flown = {"labels": int(len(data["lam"])), "source": "search"}
+    else:  # another expert's labels would contradict the search's: round 0 is its own flights
+        flown = {
+            **label_round(cfg, 0, None, run_dir / "round_0", predictor_path, progress),
+            "source": "expert",
         }
-    ]
+        parts = [{key: v for key, v in load_dataset(run_dir / "round_0" / "labels").items() if key in KEYS}]
+    rounds = [{"round": 0, "beta": 1.0, **flown, **_fit(cfg, parts[0], run_dir / "round_0", progress)}]
     for k in range(1, cfg.dagger.rounds + 1):
         out = run_dir / f"round_{k}"
         student = run_dir / f"round_{k - 1}" / CHECKPOINT_NAME
