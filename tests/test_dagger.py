@@ -136,3 +136,19 @@ def test_a_dagger_run_killed_mid_round_resumes_to_the_same_networks(tmp_path):
     summary = json.loads((run / "dagger_summary.json").read_text())
     assert [r["round"] for r in summary["rounds"]] == [0, 1, 2]
     assert all(r["labels"] == 90 for r in summary["rounds"][1:])
+
+
+def test_the_teacher_student_recipe_clones_the_decider_from_round_0(tmp_path):
+    from hympc_train.recipes.dagger import run
+
+    cfg = load_config(
+        SMOKE,
+        ["distill.recipe=dagger", "dagger.expert=decider", "dagger.rounds=1", "dagger.labels_per_round=40"],
+    )
+    unused = {"lam": np.zeros(0)}  # the search's data: not used with the decider as expert
+    summary = run(cfg, unused, tmp_path, progress=False)
+    labels = [np.load(p) for p in sorted((tmp_path / "round_0" / "labels").glob("chunk_*.npz"))]
+    assert labels and all(np.all(chunk["lam"] == 0.0) for chunk in labels)
+    assert [r["source"] for r in summary["rounds"][:1]] == ["expert"]
+    assert summary["rounds"][0]["labels"] == 40 and summary["rounds"][1]["samples"] == 80
+    assert (tmp_path / "policy.pt").is_file()
