@@ -505,8 +505,9 @@ def fit_networks(
 ) -> DistillResult:
     """:func:`train_policy_networks`, or with ``cfg.ensemble = k > 1`` k of them (seeds
     ``seed + i``, folders ``out_dir/member_i``) and an ensemble ``policy.pt`` that flies the
-    mean of their decisions (:class:`hympc_train.nn_policy.NNEnsemble`); the result is the
-    first member's, with the ensemble's checkpoint and each member's best validation losses."""
+    mean of their decisions (:class:`hympc_train.nn_policy.NNEnsemble`, the members' best
+    validation losses in its record); the result is the first member's, with the ensemble's
+    checkpoint."""
     if cfg.ensemble == 1:
         return train_policy_networks(data, cfg, seed, out_dir, prediction_horizon_s, progress)
     out_dir = Path(out_dir)
