@@ -107,6 +107,14 @@ class DistillConfig(_Checked):
     ``"full"`` = all 20 entries."""
     min_delta: float = ranged(0.0, ">= 0")
     """Early stopping: smallest decrease of the validation loss (scaled MSE) that counts as an improvement."""
+    tp_head: Literal["regression", "classes"] = "regression"
+    """``MLP_rho``'s output: ``"regression"`` (the paper's: one unit, MSE) or ``"classes"``:
+    ``tp_bins`` units over the grid ``0, T_p / (tp_bins - 1), ..., T_p``, a cross-entropy loss
+    on the grid point nearest the target, and the most likely one flown. The planner's and the
+    decider's ``t_p`` is an argmax over that grid, which jumps between distant values where two
+    passing times score alike: a regression averages the two, a classifier picks one."""
+    tp_bins: int = ranged(51, ">= 2")
+    """Grid points of the ``classes`` head (51: the search's grid of 0.02 s over 1 s)."""
     ensemble: int = ranged(1, ">= 1")
     """k: fit k pairs of networks (seeds ``seed``, ``seed + 1``, ...) on the same data; the
     policy flies the mean of their decisions (one pair: the paper's networks)."""

@@ -204,14 +204,14 @@ def select_inputs(obs: np.ndarray, inputs: str) -> np.ndarray:
 # --- networks ----------------------------------------------------------------------------------------
 
 
-def make_mlp(in_dim: int, hidden: int, layers: int) -> torch.nn.Sequential:
-    """``layers`` x ``hidden`` ELU MLP with one linear output unit (float32)."""
+def make_mlp(in_dim: int, hidden: int, layers: int, outputs: int = 1) -> torch.nn.Sequential:
+    """``layers`` x ``hidden`` ELU MLP with ``outputs`` linear output units (float32)."""
     modules: list[torch.nn.Module] = []
     width = in_dim
     for _ in range(layers):
         modules += [torch.nn.Linear(width, hidden), torch.nn.ELU()]
         width = hidden
-    modules.append(torch.nn.Linear(width, 1))
+    modules.append(torch.nn.Linear(width, outputs))
     return torch.nn.Sequential(*modules)
 
 
@@ -276,15 +276,29 @@ def write_loss_plot(history: list[dict[str, float]], path: Path, best_epochs: tu
 
 
 def _mse(net: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, chunk: int = 8192) -> float:
-    """Mean squared error of ``net`` on the whole of ``(x, y)``; NaN if empty."""
+    """Mean squared error of ``net`` on the whole of ``(x, y)``; NaN if empty. A net with several
+    outputs is a classifier over the grid ``0, 1 / (bins - 1), ..., 1``: its most likely grid
+    point is compared with ``y``."""
     if len(x) == 0:
         return float("nan")
     total = 0.0
     with torch.no_grad():
         for start in range(0, len(x), chunk):
-            err = net(x[start : start + chunk]).squeeze(-1) - y[start : start + chunk]
+            out = net(x[start : start + chunk])
+            guess = out.squeeze(-1) if out.shape[-1] == 1 else out.argmax(-1).double() / (out.shape[-1] - 1)
+            err = guess - y[start : start + chunk]
             total += float(torch.sum(err.double() ** 2))
     return total / len(x)
+
+
+def _loss(net: torch.nn.Module, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """The training loss: MSE for one output; for a classifier over the grid of ``bins``
+    points, the cross-entropy of the grid point nearest ``y`` (in [0, 1])."""
+    out = net(x)
+    if out.shape[-1] == 1:
+        return torch.mean((out.squeeze(-1) - y) ** 2)
+    classes = torch.round(y * (out.shape[-1] - 1)).long()
+    return torch.nn.functional.cross_entropy(out, classes)
 
 
 def train_policy_networks(
@@ -361,7 +375,7 @@ def train_policy_networks(
         generator = torch.Generator().manual_seed(int(seed))
         nets = {
             "lambda": make_mlp(in_dim, cfg.hidden, cfg.layers),
-            "tp": make_mlp(in_dim, cfg.hidden, cfg.layers),
+            "tp": make_mlp(in_dim, cfg.hidden, cfg.layers, cfg.tp_bins if cfg.tp_head == "classes" else 1),
         }
         for net in nets.values():
             _init_mlp(net, generator)
@@ -392,7 +406,7 @@ def train_policy_networks(
                             batch = order[start : start + cfg.batch_size]
                             xb = x_tr[batch]
                             for k, net in nets.items():
-                                loss = torch.mean((net(xb).squeeze(-1) - targets_tr[k][batch]) ** 2)
+                                loss = _loss(net, xb, targets_tr[k][batch])
                                 optims[k].zero_grad(set_to_none=True)
                                 loss.backward()
                                 optims[k].step()
@@ -466,7 +480,13 @@ def train_policy_networks(
         checkpoint = make_checkpoint(
             {k: v.clone() for k, v in nets["lambda"].state_dict().items()},
             {k: v.clone() for k, v in nets["tp"].state_dict().items()},
-            arch={"in_dim": in_dim, "hidden": cfg.hidden, "layers": cfg.layers, "activation": "elu"},
+            arch={
+                "in_dim": in_dim,
+                "hidden": cfg.hidden,
+                "layers": cfg.layers,
+                "activation": "elu",
+                **({"tp_bins": cfg.tp_bins} if cfg.tp_head == "classes" else {}),
+            },
             input_mean=mean,
             input_std=std,
             inputs=cfg.inputs,

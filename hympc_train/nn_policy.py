@@ -99,6 +99,12 @@ class NNPolicy:
         # Output rows as vectors; scale factors to physical units (lambda as is, t_p in s).
         self._lam_out = (self._lam_layers[-1][0][0], float(self._lam_layers[-1][1][0]))
         self._tp_out = (self._tp_layers[-1][0][0], float(self._tp_layers[-1][1][0]))
+        self.tp_bins: int | None = int(arch["tp_bins"]) if "tp_bins" in arch else None
+        """MLP_rho a classifier over this many grid points of [0, T_p] (None: one output unit)."""
+        if self.tp_bins is not None and self._tp_layers[-1][0].shape[0] != self.tp_bins:
+            raise ValueError(
+                f"{self.path}: MLP_rho has {self._tp_layers[-1][0].shape[0]} outputs, tp_bins {self.tp_bins}"
+            )
         self.metadata: dict[str, Any] = {
             k: checkpoint.get(k)
             for k in (
@@ -188,7 +194,11 @@ class NNPolicy:
             ht += bt
             _elu_(ht)
         lam = (float(self._lam_out[0] @ hl) + self._lam_out[1]) * self._lam_scale
-        t_p = (float(self._tp_out[0] @ ht) + self._tp_out[1]) * self._tp_scale
+        if self.tp_bins is None:
+            t_p = (float(self._tp_out[0] @ ht) + self._tp_out[1]) * self._tp_scale
+        else:  # the most likely grid point
+            w, b = self._tp_layers[-1]
+            t_p = float(np.argmax(w @ ht + b)) / (self.tp_bins - 1) * self._tp_scale
         return min(max(lam, 0.0), 1.0), min(max(t_p, 0.0), self.prediction_horizon_s)
 
     __call__ = predict
@@ -202,7 +212,11 @@ class NNPolicy:
         if not np.isfinite(x).all():
             raise ValueError("observations contain NaN/inf")
         lam = _forward(self._lam_layers, x).astype(np.float64) * self._lam_scale
-        t_p = _forward(self._tp_layers, x).astype(np.float64) * self._tp_scale
+        if self.tp_bins is None:
+            t_p = _forward(self._tp_layers, x).astype(np.float64) * self._tp_scale
+        else:
+            t_p = np.argmax(_forward(self._tp_layers, x, all_outputs=True), axis=1) / (self.tp_bins - 1)
+            t_p = t_p * self._tp_scale
         return np.clip(lam, 0.0, 1.0), np.clip(t_p, 0.0, self.prediction_horizon_s)
 
     def __repr__(self) -> str:
@@ -218,15 +232,18 @@ def _elu_(h: np.ndarray) -> np.ndarray:
     return h
 
 
-def _forward(layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
-    """Batched forward pass: (N, in) -> (N,) in the net's (scaled) output units."""
+def _forward(
+    layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray, all_outputs: bool = False
+) -> np.ndarray:
+    """Batched forward pass: (N, in) -> (N,) in the net's (scaled) output units, or every
+    output (N, outputs) with ``all_outputs``."""
     h = x
     for w, b in layers[:-1]:
         h = h @ w.T
         h += b
         _elu_(h)
     w, b = layers[-1]
-    return h @ w[0] + b[0]
+    return h @ w.T + b if all_outputs else h @ w[0] + b[0]
 
 
 class NNEnsemble:

@@ -278,3 +278,20 @@ def test_an_ensemble_flies_the_mean_of_its_members(data, tmp_path):
     lam, t_p = ensemble.predict_batch(obs)
     np.testing.assert_allclose(lam, np.mean([m.predict_batch(obs)[0] for m in members], axis=0))
     assert ensemble.predict(obs[0]) == pytest.approx((lam[0], t_p[0]), abs=1e-6)
+
+
+def test_a_classifier_head_over_the_tp_grid_flies_its_most_likely_point(data, tmp_path):
+    import dataclasses
+
+    cfg = dataclasses.replace(FAST, tp_head="classes", tp_bins=11, max_epochs=20, patience=20)
+    bimodal = {**data, "t_p": np.where(np.arange(len(data["t_p"])) % 2 == 0, 0.2, 0.8)}
+    result = train_policy_networks(
+        bimodal, cfg, seed=0, out_dir=tmp_path, prediction_horizon_s=T_P, progress=False
+    )
+    policy = load(result.checkpoint_path)
+    assert policy.tp_bins == 11
+    _, t_p = policy.predict_batch(data["obs"][:50])
+    # every decision is a grid point, and one of the two modes (a regression would fly ~0.5)
+    np.testing.assert_allclose(t_p * 10, np.round(t_p * 10), atol=1e-9)
+    assert set(np.round(t_p, 6)) <= {0.2, 0.8}
+    assert policy.predict(data["obs"][0])[1] == pytest.approx(t_p[0])
