@@ -98,6 +98,12 @@ class Plan:
     """Evaluation episodes of hyMPC-Gaussian per level (0: not flown)."""
     fixed_boards: tuple[str, ...] = ()
     """Levels runs with the fixed methods on the same evaluation seeds (see the module)."""
+    distilled: tuple[str, ...] = ()
+    """Distilled methods beside ``hympc-nn`` (:data:`hympc_train.registry.DISTILLED`): each hyMPC
+    run's search distilled again with the method's settings, flown as ``<method>@<run>``."""
+    fixed_validation: tuple[str, ...] = ()
+    """Levels runs that flew trained runs of this plan on the validation seeds (the ones a
+    fixed board holds): the choice of the run to ship reads them beside this plan's validation."""
 
     def __post_init__(self) -> None:
         for name in ("budget", "ppo_steps", "sac_steps", "envs", "eval_episodes", "val_episodes", "episodes"):
@@ -108,9 +114,14 @@ class Plan:
                 raise ValueError(f"leaderboard: {name} must be at least 0, got {getattr(self, name)}")
         if not self.levels or any(n not in (1, 2, 3, 4) for n in self.levels):
             raise ValueError(f"leaderboard: levels must be among 1-4, got {list(self.levels)}")
-        for board in self.fixed_boards:
-            if not (Path(board) / "levels.csv").is_file():
-                raise FileNotFoundError(f"leaderboard: fixed board {board}: no levels.csv (not a levels run)")
+        for kind, boards in (("fixed board", self.fixed_boards), ("fixed validation", self.fixed_validation)):
+            for board in boards:
+                if not (Path(board) / "levels.csv").is_file():
+                    raise FileNotFoundError(f"leaderboard: {kind} {board}: no levels.csv (not a levels run)")
+        from hympc_train.registry import DISTILLED
+
+        for name in self.distilled:
+            DISTILLED.get(name)  # (a ValueError naming the choices)
 
     def to_json(self) -> dict[str, Any]:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
@@ -239,7 +250,7 @@ def jobs(plan: Plan, threads: int) -> list[Job]:
                 ),
             )  # (no resume command: the same command continues in the distillation's folder)
             steps = (search, distill, curve) if plan.curve_points > 0 else (search, distill)
-            out.append(Job(f"hympc{n}_{r}", steps))
+            out.append(Job(f"hympc{n}_{r}", steps + distilled_steps(plan, n, r)))
         for algo, runs, steps in (
             ("ppo", plan.runs_ppo, plan.ppo_steps),
             ("sac", plan.runs_sac, plan.sac_steps),
@@ -264,6 +275,31 @@ def jobs(plan: Plan, threads: int) -> list[Job]:
                     )
                 )
     return out
+
+
+def distilled_steps(plan: Plan, n: int, r: int) -> tuple[Step, ...]:
+    """Level ``n`` run ``r``'s distilled methods (:attr:`Plan.distilled`): each distils the
+    run's search with its settings; an interrupted one continues (``distill --resume``)."""
+    from hympc_train.registry import DISTILLED
+
+    out = []
+    for name in plan.distilled:
+        sets = [item for o in DISTILLED.get(name).overrides for item in ("--set", o)]
+        argv = ("distill", "--data", f"{{search{n}_{r}}}", "--config", _level_config(n), "--set", f"seed={r}")
+        argv += (*sets, "--set", f"run.name=level{n}-{name}", *QUIET)
+        out.append(Step(f"{name}{n}_{r}", "policy.pt", argv, ("distill", "--resume")))
+    return tuple(out)
+
+
+def board_methods(boards: tuple[str, ...]) -> set[str]:
+    """The methods with a row in any of these levels runs' ``levels.csv``."""
+    import csv
+
+    found: set[str] = set()
+    for board in boards:
+        with (Path(board) / "levels.csv").open(newline="") as f:
+            found |= {row["method"] for row in csv.DictReader(f)}
+    return found
 
 
 def python_env() -> dict[str, str]:
@@ -550,6 +586,7 @@ class Leaderboard:
             entries = {}
             for method, key, runs, name in (
                 ("hympc-nn", "distill", self.plan.runs_hympc, "policy.pt"),
+                *((m, m, self.plan.runs_hympc, "policy.pt") for m in self.plan.distilled),
                 ("ppo", "ppo", self.plan.runs_ppo, "model.zip"),
                 ("sac", "sac", self.plan.runs_sac, "model.zip"),
             ):
@@ -565,9 +602,16 @@ class Leaderboard:
         p = self.plan
         return [
             *(f"hympc-nn@{r}" for r in range(p.runs_hympc)),
+            *(f"{m}@{r}" for m in p.distilled for r in range(p.runs_hympc)),
             *(f"ppo@{r}" for r in range(p.runs_ppo)),
             *(f"sac@{r}" for r in range(p.runs_sac)),
         ]
+
+    def to_fly(self, fixed: tuple[str, ...]) -> list[str]:
+        """The trained runs without a row in the levels runs ``fixed`` (the same seeds give the
+        same episodes, so a run already flown there is not flown again)."""
+        have = board_methods(fixed)
+        return [m for m in self.trained_methods() if m not in have]
 
     def eval_steps(self) -> tuple[Step, Step]:
         """The validation flights of every run and the board (levels experiments), complete
@@ -583,7 +627,6 @@ class Leaderboard:
             f"experiments.levels={levels}",
         )
         common += ("--set", f"experiments.levels_artifacts={self.artifacts_file}")
-        trained = ",".join(self.trained_methods())
         resume = ("eval", "--experiment", "levels", "--resume")
         validation = Step(
             "validation",
@@ -595,7 +638,7 @@ class Leaderboard:
                 "--episodes",
                 str(p.val_episodes),
                 "--methods",
-                trained,
+                ",".join(self.to_fly(p.fixed_validation)),
                 *common,
             )
             + ("--set", f"eval.seed={VALIDATION_SEED}"),
@@ -605,6 +648,7 @@ class Leaderboard:
             [] if p.fixed_boards else list(FIXED)  # the methods without a training seed
         )
         flown += ["hympc-gaussian"] if p.gaussian_episodes > 0 else []
+        flown = [m for m in flown if m not in board_methods(p.fixed_boards)]
         board = Step(
             "levels",
             DONE_EVAL,
@@ -615,7 +659,7 @@ class Leaderboard:
                 "--episodes",
                 str(p.episodes),
                 "--methods",
-                ",".join([*flown, trained]),
+                ",".join([*flown, *self.to_fly(p.fixed_boards)]),
             )
             + common
             + ("--set", f"experiments.levels_train_episodes={p.train_episodes}")
@@ -632,13 +676,18 @@ class Leaderboard:
         Path(self.artifacts_file).parent.mkdir(parents=True, exist_ok=True)
         Path(self.artifacts_file).write_text(yaml.safe_dump(self.artifacts(), sort_keys=False))
         validation, board_step = self.eval_steps()
-        folder, _ = run_step(validation, state, None, python_env(), cwd)
-        self._script("select_runs.py", folder, self.artifacts_file, self.selected_file)
+        flown = (
+            [run_step(validation, state, None, python_env(), cwd)[0]]
+            if self.to_fly(p.fixed_validation)
+            else []
+        )
+        self._script("select_runs.py", *flown, *p.fixed_validation, self.artifacts_file, self.selected_file)
         board, _ = run_step(board_step, state, None, python_env(), cwd)
         # the board over runs in one place whether or not the fixed methods came from earlier
         # boards (whose single-run rows of the trained methods are dropped): ship_pretrained.py
         # --board and an outside agent's merge (docs/BENCHMARK.md) read it
-        drop = ("--drop", "hympc-nn,ppo,sac") if p.fixed_boards else ()
+        bases = dict.fromkeys(m.split("@")[0] for m in self.trained_methods())
+        drop = ("--drop", ",".join(bases)) if p.fixed_boards else ()
         self._script(
             "aggregate_levels.py",
             self.board_dir,

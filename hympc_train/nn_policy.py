@@ -144,6 +144,13 @@ class NNPolicy:
             elif "Weights only load failed" in reason:
                 reason = "it holds objects other than tensors and plain values"
             raise ValueError(f"{path} is not a readable hympc NN policy checkpoint ({reason})") from exc
+        return cls.from_dict(checkpoint, path)
+
+    @classmethod
+    def from_dict(cls, checkpoint: Any, path: str | Path) -> NNPolicy:
+        """A policy from a loaded checkpoint dict (``path`` names it in errors): a ``ValueError``
+        saying what is wrong with it."""
+        path = Path(path)
         if not isinstance(checkpoint, dict) or checkpoint.get("format") != CHECKPOINT_FORMAT:
             found = checkpoint.get("format") if isinstance(checkpoint, dict) else type(checkpoint).__name__
             raise ValueError(f"{path} is not a hympc NN policy checkpoint (format {found!r})")
@@ -249,7 +256,8 @@ def _forward(
 class NNEnsemble:
     """k distilled policies flown as one: ``(lambda, t_p)`` is the mean of their decisions
     (each clipped as :meth:`NNPolicy.predict` clips it). ``policy.pt`` of an ensemble lists its
-    members' checkpoint files (``members``, relative to it); the interface is
+    members (``members``): their checkpoint files relative to it (a run folder's), or the
+    checkpoints themselves (:func:`embed_ensemble`: one file to ship); the interface is
     :class:`NNPolicy`'s."""
 
     def __init__(self, members: list[NNPolicy], path: Path) -> None:
@@ -294,6 +302,23 @@ def make_ensemble_checkpoint(member_files: list[str], metadata: dict[str, Any]) 
     }
 
 
+def embed_ensemble(path: str | Path) -> dict[str, Any]:
+    """An ensemble ``policy.pt`` with its members' checkpoints inside instead of their file
+    names (what is shipped: one file); any other checkpoint as it is."""
+    import torch
+
+    head = torch.load(str(path), map_location="cpu", weights_only=True)
+    if not (isinstance(head, dict) and head.get("format") == ENSEMBLE_FORMAT):
+        return head
+    members = [
+        m
+        if isinstance(m, dict)
+        else torch.load(str(Path(path).parent / m), map_location="cpu", weights_only=True)
+        for m in head["members"]
+    ]
+    return {**head, "members": members}
+
+
 def load(path: str | Path) -> NNPolicy | NNEnsemble:
     """Load a distilled policy checkpoint (see :meth:`NNPolicy.from_checkpoint`), or an
     ensemble's (:class:`NNEnsemble`)."""
@@ -306,7 +331,12 @@ def load(path: str | Path) -> NNPolicy | NNEnsemble:
         except Exception:  # let from_checkpoint say what is wrong
             head = None
         if isinstance(head, dict) and head.get("format") == ENSEMBLE_FORMAT:
-            members = [NNPolicy.from_checkpoint(path.parent / name) for name in head["members"]]
+            members = [
+                NNPolicy.from_dict(m, f"{path} member {i}")
+                if isinstance(m, dict)
+                else NNPolicy.from_checkpoint(path.parent / m)
+                for i, m in enumerate(head["members"])
+            ]
             return NNEnsemble(members, path)
     return NNPolicy.from_checkpoint(path)
 

@@ -111,7 +111,9 @@ class NetworkPolicy(Policy):
 
     @classmethod
     def from_spec(cls, spec: PolicySpec) -> Policy:
-        return cls(spec.checkpoint)
+        policy = cls(spec.checkpoint)
+        policy.name = spec.name  # hympc-nn, or a distilled method of the board (hympc-ens, ...)
+        return policy
 
     def decide(self, core, obs):
         lam, t_p = self.net.predict(obs)

@@ -141,6 +141,13 @@ POLICIES: Registry[PolicyEntry] = Registry(
         PolicyEntry("random", "a uniform random action at every step", _P + "RandomPolicy"),
         PolicyEntry("constant", "eval.constant_decision at every step", _P + "ConstantPolicy", "constant"),
         PolicyEntry("agent", "an outside agent (--agent)", _P + "AgentPolicy", "agent", nameable=False),
+        *(
+            PolicyEntry(name, summary, _P + "NetworkPolicy", "checkpoint")
+            for name, summary in (
+                ("hympc-ens", "hympc-nn's networks on the full observation, the mean of 5"),
+                ("hympc-ts", "observation-only networks taught by the privileged decider"),
+            )
+        ),
         PolicyEntry(
             "dagger-mix",
             "the dagger recipe's flights: networks or expert, labelled by the expert",
@@ -182,6 +189,46 @@ RECIPES: Registry[RecipeEntry] = Registry(
     ),
 )
 """The distillation recipes of ``hympc-train distill`` (one module each, :mod:`hympc_train.recipes`)."""
+
+
+@dataclass(frozen=True)
+class DistilledEntry:
+    """A distilled method of the leaderboard: ``hympc-train distill`` of a hyMPC run's search
+    with ``overrides`` (``--set`` items) on top of the level's config, flown as its own policy
+    (the networks of its ``policy.pt``, like ``hympc-nn``'s)."""
+
+    name: str
+    summary: str
+    overrides: tuple[str, ...]
+    privileged: bool = False
+    """Its expert saw what a controller is not told (the board says so beside its row)."""
+
+
+DISTILLED: Registry[DistilledEntry] = Registry(
+    "distilled method",
+    (
+        DistilledEntry(
+            "hympc-ens",
+            "the paper's fit on the full observation, the mean of 5 networks",
+            ("distill.inputs=full", "distill.ensemble=5"),
+        ),
+        DistilledEntry(
+            "hympc-ts",
+            "taught by the privileged decider: its labels on its own and on the student's states",
+            (
+                "distill.inputs=full",
+                "distill.ensemble=5",
+                "distill.recipe=dagger",
+                "dagger.expert=decider",
+                "dagger.rounds=1",
+                "dagger.labels_per_round=1000",
+            ),
+            privileged=True,
+        ),
+    ),
+)
+"""The leaderboard's distilled methods beside ``hympc-nn`` (``Plan.distilled``; docs/BENCHMARK.md's
+ablation chose them). Each is also a policy that flies a ``policy.pt`` (:data:`POLICIES`)."""
 
 ALGOS: Registry[AlgoEntry] = Registry(
     "SB3 algorithm",
@@ -261,14 +308,14 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
 def missing_requirement(policy: str, provided: set[str]) -> str | None:
     """Why ``policy`` cannot fly with what is ``provided`` (``{"checkpoint", "agent", ...}``),
     or None. The one place that knows e.g. that hympc-nn needs a checkpoint."""
-    from hympc_env.pretrained import available
+    from hympc_env.pretrained import KINDS, available
 
     entry = POLICIES.get(policy)
     if entry.needs is None or entry.needs in provided:
         return None
     how = {
         "checkpoint": "--checkpoint PATH/policy.pt (from hympc-train distill; shipped for: "
-        + (", ".join(available("policy")) or "none")
+        + (", ".join(available(policy if policy in KINDS else "policy")) or "none")
         + ")",
         "agent": "--agent model.zip|module:callable",
         "constant": "eval.constant_decision",
@@ -281,7 +328,9 @@ __all__ = [
     "EXPERIMENTS",
     "POLICIES",
     "RECIPES",
+    "DISTILLED",
     "AlgoEntry",
+    "DistilledEntry",
     "ExperimentEntry",
     "PolicyEntry",
     "RecipeEntry",

@@ -12,7 +12,8 @@
         --board runs/levels_leaderboard_board   # every run the leaderboard chose
 
 ``--selected``: the runs that ``hympc-train leaderboard`` chose on validation seeds (one per
-level and trained method: hyMPC-NN's ``policy.pt``, PPO's and SAC's ``model.zip``), each
+level and trained method: hyMPC-NN's ``policy.pt`` and a distilled method's (``hympc-ens.pt``,
+``hympc-ts.pt``, its ensemble in one file), PPO's and SAC's ``model.zip``), each
 shipped under its level's id with the figures of its row ``<method>@<run>`` on the board's
 ``levels.csv`` (the merged board's, ``<state>_board/``, scores it against the fixed
 methods), its training budget and how it was chosen (the validation run, every run's
@@ -38,6 +39,8 @@ from hympc_env.levels import get_level
 from hympc_env.predictors import PREDICTOR_FORMAT, predictor_file
 from hympc_env.pretrained import KINDS, PRETRAINED_DIR, recipe_hash
 from hympc_train.config import load_config
+from hympc_train.nn_policy import embed_ensemble, save_checkpoint
+from hympc_train.registry import DISTILLED
 
 
 def _evaluation(args: argparse.Namespace) -> dict | None:
@@ -54,7 +57,7 @@ def _evaluation(args: argparse.Namespace) -> dict | None:
     return {"source": str(args.levels_csv), **rows[0]}
 
 
-KIND_OF = {"hympc-nn": "policy", "ppo": "ppo", "sac": "sac"}
+KIND_OF = {"hympc-nn": "policy", **{m: m for m in DISTILLED.names()}, "ppo": "ppo", "sac": "sac"}
 """Trained method of the leaderboard -> artefact kind."""
 
 
@@ -165,7 +168,10 @@ def ship(args: argparse.Namespace, source: str | Path, gate: int | None, extra: 
     base = Path(args.into) / args.env_id / KINDS[args.kind]
     target = Path(predictor_file(base, gate, args.gates)) if gate is not None else base
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(source, target)
+    if target.suffix == ".pt" and args.kind != "gate_predictor":
+        save_checkpoint(embed_ensemble(source), target)  # an ensemble's members inside: one file
+    else:
+        shutil.copyfile(source, target)
     manifest = {
         "env_id": args.env_id,
         "level": level.number,

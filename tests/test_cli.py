@@ -82,6 +82,13 @@ def test_distill_then_eval_with_the_checkpoint(search_run, tmp_path):
     assert summary["success_rate"] == 1.0 and summary["time_mean_s"] == pytest.approx(0.6)
     assert summary["error_mean_m"] == pytest.approx(0.16261, abs=1e-4)
     assert np.isfinite(summary["decision_wall_s"]) and summary["mpc_failures"] >= 0
+    # a distilled method of the board flies any policy.pt under its own name: the same episodes
+    args = ["--config", str(SMOKE), "--set", f"run.root={tmp_path}", *STUB]
+    args += ["--gate-predictor", str(search_run / "gate_predictor.pt")]
+    result = runner.invoke(app, ["eval", "--policy", "hympc-ens", "--checkpoint", str(checkpoint), *args])
+    assert result.exit_code == 0, result.output
+    ens = json.loads((_run_dir(result.output) / "eval_summary_hympc-ens.json").read_text())
+    assert ens["policy"] == "hympc-ens" and ens["error_mean_m"] == summary["error_mean_m"]
 
 
 @pytest.mark.parametrize("policy", ["high-mpc", "standard-mpc"])

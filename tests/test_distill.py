@@ -278,6 +278,15 @@ def test_an_ensemble_flies_the_mean_of_its_members(data, tmp_path):
     lam, t_p = ensemble.predict_batch(obs)
     np.testing.assert_allclose(lam, np.mean([m.predict_batch(obs)[0] for m in members], axis=0))
     assert ensemble.predict(obs[0]) == pytest.approx((lam[0], t_p[0]), abs=1e-6)
+    # shipped as one file: the members inside, the same decisions without the member folders
+    from hympc_train.nn_policy import embed_ensemble, save_checkpoint
+
+    (tmp_path / "shipped").mkdir()
+    save_checkpoint(embed_ensemble(result.checkpoint_path), tmp_path / "shipped" / "hympc-ens.pt")
+    shipped = load(tmp_path / "shipped" / "hympc-ens.pt")
+    assert isinstance(shipped, NNEnsemble) and len(shipped.members) == 3
+    np.testing.assert_array_equal(shipped.predict_batch(obs)[0], lam)
+    np.testing.assert_array_equal(shipped.predict_batch(obs)[1], t_p)
 
 
 def test_a_classifier_head_over_the_tp_grid_flies_its_most_likely_point(data, tmp_path):

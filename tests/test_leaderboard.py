@@ -412,3 +412,71 @@ def test_the_scripts_run_with_the_hympc_of_the_leaderboard(tmp_path, monkeypatch
     (argv, kw), root = calls[0], str(Path(lb.__file__).resolve().parent.parent)
     assert argv[1:] == [str(Path(root) / "scripts" / "select_runs.py"), "a", "b", "c"]
     assert kw["env"]["PYTHONPATH"].split(os.pathsep)[0] == root and kw["check"]
+
+
+def test_distilled_methods_are_steps_of_each_hympc_run_and_runs_of_the_board(tmp_path):
+    plan = lb.Plan(levels=(1,), runs_hympc=2, runs_ppo=1, runs_sac=0, distilled=("hympc-ens", "hympc-ts"))
+    job = lb.jobs(plan, threads=1)[1]
+    assert [s.key for s in job.steps] == [
+        "search1_1",
+        "distill1_1",
+        "curve1_1",
+        "hympc-ens1_1",
+        "hympc-ts1_1",
+    ]
+    ens, ts = job.steps[3:]
+    assert ens.argv[:3] == ("distill", "--data", "{search1_1}") and "seed=1" in ens.argv
+    assert "distill.ensemble=5" in ens.argv and "dagger.expert=decider" in ts.argv
+    assert ts.resume == ("distill", "--resume") and ts.done == "policy.pt"
+    board = lb.Leaderboard(plan, tmp_path / "s.state")
+    assert board.trained_methods() == [
+        "hympc-nn@0",
+        "hympc-nn@1",
+        "hympc-ens@0",
+        "hympc-ens@1",
+        "hympc-ts@0",
+        "hympc-ts@1",
+        "ppo@0",
+    ]
+    with pytest.raises(ValueError, match="hympc-dager.*hympc-ens"):
+        lb.Plan(distilled=("hympc-dager",))
+
+
+def test_a_board_extended_with_a_distilled_method_flies_only_its_runs(fake):
+    """A second leaderboard over the first one's state, with a distilled method more and the
+    first one's board and validation as fixed: its runs are the only ones trained and flown,
+    the selection and the board hold every run of both."""
+    first = lb.load_plan(fake / "a.state", {"levels": (1,), "runs_hympc": 2, "runs_ppo": 1, "runs_sac": 0})
+    lb.Leaderboard(first, fake / "a.state", workers=1, threads=1, echo=lambda line: None).run()
+    old = lb.State(fake / "a.state")
+    trained = [
+        line
+        for line in (fake / "a.state").read_text().splitlines()
+        if line.split()[0] not in ("validation", "levels")
+    ]
+    (fake / "b.state").write_text("\n".join(trained) + "\n")  # its training runs, not its flights
+    given = {
+        "levels": (1,),
+        "runs_hympc": 2,
+        "runs_ppo": 1,
+        "runs_sac": 0,
+        "distilled": ("hympc-ens",),
+        "fixed_boards": (old.get("levels"),),
+        "fixed_validation": (old.get("validation"),),
+    }
+    plan = lb.load_plan(fake / "b.state", given)
+    before = len(_calls(fake))
+    lb.Leaderboard(plan, fake / "b.state", workers=1, threads=1, echo=lambda line: None).run()
+    calls = _calls(fake)[before:]
+    assert [c.split()[0] for c in calls] == ["distill", "distill", "eval", "eval"]
+    assert all("hympc-ens" in c for c in calls[:2])
+    assert all("--methods hympc-ens@0,hympc-ens@1 " in c for c in calls[2:])  # nothing else again
+    chosen = {c["method"]: c for c in json.loads((fake / "b_selected.json").read_text())}
+    assert set(chosen) == {"hympc-nn", "hympc-ens", "ppo"}
+    assert chosen["ppo"]["validation_run"] == old.get("validation")
+    import csv
+
+    with (fake / "b_board" / "levels.csv").open() as f:
+        methods = [r["method"] for r in csv.DictReader(f)]
+    assert "hympc-ens@1" in methods and "ppo@0" in methods and "decider" in methods
+    assert len(methods) == len(set(methods))

@@ -144,3 +144,13 @@ def test_an_experiment_added_as_one_entry_flies_through_eval(tmp_path):
     import csv
 
     assert [r["method"] for r in csv.DictReader(table.open())] == ["high-mpc", "random"]
+
+
+def test_every_distilled_method_of_the_board_is_a_policy_and_a_shipped_kind():
+    from hympc_env.pretrained import KINDS
+    from hympc_train.config import load_config
+    from hympc_train.registry import DISTILLED, POLICIES
+
+    for entry in DISTILLED:
+        assert entry.name in POLICIES.names(needs="checkpoint") and entry.name in KINDS
+        load_config("configs/levels/level1.yaml", list(entry.overrides))  # valid settings

@@ -6,6 +6,8 @@
   trains in a run folder before flying; levels with ``cold_predictor`` have none, since their
   predictor starts every episode untrained);
 - ``policy.pt``: the distilled hyMPC networks (``hympc-train eval --policy hympc-nn``);
+- ``hympc-ens.pt``, ``hympc-ts.pt``: the networks of the leaderboard's distilled methods
+  (``eval --policy hympc-ens``; five network pairs in one file);
 - ``ppo.zip``, ``sac.zip``: Stable-Baselines3 PPO and SAC agents (the levels leaderboard's
   ``ppo`` and ``sac`` rows; of its several training runs, the one chosen on validation seeds).
 
@@ -28,8 +30,16 @@ from pathlib import Path
 from typing import Any
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
-KINDS = {"gate_predictor": "gate_predictor.pt", "policy": "policy.pt", "ppo": "ppo.zip", "sac": "sac.zip"}
-"""Artefact kind -> file name."""
+KINDS = {
+    "gate_predictor": "gate_predictor.pt",
+    "policy": "policy.pt",
+    "hympc-ens": "hympc-ens.pt",
+    "hympc-ts": "hympc-ts.pt",
+    "ppo": "ppo.zip",
+    "sac": "sac.zip",
+}
+"""Artefact kind -> file name (``policy``: hympc-nn's networks; ``hympc-ens``, ``hympc-ts``: the
+networks of the leaderboard's distilled methods of those names, an ensemble in one file)."""
 VERSIONS = {
     "SwingingGate-v1": "SwingingGate-v0",
     "SwingingGates-v1": "SwingingGates-v0",

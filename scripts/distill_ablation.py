@@ -1,0 +1,275 @@
+"""The distillation ablation of docs/BENCHMARK.md: recipes x inputs x rounds on the board's searches.
+
+    python scripts/distill_ablation.py distill CELL [--levels 1,2,3,4] [--runs 3]
+    python scripts/distill_ablation.py fly CELL [--levels 1,2,4] [--episodes 100] [--workers 1]
+    python scripts/distill_ablation.py table [--out docs/ablation.md]
+
+Every cell distils the leaderboard's own searches (``results/levels_leaderboard/runs/search/``:
+level n, run r, ``seed = r``, 3000 samples of Algorithm 1) with its settings, then flies the
+three runs of each level on the **validation** seeds (``eval.seed = 300000``, the seeds that
+choose; the board's evaluation seeds report the chosen cells). ``distill`` and ``fly`` skip
+what is complete and continue what was interrupted (``distill --resume``, ``eval --resume``),
+so the same command after a kill goes on. ``table`` prints one row per cell and level: success
+over the runs (mean, 95 % t-interval over the 3 runs, and each run's), the networks'
+validation loss of lambda beside its label-noise floor (the targets' step-to-step noise,
+``target_spread``), and the wall time of making the networks on top of the search.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import glob
+import json
+import os
+import statistics
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+BOARD = Path("results/levels_leaderboard/runs")
+ROOT = Path("runs/distill")
+FLIGHTS = Path("runs/eval")
+VALIDATION_SEED = 300000
+FULL_ENS = ("distill.inputs=full", "distill.ensemble=5")
+
+
+@dataclass(frozen=True)
+class Cell:
+    summary: str
+    sets: tuple[str, ...] | None
+    """The distillation's ``--set`` items (None: its networks come from another cell's run)."""
+    source: str = ""
+    """The cell whose run folder holds its networks (a member, a round), else its own."""
+    policy: str = "policy.pt"
+
+
+CELLS = {
+    "paper": Cell("the board's hympc-nn: paper recipe, relative inputs, one network pair", None, "board"),
+    "full": Cell(
+        "paper recipe, full inputs, one network pair (member 0 of ens)", None, "ens", "member_0/policy.pt"
+    ),
+    "ens": Cell("paper recipe, full inputs, the mean of 5 pairs", FULL_ENS),
+    "ts0": Cell(
+        "round 0 of ts: the decider's labels on its own flights, 1000 states, ens 5",
+        None,
+        "ts",
+        "round_0/policy.pt",
+    ),
+    "ts": Cell(
+        "teacher-student: round 0 the decider's flights, round 1 the students' (beta 0.5), "
+        "1000 labels each, ens 5",
+        (
+            *FULL_ENS,
+            "distill.recipe=dagger",
+            "dagger.expert=decider",
+            "dagger.rounds=1",
+            "dagger.labels_per_round=1000",
+        ),
+    ),
+    "dagger": Cell(
+        "DAgger, expert Algorithm 1 (8 x 5 per label): round 1 on the students' states, 1000 labels, ens 5",
+        (
+            *FULL_ENS,
+            "distill.recipe=dagger",
+            "dagger.expert=search",
+            "dagger.rounds=1",
+            "dagger.labels_per_round=1000",
+        ),
+    ),
+}
+
+
+def search_folder(n: int, r: int) -> Path:
+    found = sorted(glob.glob(str(BOARD / "search" / f"*_level{n}_s{r}")))
+    if not found:
+        raise SystemExit(f"distill_ablation: no search of level {n} run {r} under {BOARD}/search")
+    return Path(found[-1])
+
+
+def run_folder(cell: str, n: int, r: int) -> Path | None:
+    """The run folder of ``cell``'s networks of level n run r (None: not made yet)."""
+    spec = CELLS[cell]
+    if spec.source == "board":
+        found = sorted(glob.glob(str(BOARD / "distill" / f"*_level{n}_s{r}")))
+    else:
+        name = spec.source or cell
+        found = sorted(glob.glob(str(ROOT / f"*_{name}-L{n}_s{r}_s{r}")))
+    return Path(found[-1]) if found else None
+
+
+def policy_file(cell: str, n: int, r: int) -> Path | None:
+    folder = run_folder(cell, n, r)
+    path = folder / CELLS[cell].policy if folder else None
+    return path if path and path.is_file() else None
+
+
+def _hympc(*args: str) -> None:
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    subprocess.run([sys.executable, "-m", "hympc_train", *args], check=True, env=env)
+
+
+def distill(cell: str, levels: list[int], runs: int) -> None:
+    spec = CELLS[cell]
+    if spec.sets is None:
+        raise SystemExit(
+            f"distill_ablation: cell {cell!r} takes its networks from {spec.source!r}; distil that"
+        )
+    for n in levels:
+        for r in range(runs):
+            if policy_file(cell, n, r) is not None:
+                continue
+            folder = run_folder(cell, n, r)
+            if folder is not None and (folder / "config.yaml").is_file() and "dagger" in "".join(spec.sets):
+                _hympc("distill", "--resume", str(folder))
+                continue
+            sets = [a for s in spec.sets for a in ("--set", s)]
+            _hympc(
+                "distill", "--data", str(search_folder(n, r)), "--config", f"levels/level{n}",
+                "--set", f"seed={r}", *sets, "--set", f"run.name={cell}-L{n}_s{r}",
+                "--set", "run.progress=false",
+            )  # fmt: skip
+
+
+def flight_folder(cell: str, levels: list[int]) -> Path | None:
+    tag = f"ablation-{cell}-L{''.join(map(str, levels))}"
+    found = sorted(glob.glob(str(FLIGHTS / f"*_{tag}_s0")))
+    return Path(found[-1]) if found else None
+
+
+def fly(cell: str, levels: list[int], runs: int, episodes: int, workers: int) -> Path:
+    import yaml
+
+    from hympc_env.levels import get_level
+
+    artifacts = {}
+    for n in levels:
+        entries = {}
+        for r in range(runs):
+            path = policy_file(cell, n, r)
+            if path is None:
+                raise SystemExit(
+                    f"distill_ablation: {cell} level {n} run {r} has no networks; run distill first"
+                )
+            entries[f"hympc-nn@{r}"] = str(path)
+        artifacts[get_level(n).env_id] = entries
+    tag = f"ablation-{cell}-L{''.join(map(str, levels))}"
+    file = FLIGHTS.parent / "ablation" / f"{tag}_artifacts.yaml"
+    file.parent.mkdir(parents=True, exist_ok=True)
+    file.write_text(yaml.safe_dump(artifacts, sort_keys=False))
+    done = flight_folder(cell, levels)
+    if done is not None and (done / "levels_summary.json").is_file():
+        return done
+    if done is not None:
+        _hympc("eval", "--experiment", "levels", "--resume", str(done), "--workers", str(workers))
+        return done
+    methods = ",".join(f"hympc-nn@{r}" for r in range(runs))
+    _hympc(
+        "eval", "--experiment", "levels", "--config", "paper", "--episodes", str(episodes),
+        "--methods", methods,
+        "--workers", str(workers), "--set", f"experiments.levels=[{', '.join(map(str, levels))}]",
+        "--set", f"experiments.levels_artifacts={file}", "--set", f"eval.seed={VALIDATION_SEED}",
+        "--set", f"run.name={tag}", "--set", "run.progress=false",
+    )  # fmt: skip
+    return flight_folder(cell, levels)
+
+
+def _t95(values: list[float]) -> tuple[float, float]:
+    """Mean and the half-width of its 95 % t-interval over runs."""
+    from scipy import stats
+
+    m = statistics.fmean(values)
+    if len(values) < 2:
+        return m, float("nan")
+    return m, float(stats.t.ppf(0.975, len(values) - 1) * statistics.stdev(values) / len(values) ** 0.5)
+
+
+def _making(cell: str, folder: Path) -> tuple[float, int]:
+    """Wall time (s) and labels of making the networks on top of the search."""
+    summary = folder / "dagger_summary.json"
+    if summary.is_file():
+        rounds = json.loads(summary.read_text())["rounds"]
+        labels = sum(r["labels"] for r in rounds if r.get("source") != "search")
+        wall = sum(r.get("wall_s_this_call", 0.0) for r in rounds)
+        if CELLS[cell].policy.startswith("round_0"):
+            rounds = rounds[:1]
+            labels, wall = rounds[0]["labels"], rounds[0].get("wall_s_this_call", 0.0)
+        return wall, labels
+    d = json.loads((folder / "distill_summary.json").read_text())
+    return float(d.get("wall_time_s", 0.0)), 0
+
+
+def _losses(cell: str, folder: Path) -> tuple[float, float]:
+    """lambda's best validation MSE of the networks flown and the noise floor of its targets."""
+    spec = CELLS[cell]
+    fit = folder / Path(spec.policy).parent / "fit.json" if spec.policy.startswith("round_") else None
+    if fit is None and (folder / "dagger_summary.json").is_file():
+        rounds = json.loads((folder / "dagger_summary.json").read_text())["rounds"]
+        last = rounds[-1]
+        return last["losses"]["lambda"]["best_val"], last["targets"]["lambda"]["step_noise"]
+    record = json.loads(fit.read_text()) if fit else json.loads((folder / "distill_summary.json").read_text())
+    if spec.policy.startswith("member_"):
+        record = json.loads((folder / "distill_summary.json").read_text())
+        return record["member_losses"][0]["lambda"], record["targets"]["lambda"]["step_noise"]
+    return record["losses"]["lambda"]["best_val"], record["targets"]["lambda"]["step_noise"]
+
+
+def table() -> str:
+    lines = [
+        "| cell | level | episodes x runs | success, mean over runs [95 % t-interval] | runs | "
+        "lambda val MSE / noise floor | making the networks (s, per run) | labels |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for cell in CELLS:
+        folders = sorted(glob.glob(str(FLIGHTS / f"*_ablation-{cell}-L*_s0")))
+        rows = {}
+        for folder in folders:
+            with (Path(folder) / "levels.csv").open(newline="") as f:
+                for row in csv.DictReader(f):
+                    rows[(int(row["level"]), row["method"])] = row
+        for n in sorted({k[0] for k in rows}):
+            runs = sorted((k[1] for k in rows if k[0] == n), key=lambda m: int(m.split("@")[1]))
+            rates = [float(rows[(n, m)]["success_rate"]) for m in runs]
+            mean, half = _t95(rates)
+            episodes = int(rows[(n, runs[0])]["episodes"])
+            made = [run_folder(cell, n, int(m.split("@")[1])) for m in runs]
+            walls = [_making(cell, f) for f in made if f]
+            losses = [_losses(cell, f) for f in made if f]
+            mse = statistics.fmean(x[0] for x in losses)
+            floor = statistics.fmean(x[1] for x in losses)
+            wall = statistics.fmean(w for w, _ in walls)
+            lines.append(
+                f"| {cell} | {n} | {episodes} x {len(runs)} | {mean:.0%} [{max(0, mean - half):.0%}, "
+                f"{min(1, mean + half):.0%}] | {' / '.join(f'{x:.0%}' for x in rates)} | "
+                f"{mse:.4f} / {floor:.4f} | {wall:.0f} | {walls[0][1]} |"
+            )
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("what", choices=("distill", "fly", "table"))
+    parser.add_argument("cell", nargs="?", choices=tuple(CELLS))
+    parser.add_argument("--levels", default="1,2,3,4")
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args(argv)
+    levels = [int(n) for n in args.levels.split(",")]
+    if args.what != "table" and args.cell is None:
+        parser.error(f"{args.what} needs a CELL: one of {', '.join(CELLS)}")
+    if args.what == "distill":
+        distill(args.cell, levels, args.runs)
+    elif args.what == "fly":
+        print(f"flights: {fly(args.cell, levels, args.runs, args.episodes, args.workers)}")
+    else:
+        text = table()
+        if args.out:
+            Path(args.out).write_text(text + "\n")
+        print(text)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
