@@ -670,6 +670,14 @@ def leaderboard_cmd(
         None,
         help="A levels run that flew the fixed methods on the same seeds (repeatable): fly only the trained.",
     ),
+    distilled: str | None = typer.Option(
+        None, help="Distilled methods beside hympc-nn, from each hyMPC run's search (hympc-ens,hympc-ts)."
+    ),
+    extend: Path | None = typer.Option(
+        None,
+        help="Start --state from this finished leaderboard's state: its runs and flights kept, only "
+        "what the options add (e.g. --distilled) trained and flown.",
+    ),
     state: Path = typer.Option(
         Path("runs/levels_leaderboard.state"), help="The state file (restart: the same)."
     ),
@@ -738,11 +746,21 @@ def leaderboard_cmd(
             given["levels"] = tuple(int(n) for n in levels.split(","))
         if fixed_board:
             given["fixed_boards"] = tuple(str(b) for b in fixed_board)
+        if distilled is not None:
+            given["distilled"] = tuple(m for m in distilled.split(",") if m)
         if pack is not None and not state.is_file():
             raise FileNotFoundError(f"--pack: no leaderboard state {state}")
         quiet = status or pack is not None
-        plan = load_plan(state, given, fresh and not quiet, save=not quiet)
-    except (ValueError, FileNotFoundError) as exc:
+        if extend is not None and not quiet:
+            from hympc_train.leaderboard import extend as extend_board
+
+            plan = extend_board(extend, state, given)
+            typer.echo(
+                f"leaderboard {state}: extends {extend} ({', '.join(plan.distilled) or 'no new method'})"
+            )
+        else:
+            plan = load_plan(state, given, fresh and not quiet, save=not quiet)
+    except (ValueError, FileNotFoundError, FileExistsError) as exc:
         _fail(str(exc))
     cores = os.cpu_count() or 1
     board = Leaderboard(

@@ -792,3 +792,50 @@ def load_plan(
     plan_path.parent.mkdir(parents=True, exist_ok=True)
     plan_path.write_text(json.dumps(plan.to_json(), indent=2) + "\n")
     return plan
+
+
+EVAL_KEYS = ("validation", "levels")
+"""The state keys of the flights (the others are training steps)."""
+
+
+def extend(old_state: Path, state_path: Path, given: dict[str, Any] | None = None) -> Plan:
+    """Start the leaderboard ``state_path`` from the finished one ``old_state``: its plan with
+    ``given`` on top (e.g. ``distilled``), its training runs (the same steps are complete, so
+    only the new ones train), and its board and validation flights as :attr:`Plan.fixed_boards`
+    and :attr:`Plan.fixed_validation` (so only the new runs fly). A run folder that is not where
+    the old state says, relative to this folder, is looked for relative to the folder that holds
+    the old state's ``runs/`` (a packed leaderboard, ``results/levels_leaderboard/``). Returns
+    the new plan (saved beside ``state_path``); a restart is :func:`load_plan` of ``state_path``."""
+    old_state = Path(old_state)
+    old_plan = old_state.with_name(old_state.name + ".plan.json")
+    if not old_plan.is_file():
+        raise FileNotFoundError(f"--extend: {old_plan} not found (not a leaderboard state)")
+    if Path(state_path).is_file() and Path(state_path).read_text().strip():
+        raise FileExistsError(
+            f"--extend: {state_path} already holds a leaderboard; restart it without --extend"
+        )
+    home = old_state.parent.parent  # <pack>/runs/<state>: the folder its "runs/..." paths are in
+
+    def where(folder: str) -> str:
+        return folder if Path(folder).exists() or not (home / folder).exists() else str(home / folder)
+
+    old = State(old_state)
+    keys = dict.fromkeys(line.split()[0] for line in old_state.read_text().splitlines() if line.strip())
+    flights = {}
+    for key in EVAL_KEYS:
+        folder = old.get(key)
+        if folder is None or not (Path(where(folder)) / DONE_EVAL).is_file():
+            raise ValueError(f"--extend: {old_state} has no complete {key} flights; finish it first")
+        flights[key] = where(folder)
+    plan = dataclasses.replace(
+        Plan.from_json(json.loads(old_plan.read_text())),
+        fixed_boards=(flights["levels"],),
+        fixed_validation=(flights["validation"],),
+        **(given or {}),
+    )
+    state_path = Path(state_path)
+    state_path.parent.mkdir(parents=True, exist_ok=True)
+    state_path.write_text("".join(f"{k} {where(old.get(k))}\n" for k in keys if k not in EVAL_KEYS))
+    plan_path = state_path.with_name(state_path.name + ".plan.json")
+    plan_path.write_text(json.dumps(plan.to_json(), indent=2) + "\n")
+    return plan

@@ -443,40 +443,37 @@ def test_distilled_methods_are_steps_of_each_hympc_run_and_runs_of_the_board(tmp
 
 
 def test_a_board_extended_with_a_distilled_method_flies_only_its_runs(fake):
-    """A second leaderboard over the first one's state, with a distilled method more and the
-    first one's board and validation as fixed: its runs are the only ones trained and flown,
-    the selection and the board hold every run of both."""
+    """``extend``: a second leaderboard over a finished and packed one, with a distilled method
+    more: its runs are the only ones trained and flown, the selection and the board hold every
+    run of both."""
+    import csv
+    import shutil
+
     first = lb.load_plan(fake / "a.state", {"levels": (1,), "runs_hympc": 2, "runs_ppo": 1, "runs_sac": 0})
     lb.Leaderboard(first, fake / "a.state", workers=1, threads=1, echo=lambda line: None).run()
-    old = lb.State(fake / "a.state")
-    trained = [
-        line
-        for line in (fake / "a.state").read_text().splitlines()
-        if line.split()[0] not in ("validation", "levels")
-    ]
-    (fake / "b.state").write_text("\n".join(trained) + "\n")  # its training runs, not its flights
-    given = {
-        "levels": (1,),
-        "runs_hympc": 2,
-        "runs_ppo": 1,
-        "runs_sac": 0,
-        "distilled": ("hympc-ens",),
-        "fixed_boards": (old.get("levels"),),
-        "fixed_validation": (old.get("validation"),),
-    }
-    plan = lb.load_plan(fake / "b.state", given)
+    (fake / "pack").mkdir()
+    shutil.move(fake / "runs", fake / "pack" / "runs")  # as results/levels_leaderboard/ holds it
+    for name in ("a.state", "a.state.plan.json"):
+        shutil.move(fake / name, fake / "pack" / "runs" / name)
+    old = Path("pack/runs/a.state")  # (the test runs in fake/)
+    with pytest.raises(ValueError, match="hympc-dager"):
+        lb.extend(old, fake / "x.state", {"distilled": ("hympc-dager",)})
+    plan = lb.extend(old, fake / "b.state", {"distilled": ("hympc-ens",)})
+    assert plan.runs_hympc == 2 and plan.fixed_boards[0].startswith("pack/runs/eval/")
+    assert lb.State(fake / "b.state").get("search1_1").startswith("pack/runs/search/")
+    assert lb.load_plan(fake / "b.state") == plan  # a restart takes it from there
     before = len(_calls(fake))
     lb.Leaderboard(plan, fake / "b.state", workers=1, threads=1, echo=lambda line: None).run()
     calls = _calls(fake)[before:]
     assert [c.split()[0] for c in calls] == ["distill", "distill", "eval", "eval"]
-    assert all("hympc-ens" in c for c in calls[:2])
+    assert all("hympc-ens" in c and "--data pack/runs/search/" in c for c in calls[:2])
     assert all("--methods hympc-ens@0,hympc-ens@1 " in c for c in calls[2:])  # nothing else again
     chosen = {c["method"]: c for c in json.loads((fake / "b_selected.json").read_text())}
     assert set(chosen) == {"hympc-nn", "hympc-ens", "ppo"}
-    assert chosen["ppo"]["validation_run"] == old.get("validation")
-    import csv
-
+    assert chosen["ppo"]["validation_run"] == plan.fixed_validation[0]
     with (fake / "b_board" / "levels.csv").open() as f:
         methods = [r["method"] for r in csv.DictReader(f)]
     assert "hympc-ens@1" in methods and "ppo@0" in methods and "decider" in methods
     assert len(methods) == len(set(methods))
+    with pytest.raises(FileExistsError, match="already holds"):
+        lb.extend(old, fake / "b.state", {"distilled": ("hympc-ens",)})
