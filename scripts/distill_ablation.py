@@ -134,7 +134,7 @@ def distill(cell: str, levels: list[int], runs: int) -> None:
 
 def flight_folder(cell: str, levels: list[int]) -> Path | None:
     tag = f"ablation-{cell}-L{''.join(map(str, levels))}"
-    found = sorted(glob.glob(str(FLIGHTS / f"*_{tag}_s0")))
+    found = sorted(glob.glob(str(FLIGHTS / f"*_{tag}-levels_s0")))
     return Path(found[-1]) if found else None
 
 

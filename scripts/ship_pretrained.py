@@ -9,7 +9,7 @@
         --source runs/eval/<run>/gate_predictor.pt --run runs/eval/<run>   # one file per gate
 
     python scripts/ship_pretrained.py --selected runs/levels_leaderboard_selected.json \
-        --board runs/levels_leaderboard_board   # every run the leaderboard chose
+        --board runs/levels_leaderboard_board [--methods hympc-ens,hympc-ts]   # the runs it chose
 
 ``--selected``: the runs that ``hympc-train leaderboard`` chose on validation seeds (one per
 level and trained method: hyMPC-NN's ``policy.pt`` and a distilled method's (``hympc-ens.pt``,
@@ -90,13 +90,15 @@ def _number(text: str) -> int | float | str | None:
     return int(value) if value.is_integer() and "." not in text and "e" not in text.lower() else value
 
 
-def ship_selected(selected: Path, board: Path, into: Path) -> None:
+def ship_selected(selected: Path, board: Path, into: Path, methods: list[str] | None = None) -> None:
     """Ship every run of ``selected`` (scripts/select_runs.py) with its board row (``board``:
     the leaderboard's merged board, whose ``levels.csv`` scores every run against the fixed
     methods, or its levels run)."""
     with (board / "levels.csv").open() as f:
         rows = {(r["env_id"], r["method"]): {k: _number(v) for k, v in r.items()} for r in csv.DictReader(f)}
     for choice in json.loads(selected.read_text()):
+        if methods and choice["method"] not in methods:
+            continue
         env_id, key = choice["env_id"], choice["key"]
         if (env_id, key) not in rows:
             raise SystemExit(f"{board}/levels.csv: no row of {key} on {env_id}")
@@ -126,11 +128,12 @@ def main() -> None:
     parser.add_argument("--selected", type=Path, help="the leaderboard's choice (select_runs.py's JSON)")
     parser.add_argument("--board", type=Path, help="with --selected: the board's levels run")
     parser.add_argument("--into", type=Path, default=PRETRAINED_DIR, help="the package's pretrained folder")
+    parser.add_argument("--methods", help="with --selected: only these methods (comma-separated)")
     if "--selected" in sys.argv:
         args = parser.parse_args()
         if args.board is None:
             raise SystemExit("--selected needs --board RUN_DIR (the levels run of the board)")
-        ship_selected(args.selected, args.board, args.into)
+        ship_selected(args.selected, args.board, args.into, args.methods.split(",") if args.methods else None)
         return
     parser.add_argument("--env-id", required=True)
     parser.add_argument("--kind", required=True, choices=list(KINDS))
@@ -168,8 +171,14 @@ def ship(args: argparse.Namespace, source: str | Path, gate: int | None, extra: 
     base = Path(args.into) / args.env_id / KINDS[args.kind]
     target = Path(predictor_file(base, gate, args.gates)) if gate is not None else base
     target.parent.mkdir(parents=True, exist_ok=True)
-    if target.suffix == ".pt" and args.kind != "gate_predictor":
-        save_checkpoint(embed_ensemble(source), target)  # an ensemble's members inside: one file
+    embedded = None
+    if args.kind != "gate_predictor" and target.suffix == ".pt":
+        try:
+            embedded = embed_ensemble(source)
+        except Exception:  # not a torch file: copied as it is
+            embedded = None
+    if isinstance(embedded, dict) and isinstance(embedded.get("members"), list):
+        save_checkpoint(embedded, target)  # an ensemble: its members inside, one file
     else:
         shutil.copyfile(source, target)
     manifest = {

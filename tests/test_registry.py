@@ -48,7 +48,7 @@ def test_every_entry_resolves_to_its_implementation():
 
 def test_the_paper_policies_and_what_each_policy_needs():
     assert PAPER_POLICY_NAMES == ("hympc-gaussian", "hympc-nn", "high-mpc", "manual-mpc", "standard-mpc")
-    assert POLICIES.names(needs="checkpoint") == ("hympc-nn",)
+    assert POLICIES.names(needs="checkpoint") == ("hympc-nn", "hympc-ens", "hympc-ts")
     assert "agent" in POLICIES and "agent" not in POLICIES.names(nameable=True)
     assert "--checkpoint" in missing_requirement("hympc-nn", set())
     assert missing_requirement("hympc-nn", {"checkpoint"}) is None
