@@ -226,6 +226,18 @@ class NNPolicy:
             t_p = t_p * self._tp_scale
         return np.clip(lam, 0.0, 1.0), np.clip(t_p, 0.0, self.prediction_horizon_s)
 
+    def tp_probabilities_batch(self, obs: np.ndarray) -> np.ndarray:
+        """A ``classes`` head's probabilities over its ``tp_bins`` grid points, shape (N, bins)."""
+        if self.tp_bins is None:
+            raise ValueError(f"{self.path}: MLP_rho is a regression, it has no class probabilities")
+        x = ((self._net_input(np.asarray(obs, dtype=np.float64)) - self._mean) * self._inv_std).astype(
+            np.float32
+        )
+        logits = _forward(self._tp_layers, x, all_outputs=True).astype(np.float64)
+        logits -= logits.max(axis=1, keepdims=True)
+        p = np.exp(logits)
+        return p / p.sum(axis=1, keepdims=True)
+
     def __repr__(self) -> str:
         return f"NNPolicy(path={str(self.path)!r}, inputs={self.inputs!r}, T_p={self.prediction_horizon_s} s)"
 
@@ -263,27 +275,41 @@ class NNEnsemble:
     def __init__(self, members: list[NNPolicy], path: Path) -> None:
         if not members:
             raise ValueError(f"{path}: an ensemble needs at least one member")
-        kinds = {(m.inputs, m.prediction_horizon_s, m.obs_dim) for m in members}
+        kinds = {(m.inputs, m.prediction_horizon_s, m.obs_dim, m.tp_bins or 0) for m in members}
         if len(kinds) > 1:
-            raise ValueError(f"{path}: ensemble members differ in inputs, T_p or obs_dim: {sorted(kinds)}")
+            raise ValueError(
+                f"{path}: ensemble members differ in inputs, T_p, obs_dim or t_p head: {sorted(kinds)}"
+            )
         self.path = Path(path)
         self.members = members
         first = members[0]
         self.inputs, self.prediction_horizon_s = first.inputs, first.prediction_horizon_s
         self.obs_dim, self.in_dim = first.obs_dim, first.in_dim
+        self.tp_bins = first.tp_bins
         self.metadata = {**first.metadata, "ensemble": len(members)}
 
     def predict(self, obs: np.ndarray) -> tuple[float, float]:
-        """The members' mean ``(lambda, t_p)`` for one observation."""
+        """The members' mean ``(lambda, t_p)`` for one observation (classifier heads: the most
+        likely grid point of their mean probabilities)."""
+        if self.tp_bins is not None:
+            lam, t_p = self.predict_batch(np.asarray(obs, dtype=np.float64)[None])
+            return float(lam[0]), float(t_p[0])
         decisions = [m.predict(obs) for m in self.members]
         return float(np.mean([d[0] for d in decisions])), float(np.mean([d[1] for d in decisions]))
 
     __call__ = predict
 
     def predict_batch(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The members' mean ``(lambda (N,), t_p (N,))``."""
+        """The members' mean ``(lambda (N,), t_p (N,))``; with classifier heads t_p is the most
+        likely grid point of the members' mean probabilities (a mean of their choices would
+        fly between two passing times where members pick different ones)."""
         decisions = [m.predict_batch(obs) for m in self.members]
-        return np.mean([d[0] for d in decisions], axis=0), np.mean([d[1] for d in decisions], axis=0)
+        lam = np.mean([d[0] for d in decisions], axis=0)
+        if self.tp_bins is None:
+            return lam, np.mean([d[1] for d in decisions], axis=0)
+        p = np.mean([m.tp_probabilities_batch(obs) for m in self.members], axis=0)
+        t_p = np.argmax(p, axis=1) / (self.tp_bins - 1) * self.members[0]._tp_scale
+        return lam, np.clip(t_p, 0.0, self.prediction_horizon_s)
 
     def __repr__(self) -> str:
         return f"NNEnsemble(path={str(self.path)!r}, members={len(self.members)})"

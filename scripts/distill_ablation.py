@@ -51,6 +51,10 @@ CELLS = {
         "paper recipe, full inputs, one network pair (member 0 of ens)", None, "ens", "member_0/policy.pt"
     ),
     "ens": Cell("paper recipe, full inputs, the mean of 5 pairs", FULL_ENS),
+    "enscls": Cell(
+        "ens with MLP_rho a classifier over the t_p grid (51 points; the most likely flown)",
+        (*FULL_ENS, "distill.tp_head=classes"),
+    ),
     "ts0": Cell(
         "round 0 of ts: the decider's labels on its own flights, 1000 states, ens 5",
         None,
@@ -186,7 +190,8 @@ def _t95(values: list[float]) -> tuple[float, float]:
 
 
 def _making(cell: str, folder: Path) -> tuple[float, int]:
-    """Wall time (s) and labels of making the networks on top of the search."""
+    """Wall time (s) and labels of making the networks on top of the search (an ensemble's
+    members are fitted one after the other: their times add up)."""
     summary = folder / "dagger_summary.json"
     if summary.is_file():
         rounds = json.loads(summary.read_text())["rounds"]
@@ -196,8 +201,14 @@ def _making(cell: str, folder: Path) -> tuple[float, int]:
             rounds = rounds[:1]
             labels, wall = rounds[0]["labels"], rounds[0].get("wall_s_this_call", 0.0)
         return wall, labels
-    d = json.loads((folder / "distill_summary.json").read_text())
-    return float(d.get("wall_time_s", 0.0)), 0
+    if CELLS[cell].policy.startswith("member_") or CELLS[cell].source == "board":  # one fit's own time
+        return float(json.loads((folder / "distill_summary.json").read_text())["wall_time_s"]), 0
+    from datetime import datetime
+
+    started = datetime.fromisoformat(json.loads((folder / "meta.json").read_text())["started"])
+    return (
+        folder / "policy.pt"
+    ).stat().st_mtime - started.timestamp(), 0  # the command's start to its networks
 
 
 def _losses(cell: str, folder: Path) -> tuple[float, float]:
@@ -225,6 +236,8 @@ def table() -> str:
         folders = sorted(glob.glob(str(FLIGHTS / f"*_ablation-{cell}-L*_s0")))
         rows = {}
         for folder in folders:
+            if not (Path(folder) / "levels_summary.json").is_file():
+                continue  # (under way)
             with (Path(folder) / "levels.csv").open(newline="") as f:
                 for row in csv.DictReader(f):
                     rows[(int(row["level"]), row["method"])] = row

@@ -304,3 +304,19 @@ def test_a_classifier_head_over_the_tp_grid_flies_its_most_likely_point(data, tm
     np.testing.assert_allclose(t_p * 10, np.round(t_p * 10), atol=1e-9)
     assert set(np.round(t_p, 6)) <= {0.2, 0.8}
     assert policy.predict(data["obs"][0])[1] == pytest.approx(t_p[0])
+
+
+def test_an_ensemble_of_classifiers_flies_the_most_likely_point_of_their_mean_probabilities(data, tmp_path):
+    import dataclasses
+
+    from hympc_train.distill import fit_networks
+
+    cfg = dataclasses.replace(FAST, tp_head="classes", tp_bins=11, ensemble=2, max_epochs=5, patience=5)
+    result = fit_networks(data, cfg, seed=0, out_dir=tmp_path, prediction_horizon_s=T_P, progress=False)
+    ensemble = load(result.checkpoint_path)
+    obs = data["obs"][:40]
+    mean_p = np.mean([m.tp_probabilities_batch(obs) for m in ensemble.members], axis=0)
+    _, t_p = ensemble.predict_batch(obs)
+    np.testing.assert_allclose(t_p, np.argmax(mean_p, axis=1) / 10 * T_P)  # a grid point, never between two
+    assert ensemble.predict(obs[3])[1] == pytest.approx(t_p[3])
+
