@@ -152,3 +152,20 @@ def test_the_teacher_student_recipe_clones_the_decider_from_round_0(tmp_path):
     assert [r["source"] for r in summary["rounds"][:1]] == ["expert"]
     assert summary["rounds"][0]["labels"] == 40 and summary["rounds"][1]["samples"] == 80
     assert (tmp_path / "policy.pt").is_file()
+
+
+def test_an_ensembles_last_round_is_the_run_s_policy_in_one_file(tmp_path):
+    import shutil
+
+    from hympc_train.nn_policy import NNEnsemble, load
+    from hympc_train.recipes.dagger import run
+
+    sets = ["distill.recipe=dagger", "dagger.expert=decider", "dagger.rounds=1", "dagger.labels_per_round=30"]
+    cfg = load_config(SMOKE, [*sets, "distill.ensemble=2", "distill.max_epochs=3"])
+    (tmp_path / "run").mkdir()
+    run(cfg, {"lam": np.zeros(0)}, tmp_path / "run", progress=False)
+    shutil.move(tmp_path / "run" / "policy.pt", tmp_path / "policy.pt")  # away from round_1/
+    policy, last = load(tmp_path / "policy.pt"), load(tmp_path / "run" / "round_1" / "policy.pt")
+    assert isinstance(policy, NNEnsemble) and len(policy.members) == 2
+    obs = np.load(sorted((tmp_path / "run" / "round_1" / "labels").glob("chunk_*.npz"))[0])["obs"]
+    np.testing.assert_array_equal(policy.predict_batch(obs)[1], last.predict_batch(obs)[1])

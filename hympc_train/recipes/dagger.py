@@ -43,6 +43,7 @@ from hympc_train.config import SearchConfig, TrainConfig
 from hympc_train.dataset import ChunkedDataset, load_dataset, target_spread
 from hympc_train.distill import CHECKPOINT_NAME, fit_networks
 from hympc_train.env_setup import env_id_for, prepare_gate_predictor
+from hympc_train.nn_policy import embed_ensemble, save_checkpoint
 from hympc_train.parallel import EpisodeJob, run_episodes
 from hympc_train.policies import PolicySpec
 from hympc_train.progress import progress_bar
@@ -167,7 +168,11 @@ def run(cfg: TrainConfig, data: dict[str, np.ndarray], run_dir: Path, progress: 
             {"round": k, "beta": round_beta(cfg, k), **flown, **_fit(cfg, _concat(parts), out, progress)}
         )
     last = run_dir / f"round_{cfg.dagger.rounds}" / CHECKPOINT_NAME
-    shutil.copyfile(last, run_dir / CHECKPOINT_NAME)
+    # the last round's networks, an ensemble's members inside (their files are in round_k/)
+    if cfg.distill.ensemble > 1:
+        save_checkpoint(embed_ensemble(last), run_dir / CHECKPOINT_NAME)
+    else:
+        shutil.copyfile(last, run_dir / CHECKPOINT_NAME)
     summary = {
         "recipe": "dagger",
         "expert": cfg.dagger.expert,
