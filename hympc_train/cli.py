@@ -193,6 +193,8 @@ def distill(
     """Train MLP_theta: o -> lambda and MLP_rho: o -> t_p on a collected dataset, with the
     recipe ``distill.recipe`` (``paper``: once on the search's data; ``dagger``: then round
     after round on labels of the networks' own states)."""
+    import numpy
+
     from hympc_train.dataset import load_dataset
     from hympc_train.recipes import run_recipe
     from hympc_train.runs import new_run_dir, write_meta
@@ -206,26 +208,43 @@ def distill(
                 "[yellow]--resume uses the run's own config.yaml and data; "
                 "--data/--config/--set are ignored[/yellow]"
             )
-        cfg, data, run_dir = _load(resume / "config.yaml", None), Path(source.read_text().strip()), resume
+        cfg, run_dir = _load(resume / "config.yaml", None), resume
+        data = None if source.read_text().strip() == NO_DATA else Path(source.read_text().strip())
         write_meta(run_dir, "distill --resume")
-    elif data is None:
-        _fail("distill needs --data (a search run folder) or --resume (a distillation run folder)")
     else:
         cfg = _load(config, set_)
+        taught = cfg.distill.recipe == "dagger" and cfg.dagger.expert == "decider"
+        if data is None and not taught:
+            _fail(
+                "distill needs --data (a search run folder) or --resume (a distillation run folder); "
+                "only the teacher-student recipe (distill.recipe=dagger, dagger.expert=decider) "
+                "needs no search"
+            )
     try:
-        arrays = load_dataset(data)
+        arrays = {"lam": numpy.zeros(0)} if data is None else load_dataset(data)
     except FileNotFoundError as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(2) from None
     if resume is None:
         run_dir = new_run_dir(cfg, "distill")
-        (run_dir / "data_source.txt").write_text(str(Path(data).resolve()) + "\n")
+        (run_dir / "data_source.txt").write_text(
+            (NO_DATA if data is None else str(Path(data).resolve())) + "\n"
+        )
     _seed_everything(cfg.seed)
     typer.echo(f"run folder: {run_dir}")
-    typer.echo(f"{arrays['lam'].shape[0]} samples from {data}; recipe {cfg.distill.recipe}")
+    source_text = (
+        "no search data (the decider's labels only)"
+        if data is None
+        else f"{arrays['lam'].shape[0]} samples from {data}"
+    )
+    typer.echo(f"{source_text}; recipe {cfg.distill.recipe}")
     summary = run_recipe(cfg, arrays, run_dir, cfg.run.progress)
     typer.echo(f"checkpoint: {run_dir / 'policy.pt'}")
     typer.echo(jsonio.dumps(summary))
+
+
+NO_DATA = "-"
+"""``data_source.txt`` of a distillation without search data (teacher-student)."""
 
 
 @app.command()

@@ -169,3 +169,24 @@ def test_an_ensembles_last_round_is_the_run_s_policy_in_one_file(tmp_path):
     assert isinstance(policy, NNEnsemble) and len(policy.members) == 2
     obs = np.load(sorted((tmp_path / "run" / "round_1" / "labels").glob("chunk_*.npz"))[0])["obs"]
     np.testing.assert_array_equal(policy.predict_batch(obs)[1], last.predict_batch(obs)[1])
+
+
+def test_the_teacher_student_recipe_needs_no_search_and_resumes(tmp_path):
+    from typer.testing import CliRunner
+
+    from hympc_train.cli import app
+
+    runner = CliRunner()
+    base = ["distill", "--config", str(SMOKE), "--set", f"run.root={tmp_path}"]
+    result = runner.invoke(app, base)
+    assert result.exit_code == 2 and "needs --data" in result.output
+    sets = ["distill.recipe=dagger", "dagger.expert=decider", "dagger.rounds=0", "dagger.labels_per_round=20"]
+    result = runner.invoke(app, [*base, *(a for s in sets for a in ("--set", s))])
+    assert result.exit_code == 0, result.output
+    assert "no search data" in result.output
+    run_dir = Path(next(line for line in result.output.splitlines() if line.startswith("run folder: "))[12:])
+    assert (run_dir / "data_source.txt").read_text().strip() == "-" and (run_dir / "policy.pt").is_file()
+    first = (run_dir / "policy.pt").read_bytes()
+    result = runner.invoke(app, ["distill", "--resume", str(run_dir)])
+    assert result.exit_code == 0, result.output
+    assert (run_dir / "policy.pt").read_bytes() == first

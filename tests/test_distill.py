@@ -319,4 +319,3 @@ def test_an_ensemble_of_classifiers_flies_the_most_likely_point_of_their_mean_pr
     _, t_p = ensemble.predict_batch(obs)
     np.testing.assert_allclose(t_p, np.argmax(mean_p, axis=1) / 10 * T_P)  # a grid point, never between two
     assert ensemble.predict(obs[3])[1] == pytest.approx(t_p[3])
-
