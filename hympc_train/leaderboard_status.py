@@ -13,7 +13,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from hympc_train.leaderboard import RUN_FOLDER, Leaderboard, Plan, State, Step, jobs
+from hympc_train.leaderboard import RUN_FOLDER, Leaderboard, Plan, State, Step, board_methods, jobs
 from hympc_train.levels_aggregate import FIXED
 
 
@@ -122,6 +122,9 @@ def recorded_wall(step: Step, folder: Path) -> float | None:
         wall = training.get("train_wall_s") if isinstance(training, dict) else None
         return None if wall is None else float(wall)
     if command == "distill":
+        rounds = (load("dagger_summary.json") or {}).get("rounds")
+        if isinstance(rounds, list):  # a dagger recipe: every round's flights and fit, over its sessions
+            return sum(float(r.get("wall_s_this_call", 0.0)) + float(r.get("wall_s", 0.0)) for r in rounds)
         wall = (load("distill_summary.json") or {}).get("wall_time_s")
         return None if wall is None else float(wall)
     if command == "curve":
@@ -238,6 +241,7 @@ def _methods(plan: Plan) -> tuple[tuple[str, tuple[str, ...], int, str], ...]:
     return (
         (f"hyMPC ({' + '.join(('search', 'distillation', 'curve')[: len(hympc)])})", hympc,
          plan.runs_hympc, f"{plan.budget} samples"),
+        *((m, (m,), plan.runs_hympc, "a hyMPC run's search, distilled again") for m in plan.distilled),
         ("PPO", ("ppo",), plan.runs_ppo, f"{plan.ppo_steps:,} steps x {plan.envs} envs"),
         ("SAC", ("sac",), plan.runs_sac, f"{plan.sac_steps:,} steps x {plan.envs} envs"),
     )  # fmt: skip
@@ -301,15 +305,18 @@ def flights_left(rows: list[dict[str, Any]], plan: Plan) -> str:
     board's episodes, counted, not timed (no earlier step measures their cost)."""
     done = {r["step"]: bool(r.get("done")) for r in rows}
     levels = len(plan.levels)
-    runs = plan.runs_hympc + plan.runs_ppo + plan.runs_sac
+    board_of = Leaderboard(plan)
+    val_runs = len(board_of.to_fly(plan.fixed_validation))
+    runs = len(board_of.to_fly(plan.fixed_boards))
     fixed = 0 if plan.fixed_boards else len(FIXED)
-    validation = runs * plan.val_episodes * levels
-    board = (fixed + runs) * plan.episodes * levels + plan.gaussian_episodes * levels
+    gaussian = 0 if "hympc-gaussian" in board_methods(plan.fixed_boards) else plan.gaussian_episodes
+    validation = val_runs * plan.val_episodes * levels
+    board = (fixed + runs) * plan.episodes * levels + gaussian * levels
     parts = [
-        f"the validation flights, {runs} runs x {plan.val_episodes} episodes on {levels} levels "
+        f"the validation flights, {val_runs} runs x {plan.val_episodes} episodes on {levels} levels "
         f"({validation} episodes{', flown' if done.get('validation') else ''})",
         f"the board, {f'{fixed} fixed methods and ' if fixed else ''}{runs} trained runs x "
-        f"{plan.episodes} episodes and hyMPC-Gaussian x {plan.gaussian_episodes} on {levels} levels "
+        f"{plan.episodes} episodes and hyMPC-Gaussian x {gaussian} on {levels} levels "
         f"({board} episodes{', flown' if done.get('levels') else ''})",
     ]
     text = "Then the final phase, counted, not timed: " + "; ".join(parts)
