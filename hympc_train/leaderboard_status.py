@@ -241,7 +241,7 @@ def _methods(plan: Plan) -> tuple[tuple[str, tuple[str, ...], int, str], ...]:
     return (
         (f"hyMPC ({' + '.join(('search', 'distillation', 'curve')[: len(hympc)])})", hympc,
          plan.runs_hympc, f"{plan.budget} samples"),
-        *((m, (m,), plan.runs_hympc, "a hyMPC run's search, distilled again") for m in plan.distilled),
+        *((m, (m,), plan.runs_hympc, "distilled (registry.DISTILLED)") for m in plan.distilled),
         ("PPO", ("ppo",), plan.runs_ppo, f"{plan.ppo_steps:,} steps x {plan.envs} envs"),
         ("SAC", ("sac",), plan.runs_sac, f"{plan.sac_steps:,} steps x {plan.envs} envs"),
     )  # fmt: skip

@@ -22,6 +22,8 @@ ORDER = [
     "decider",
     "planner",
     "hympc-nn",
+    "hympc-ts",
+    "hympc-ens",
     "hympc-gaussian",
     "ppo",
     "sac",

@@ -55,6 +55,17 @@ CELLS = {
         "ens with MLP_rho a classifier over the t_p grid (51 points; the most likely flown)",
         (*FULL_ENS, "distill.tp_head=classes"),
     ),
+    "tscls0": Cell(
+        "the decider's labels on its own flights (1000 states), MLP_rho a t_p classifier, ens 5",
+        (
+            *FULL_ENS,
+            "distill.tp_head=classes",
+            "distill.recipe=dagger",
+            "dagger.expert=decider",
+            "dagger.rounds=0",
+            "dagger.labels_per_round=1000",
+        ),
+    ),
     "ts0": Cell(
         "round 0 of ts: the decider's labels on its own flights, 1000 states, ens 5",
         None,
@@ -195,12 +206,10 @@ def _making(cell: str, folder: Path) -> tuple[float, int]:
     summary = folder / "dagger_summary.json"
     if summary.is_file():
         rounds = json.loads(summary.read_text())["rounds"]
-        labels = sum(r["labels"] for r in rounds if r.get("source") != "search")
-        wall = sum(r.get("wall_s_this_call", 0.0) for r in rounds)
         if CELLS[cell].policy.startswith("round_0"):
             rounds = rounds[:1]
-            labels, wall = rounds[0]["labels"], rounds[0].get("wall_s_this_call", 0.0)
-        return wall, labels
+        labels = sum(r["labels"] for r in rounds if r.get("source") != "search")
+        return sum(r.get("wall_s_this_call", 0.0) + r.get("wall_s", 0.0) for r in rounds), labels
     if CELLS[cell].policy.startswith("member_") or CELLS[cell].source == "board":  # one fit's own time
         return float(json.loads((folder / "distill_summary.json").read_text())["wall_time_s"]), 0
     from datetime import datetime
@@ -211,25 +220,37 @@ def _making(cell: str, folder: Path) -> tuple[float, int]:
     ).stat().st_mtime - started.timestamp(), 0  # the command's start to its networks
 
 
-def _losses(cell: str, folder: Path) -> tuple[float, float]:
-    """lambda's best validation MSE of the networks flown and the noise floor of its targets."""
+def _losses(cell: str, folder: Path) -> tuple[float, float, float, float]:
+    """lambda's and t_p's best validation MSE of the networks flown and the noise floor of their
+    targets (the step-to-step noise of :func:`hympc_train.distill.target_spread`)."""
     spec = CELLS[cell]
     fit = folder / Path(spec.policy).parent / "fit.json" if spec.policy.startswith("round_") else None
     if fit is None and (folder / "dagger_summary.json").is_file():
         rounds = json.loads((folder / "dagger_summary.json").read_text())["rounds"]
-        last = rounds[-1]
-        return last["losses"]["lambda"]["best_val"], last["targets"]["lambda"]["step_noise"]
+        record = rounds[-1]
+        return tuple(
+            record[a][k][b]
+            for k in ("lambda", "tp")
+            for a, b in (("losses", "best_val"), ("targets", "step_noise"))
+        )
     record = json.loads(fit.read_text()) if fit else json.loads((folder / "distill_summary.json").read_text())
     if spec.policy.startswith("member_"):
         record = json.loads((folder / "distill_summary.json").read_text())
-        return record["member_losses"][0]["lambda"], record["targets"]["lambda"]["step_noise"]
-    return record["losses"]["lambda"]["best_val"], record["targets"]["lambda"]["step_noise"]
+        first = record.get("member_losses", [None])[0]
+        if first is not None:
+            t = record["targets"]
+            return first["lambda"], t["lambda"]["step_noise"], first["tp"], t["tp"]["step_noise"]
+    return tuple(
+        record[a][k][b]
+        for k in ("lambda", "tp")
+        for a, b in (("losses", "best_val"), ("targets", "step_noise"))
+    )
 
 
 def table() -> str:
     lines = [
         "| cell | level | episodes x runs | success, mean over runs [95 % t-interval] | runs | "
-        "lambda val MSE / noise floor | making the networks (s, per run) | labels |",
+        "val MSE / noise floor: lambda, t_p | making the networks (s, per run) | labels |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for cell in CELLS:
@@ -249,13 +270,12 @@ def table() -> str:
             made = [run_folder(cell, n, int(m.split("@")[1])) for m in runs]
             walls = [_making(cell, f) for f in made if f]
             losses = [_losses(cell, f) for f in made if f]
-            mse = statistics.fmean(x[0] for x in losses)
-            floor = statistics.fmean(x[1] for x in losses)
+            loss = [statistics.fmean(x[i] for x in losses) for i in range(4)]
             wall = statistics.fmean(w for w, _ in walls)
             lines.append(
                 f"| {cell} | {n} | {episodes} x {len(runs)} | {mean:.0%} [{max(0, mean - half):.0%}, "
                 f"{min(1, mean + half):.0%}] | {' / '.join(f'{x:.0%}' for x in rates)} | "
-                f"{mse:.4f} / {floor:.4f} | {wall:.0f} | {walls[0][1]} |"
+                f"{loss[0]:.4f} / {loss[1]:.4f}, {loss[2]:.4f} / {loss[3]:.4f} | {wall:.0f} | {walls[0][1]} |"
             )
     return "\n".join(lines)
 
