@@ -527,7 +527,7 @@ def fit_networks(
     ``seed + i``, folders ``out_dir/member_i``) and an ensemble ``policy.pt`` that flies the
     mean of their decisions (:class:`hympc_train.nn_policy.NNEnsemble`, the members' best
     validation losses in its record); the result is the first member's, with the ensemble's
-    checkpoint."""
+    checkpoint and the members' wall times summed (they are fitted one after the other)."""
     if cfg.ensemble == 1:
         return train_policy_networks(data, cfg, seed, out_dir, prediction_horizon_s, progress)
     out_dir = Path(out_dir)
@@ -541,7 +541,8 @@ def fit_networks(
         "member_losses": [{k: v["best_val"] for k, v in r.losses.items()} for r in results],
     }
     save_checkpoint(make_ensemble_checkpoint(members, record), out_dir / CHECKPOINT_NAME)
-    return dataclasses.replace(results[0], checkpoint_path=out_dir / CHECKPOINT_NAME)
+    wall = sum(r.wall_time_s for r in results)
+    return dataclasses.replace(results[0], checkpoint_path=out_dir / CHECKPOINT_NAME, wall_time_s=wall)
 
 
 SUMMARY_NAME = "distill_summary.json"

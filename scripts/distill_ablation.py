@@ -2,14 +2,18 @@
 
     python scripts/distill_ablation.py distill CELL [--levels 1,2,3,4] [--runs 3]
     python scripts/distill_ablation.py fly CELL [--levels 1,2,4] [--episodes 100] [--workers 1]
-    python scripts/distill_ablation.py table [--out docs/ablation.md]
+    python scripts/distill_ablation.py table [--root results/distill_ablation]
+    python scripts/distill_ablation.py pack --into results/distill_ablation
 
 Every cell distils the leaderboard's own searches (``results/levels_leaderboard/runs/search/``:
 level n, run r, ``seed = r``, 3000 samples of Algorithm 1) with its settings, then flies the
 three runs of each level on the **validation** seeds (``eval.seed = 300000``, the seeds that
 choose; the board's evaluation seeds report the chosen cells). ``distill`` and ``fly`` skip
 what is complete and continue what was interrupted (``distill --resume``, ``eval --resume``),
-so the same command after a kill goes on. ``table`` prints one row per cell and level: success
+so the same command after a kill goes on. ``pack --into OUT`` copies what the table reads (configs,
+summaries, fit records, episode logs, the flights' tables; no networks and no labels) into
+``OUT/distill`` and ``OUT/eval``; ``table --root OUT`` reads that copy. ``table`` prints one row
+per cell and level: success
 over the runs (mean, 95 % t-interval over the 3 runs, and each run's), the networks'
 validation loss of lambda beside its label-noise floor (the targets' step-to-step noise,
 ``target_spread``), and the wall time of making the networks on top of the search.
@@ -31,6 +35,10 @@ from pathlib import Path
 BOARD = Path("results/levels_leaderboard/runs")
 ROOT = Path("runs/distill")
 FLIGHTS = Path("runs/eval")
+KEEP_RUN = ("config.yaml", "meta.json", "data_source.txt", "distill_summary.json", "dagger_summary.json",
+            "making.json", "round_*/fit.json", "round_*/episodes.jsonl")  # fmt: skip
+KEEP_FLIGHTS = ("config.yaml", "meta.json", "levels.csv", "levels.md", "levels_summary.json",
+                "levels_request.json", "levels_episodes.jsonl", "levels_sessions.json")  # fmt: skip
 VALIDATION_SEED = 300000
 FULL_ENS = ("distill.inputs=full", "distill.ensemble=5")
 
@@ -202,7 +210,13 @@ def _t95(values: list[float]) -> tuple[float, float]:
 
 def _making(cell: str, folder: Path) -> tuple[float, int]:
     """Wall time (s) and labels of making the networks on top of the search (an ensemble's
-    members are fitted one after the other: their times add up)."""
+    members are fitted one after the other: their times add up); a packed copy's
+    ``making.json`` holds what :func:`pack` measured."""
+    packed = folder / "making.json"
+    if packed.is_file():
+        record = json.loads(packed.read_text()).get(cell)
+        if record is not None:
+            return float(record["wall_s"]), int(record["labels"])
     summary = folder / "dagger_summary.json"
     if summary.is_file():
         rounds = json.loads(summary.read_text())["rounds"]
@@ -280,17 +294,60 @@ def table() -> str:
     return "\n".join(lines)
 
 
+def pack(out: Path) -> None:
+    """Copy every cell's run folders and flights (:data:`KEEP_RUN`, :data:`KEEP_FLIGHTS`) into ``out``."""
+    import shutil
+
+    for cell, spec in CELLS.items():
+        if spec.source == "board":
+            continue
+        for folder in sorted(glob.glob(str(ROOT / f"*_{spec.source or cell}-L*_s*"))):
+            folder = Path(folder)
+            target = out / "distill" / folder.name
+            for pattern in KEEP_RUN:
+                for file in folder.glob(pattern):
+                    (target / file.relative_to(folder)).parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copyfile(file, target / file.relative_to(folder))
+            if (folder / "policy.pt").is_file():
+                making = (
+                    json.loads((target / "making.json").read_text())
+                    if (target / "making.json").is_file()
+                    else {}
+                )
+                wall, labels = _making(cell, folder)
+                making[cell] = {"wall_s": wall, "labels": labels}
+                (target / "making.json").write_text(json.dumps(making, indent=2) + "\n")
+        for folder in sorted(glob.glob(str(FLIGHTS / f"*_ablation-{cell}-L*_s0"))):
+            folder = Path(folder)
+            if not (folder / "levels_summary.json").is_file():
+                continue
+            (out / "eval" / folder.name).mkdir(parents=True, exist_ok=True)
+            for name in KEEP_FLIGHTS:
+                if (folder / name).is_file():
+                    shutil.copyfile(folder / name, out / "eval" / folder.name / name)
+    print(f"packed into {out}")
+
+
 def main(argv: list[str]) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("what", choices=("distill", "fly", "table"))
+    parser.add_argument("what", choices=("distill", "fly", "table", "pack"))
     parser.add_argument("cell", nargs="?", choices=tuple(CELLS))
     parser.add_argument("--levels", default="1,2,3,4")
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--out", default=None)
+    parser.add_argument("--root", default=None, help="table: a packed copy (pack's OUT) instead of runs/")
+    parser.add_argument("--into", default=None, help="pack: the folder to copy into")
     args = parser.parse_args(argv)
+    global ROOT, FLIGHTS
+    if args.root:
+        ROOT, FLIGHTS = Path(args.root) / "distill", Path(args.root) / "eval"
     levels = [int(n) for n in args.levels.split(",")]
+    if args.what == "pack":
+        if args.into is None:
+            parser.error("pack needs --into OUT")
+        pack(Path(args.into))
+        return
     if args.what != "table" and args.cell is None:
         parser.error(f"{args.what} needs a CELL: one of {', '.join(CELLS)}")
     if args.what == "distill":
@@ -298,10 +355,7 @@ def main(argv: list[str]) -> None:
     elif args.what == "fly":
         print(f"flights: {fly(args.cell, levels, args.runs, args.episodes, args.workers)}")
     else:
-        text = table()
-        if args.out:
-            Path(args.out).write_text(text + "\n")
-        print(text)
+        print(table())
 
 
 if __name__ == "__main__":
