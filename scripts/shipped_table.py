@@ -19,7 +19,7 @@ from pathlib import Path
 
 from hympc_env.pretrained import KINDS, PRETRAINED_DIR
 
-TRAINED = {"policy": "hyMPC-NN", "ppo": "PPO", "sac": "SAC"}
+TRAINED = {"policy": "hyMPC-NN", "hympc-ts": "hyMPC-TS", "hympc-ens": "hyMPC-ens", "ppo": "PPO", "sac": "SAC"}
 """Artefact kind of a trained decision layer -> the method's name in the table."""
 
 
