@@ -68,6 +68,20 @@ def budget(run: Path) -> dict:
     if request.is_file():
         r = json.loads(request.read_text())
         return {"env_steps": r["timesteps"], "n_envs": r["n_envs"]}
+    dagger = run / "dagger_summary.json"
+    if dagger.is_file():  # the dagger recipe: its expert's labels (the decider's need no search)
+        summary = json.loads(dagger.read_text())
+        rounds = summary["rounds"]
+        labels = sum(r["labels"] for r in rounds if r.get("source") != "search")
+        out = {"expert": summary["expert"], "expert_labels": labels, "rounds": len(rounds) - 1}
+        if summary["expert"] == "decider":
+            return out
+        return {**out, **budget_of_search(run)}
+    return budget_of_search(run)
+
+
+def budget_of_search(run: Path) -> dict:
+    """A distillation's search: its folder and samples (the config of its ``--data`` run)."""
     argv = json.loads((run / "meta.json").read_text())["argv"]
     if "--data" not in argv:
         return {}

@@ -47,6 +47,10 @@ def _score(evaluation: dict | None) -> str:
 
 def _budget(manifest: dict) -> str:
     b = manifest.get("budget") or {}
+    if "expert_labels" in b:
+        return f"{b['expert_labels']} labels of the {b['expert']}" + (
+            f" on a {b['search_samples']}-sample search" if b.get("search_samples") else ""
+        )
     if "env_steps" in b:
         return f"{b['env_steps']:,} steps x {b['n_envs']} envs"
     if "search_samples" in b:

@@ -111,3 +111,16 @@ def test_the_shipped_table_of_the_package():
             "score": "-",
         }
     ]
+
+
+def test_the_teacher_student_networks_ship_for_every_level_in_one_file():
+    from hympc_env.pretrained import find, manifest
+    from hympc_train.nn_policy import NNEnsemble, load
+
+    for env_id in ("SwingingGate-v1", "SwingingGateAgile-v1", "SwingingGateUnknown-v1",
+                   "SwingingGateCourse-v1", "SwingingGateWindy-v1"):  # fmt: skip
+        path = find(env_id, "hympc-ts")
+        assert path is not None and path.name == "hympc-ts.pt", env_id
+        policy = load(path)
+        assert isinstance(policy, NNEnsemble) and len(policy.members) == 5 and policy.inputs == "full"
+        assert manifest(path)["kind"] == "hympc-ts"
