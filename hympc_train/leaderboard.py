@@ -5,6 +5,9 @@ What it runs, per level of :attr:`Plan.levels`:
 * ``runs_hympc`` hyMPC runs: Algorithm 1's search of ``budget`` samples, its distillation,
   then its validation curve (``hympc-train curve``: networks distilled from the first
   ``budget i / curve_points`` samples, each flown on ``eval_episodes`` validation episodes);
+* for each method of ``distilled`` (:data:`hympc_train.registry.DISTILLED`: ``hympc-ts``, the
+  teacher-student networks; ``hympc-ens``), a step after each hyMPC run's distillation that
+  distils its search again with the method's settings, flown as ``<method>@<run>``;
 * ``runs_ppo`` PPO runs of ``ppo_steps`` and ``runs_sac`` SAC runs of ``sac_steps`` steps on one
   native vector env of ``envs``, with a validation evaluation every ``eval_freq`` steps (the
   learning curves; ``bench.eval_seed``'s validation seeds).
@@ -28,6 +31,11 @@ experiment, the run of each level and method to ship chosen on them (:mod:`run_s
 and their plots). With ``fixed_boards`` (levels runs that already flew the fixed methods on the
 same evaluation seeds with the same code) the board flies only hyMPC-Gaussian and the trained
 runs and ``board`` merges them with the fixed boards' rows.
+
+:func:`extend` starts a new state from a finished one: its plan with new options on top (e.g.
+``distilled``), its training runs, and its board and validation flights as ``fixed_boards`` and
+``fixed_validation``; a trained run or a fixed method with a row on a fixed board is not flown
+again, so only what the options add is trained and flown (``hympc-train leaderboard --extend``).
 
 Restartable: every step's run folder is appended to the state file (``<key> <folder>`` lines)
 as soon as its command prints it. On a restart a complete step (its output file exists; a

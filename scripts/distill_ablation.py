@@ -63,6 +63,16 @@ CELLS = {
         "ens with MLP_rho a classifier over the t_p grid (51 points; the most likely flown)",
         (*FULL_ENS, "distill.tp_head=classes"),
     ),
+    "ts3": Cell(
+        "ts with three DAgger rounds (4000 labels; beta 0.5, 0.25, 0.125)",
+        (
+            *FULL_ENS,
+            "distill.recipe=dagger",
+            "dagger.expert=decider",
+            "dagger.rounds=3",
+            "dagger.labels_per_round=1000",
+        ),
+    ),
     "tscls0": Cell(
         "the decider's labels on its own flights (1000 states), MLP_rho a t_p classifier, ens 5",
         (
@@ -235,8 +245,9 @@ def _making(cell: str, folder: Path) -> tuple[float, int]:
 
 
 def _losses(cell: str, folder: Path) -> tuple[float, float, float, float]:
-    """lambda's and t_p's best validation MSE of the networks flown and the noise floor of their
-    targets (the step-to-step noise of :func:`hympc_train.distill.target_spread`)."""
+    """lambda's and t_p's best validation MSE of the networks flown (of an ensemble, its first
+    pair's: the summaries record that one) and the noise floor of their targets (the
+    step-to-step noise of :func:`hympc_train.distill.target_spread`)."""
     spec = CELLS[cell]
     fit = folder / Path(spec.policy).parent / "fit.json" if spec.policy.startswith("round_") else None
     if fit is None and (folder / "dagger_summary.json").is_file():
@@ -264,7 +275,7 @@ def _losses(cell: str, folder: Path) -> tuple[float, float, float, float]:
 def table() -> str:
     lines = [
         "| cell | level | episodes x runs | success, mean over runs [95 % t-interval] | runs | "
-        "val MSE / noise floor: lambda, t_p | making the networks (s, per run) | labels |",
+        "held-out MSE (pair 0) / noise floor: lambda, t_p | making the networks (s, per run) | labels |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for cell in CELLS:
