@@ -310,9 +310,10 @@ def pack(out: Path) -> None:
     import shutil
 
     for cell, spec in CELLS.items():
-        if spec.source == "board":
-            continue
-        for folder in sorted(glob.glob(str(ROOT / f"*_{spec.source or cell}-L*_s*"))):
+        made = (
+            [] if spec.source == "board" else sorted(glob.glob(str(ROOT / f"*_{spec.source or cell}-L*_s*")))
+        )
+        for folder in made:  # (the board's own networks are committed with the board)
             folder = Path(folder)
             target = out / "distill" / folder.name
             for pattern in KEEP_RUN:
