@@ -51,6 +51,8 @@ class Cell:
     source: str = ""
     """The cell whose run folder holds its networks (a member, a round), else its own."""
     policy: str = "policy.pt"
+    data: str = ""
+    """``cell:path``: distil the labels at ``path`` of that cell's run folder instead of the search."""
 
 
 CELLS = {
@@ -83,6 +85,11 @@ CELLS = {
             "dagger.rounds=0",
             "dagger.labels_per_round=1000",
         ),
+    ),
+    "ts0big": Cell(
+        "ts0's 1000 labels fitted again by larger networks (3 x 512, patience 50), ens 5",
+        (*FULL_ENS, "distill.hidden=512", "distill.layers=3", "distill.patience=50"),
+        data="ts:round_0/labels",
     ),
     "ts0": Cell(
         "round 0 of ts: the decider's labels on its own flights, 1000 states, ens 5",
@@ -158,8 +165,12 @@ def distill(cell: str, levels: list[int], runs: int) -> None:
                 _hympc("distill", "--resume", str(folder))
                 continue
             sets = [a for s in spec.sets for a in ("--set", s)]
+            data = search_folder(n, r)
+            if spec.data:
+                other, path = spec.data.split(":", 1)
+                data = run_folder(other, n, r) / path
             _hympc(
-                "distill", "--data", str(search_folder(n, r)), "--config", f"levels/level{n}",
+                "distill", "--data", str(data), "--config", f"levels/level{n}",
                 "--set", f"seed={r}", *sets, "--set", f"run.name={cell}-L{n}_s{r}",
                 "--set", "run.progress=false",
             )  # fmt: skip
