@@ -410,12 +410,11 @@ def _shipped_checkpoint(cfg, policy: str | None, experiment: str | None, methods
             return None
     elif policy not in needs:
         return None
-    from hympc_env.pretrained import KINDS, find
+    from hympc_env.pretrained import find, policy_kind
     from hympc_train.env_setup import env_id_for
 
     env_id = env_id_for(cfg).split(":")[-1]
-    kind = policy if policy in KINDS else "policy"  # a distilled method's own networks, else hympc-nn's
-    path = find(env_id, kind)
+    path = find(env_id, policy_kind(policy))
     if path is not None:
         typer.echo(f"{policy or 'hympc-nn'}: the shipped networks for {env_id} ({path})")
     return path

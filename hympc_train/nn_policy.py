@@ -210,14 +210,24 @@ class NNPolicy:
 
     __call__ = predict
 
-    def predict_batch(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(lambda (N,), t_p (N,) s)``, clipped like :meth:`predict`, for observations of shape (N, 20)."""
+    def _normalised(self, obs: np.ndarray) -> np.ndarray:
+        """The nets' float32 input for observations of shape (N, 20) (or (N, in_dim))."""
         x = np.asarray(obs, dtype=np.float64)
         if x.ndim != 2:
             raise ValueError(f"predict_batch takes observations of shape (N, {self.obs_dim}), got {x.shape}")
         x = ((self._net_input(x) - self._mean) * self._inv_std).astype(np.float32)
         if not np.isfinite(x).all():
             raise ValueError("observations contain NaN/inf")
+        return x
+
+    def lambda_batch(self, obs: np.ndarray) -> np.ndarray:
+        """``lambda (N,)``, clipped like :meth:`predict` (MLP_theta alone)."""
+        lam = _forward(self._lam_layers, self._normalised(obs)).astype(np.float64) * self._lam_scale
+        return np.clip(lam, 0.0, 1.0)
+
+    def predict_batch(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(lambda (N,), t_p (N,) s)``, clipped like :meth:`predict`, for observations of shape (N, 20)."""
+        x = self._normalised(obs)
         lam = _forward(self._lam_layers, x).astype(np.float64) * self._lam_scale
         if self.tp_bins is None:
             t_p = _forward(self._tp_layers, x).astype(np.float64) * self._tp_scale
@@ -230,10 +240,7 @@ class NNPolicy:
         """A ``classes`` head's probabilities over its ``tp_bins`` grid points, shape (N, bins)."""
         if self.tp_bins is None:
             raise ValueError(f"{self.path}: MLP_rho is a regression, it has no class probabilities")
-        x = ((self._net_input(np.asarray(obs, dtype=np.float64)) - self._mean) * self._inv_std).astype(
-            np.float32
-        )
-        logits = _forward(self._tp_layers, x, all_outputs=True).astype(np.float64)
+        logits = _forward(self._tp_layers, self._normalised(obs), all_outputs=True).astype(np.float64)
         logits -= logits.max(axis=1, keepdims=True)
         p = np.exp(logits)
         return p / p.sum(axis=1, keepdims=True)
@@ -303,10 +310,10 @@ class NNEnsemble:
         """The members' mean ``(lambda (N,), t_p (N,))``; with classifier heads t_p is the most
         likely grid point of the members' mean probabilities (a mean of their choices would
         fly between two passing times where members pick different ones)."""
-        decisions = [m.predict_batch(obs) for m in self.members]
-        lam = np.mean([d[0] for d in decisions], axis=0)
         if self.tp_bins is None:
-            return lam, np.mean([d[1] for d in decisions], axis=0)
+            decisions = [m.predict_batch(obs) for m in self.members]
+            return np.mean([d[0] for d in decisions], axis=0), np.mean([d[1] for d in decisions], axis=0)
+        lam = np.mean([m.lambda_batch(obs) for m in self.members], axis=0)
         p = np.mean([m.tp_probabilities_batch(obs) for m in self.members], axis=0)
         t_p = np.argmax(p, axis=1) / (self.tp_bins - 1) * self.members[0]._tp_scale
         return lam, np.clip(t_p, 0.0, self.prediction_horizon_s)

@@ -308,14 +308,14 @@ EXPERIMENTS: Registry[ExperimentEntry] = Registry(
 def missing_requirement(policy: str, provided: set[str]) -> str | None:
     """Why ``policy`` cannot fly with what is ``provided`` (``{"checkpoint", "agent", ...}``),
     or None. The one place that knows e.g. that hympc-nn needs a checkpoint."""
-    from hympc_env.pretrained import KINDS, available
+    from hympc_env.pretrained import available, policy_kind
 
     entry = POLICIES.get(policy)
     if entry.needs is None or entry.needs in provided:
         return None
     how = {
         "checkpoint": "--checkpoint PATH/policy.pt (from hympc-train distill; shipped for: "
-        + (", ".join(available(policy if policy in KINDS else "policy")) or "none")
+        + (", ".join(available(policy_kind(policy))) or "none")
         + ")",
         "agent": "--agent model.zip|module:callable",
         "constant": "eval.constant_decision",

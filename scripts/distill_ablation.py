@@ -259,23 +259,13 @@ def _losses(cell: str, folder: Path) -> tuple[float, float, float, float]:
     """lambda's and t_p's best validation MSE of the networks flown (of an ensemble, its first
     pair's: the summaries record that one) and the noise floor of their targets (the
     step-to-step noise of :func:`hympc_train.distill.target_spread`)."""
-    spec = CELLS[cell]
-    fit = folder / Path(spec.policy).parent / "fit.json" if spec.policy.startswith("round_") else None
-    if fit is None and (folder / "dagger_summary.json").is_file():
-        rounds = json.loads((folder / "dagger_summary.json").read_text())["rounds"]
-        record = rounds[-1]
-        return tuple(
-            record[a][k][b]
-            for k in ("lambda", "tp")
-            for a, b in (("losses", "best_val"), ("targets", "step_noise"))
-        )
-    record = json.loads(fit.read_text()) if fit else json.loads((folder / "distill_summary.json").read_text())
-    if spec.policy.startswith("member_"):
+    policy = CELLS[cell].policy
+    if policy.startswith("round_"):  # one round of a dagger run: its fit
+        record = json.loads((folder / Path(policy).parent / "fit.json").read_text())
+    elif (folder / "dagger_summary.json").is_file():  # a dagger run: its last round
+        record = json.loads((folder / "dagger_summary.json").read_text())["rounds"][-1]
+    else:  # the paper's fit (of an ensemble, its first pair's, which is what "full" flies)
         record = json.loads((folder / "distill_summary.json").read_text())
-        first = record.get("member_losses", [None])[0]
-        if first is not None:
-            t = record["targets"]
-            return first["lambda"], t["lambda"]["step_noise"], first["tp"], t["tp"]["step_noise"]
     return tuple(
         record[a][k][b]
         for k in ("lambda", "tp")

@@ -40,6 +40,14 @@ KINDS = {
 }
 """Artefact kind -> file name (``policy``: hympc-nn's networks; ``hympc-ens``, ``hympc-ts``: the
 networks of the leaderboard's distilled methods of those names, an ensemble in one file)."""
+
+
+def policy_kind(policy: str | None) -> str:
+    """The artefact kind of a policy that flies networks: a distilled method's own
+    (``hympc-ts``, ``hympc-ens``), else hympc-nn's ``policy``."""
+    return policy if policy in KINDS and policy.startswith("hympc-") else "policy"
+
+
 VERSIONS = {
     "SwingingGate-v1": "SwingingGate-v0",
     "SwingingGates-v1": "SwingingGates-v0",
